@@ -1,0 +1,96 @@
+//! Argument types shared by several subcommands. Engineering units (r/min) live here, at the edge,
+//! and are converted to SI through [`crate::units`] before anything reaches the core.
+
+use std::str::FromStr;
+
+use crate::units;
+
+/// A speed sweep given on the command line as `START:STOP:COUNT` in r/min, e.g. `5600:6100:501`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SpeedRangeRpm {
+    /// First speed [r/min].
+    pub start: f64,
+    /// Last speed [r/min].
+    pub stop: f64,
+    /// Number of speeds, both ends included.
+    pub count: usize,
+}
+
+impl SpeedRangeRpm {
+    /// The speeds of the sweep, evenly spaced [rad/s].
+    pub fn speeds_rad_s(&self) -> Vec<f64> {
+        linspace(units::rpm(self.start), units::rpm(self.stop), self.count)
+    }
+}
+
+/// `count` evenly spaced values from `a` to `b`, both included (one value: `a`).
+pub fn linspace(a: f64, b: f64, count: usize) -> Vec<f64> {
+    match count {
+        0 => Vec::new(),
+        1 => vec![a],
+        n => (0..n)
+            .map(|i| a + (b - a) * i as f64 / (n - 1) as f64)
+            .collect(),
+    }
+}
+
+impl FromStr for SpeedRangeRpm {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let parts: Vec<&str> = s.split(':').collect();
+        let [a, b, n] = parts[..] else {
+            return Err(format!(
+                "speed range `{s}`: expected START:STOP:COUNT in r/min, e.g. 5600:6100:501"
+            ));
+        };
+        let num = |name: &str, v: &str| -> Result<f64, String> {
+            let x: f64 = v
+                .trim()
+                .parse()
+                .map_err(|_| format!("speed range `{s}`: {name} `{v}` is not a number"))?;
+            if !x.is_finite() || x <= 0.0 {
+                return Err(format!(
+                    "speed range `{s}`: {name} = {v} r/min must be finite and > 0"
+                ));
+            }
+            Ok(x)
+        };
+        let start = num("START", a)?;
+        let stop = num("STOP", b)?;
+        if stop < start {
+            return Err(format!(
+                "speed range `{s}`: STOP = {stop} r/min is below START = {start} r/min"
+            ));
+        }
+        let count: usize = n
+            .trim()
+            .parse()
+            .map_err(|_| format!("speed range `{s}`: COUNT `{n}` is not a whole number"))?;
+        if count == 0 || (count == 1 && stop != start) {
+            return Err(format!(
+                "speed range `{s}`: COUNT = {count} gives an empty or degenerate range (need ≥ 2, or 1 with START = STOP)"
+            ));
+        }
+        Ok(Self { start, stop, count })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parses_and_rejects() {
+        let r: SpeedRangeRpm = "5600:6100:501".parse().unwrap();
+        assert_eq!(r.count, 501);
+        let w = r.speeds_rad_s();
+        assert_eq!(w.len(), 501);
+        assert!((units::to_rpm(w[500]) - 6100.0).abs() < 1e-9);
+        assert!((units::to_rpm(w[250]) - 5850.0).abs() < 1e-9);
+        for bad in ["", "1:2", "0:10:5", "-1:10:5", "10:5:3", "1:2:0", "1:2:x", "nan:3:4", "1:2:1"] {
+            let e = bad.parse::<SpeedRangeRpm>().unwrap_err();
+            assert!(e.contains(bad), "{e}");
+        }
+    }
+}

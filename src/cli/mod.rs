@@ -1,0 +1,21 @@
+//! The command-line edge: argument parsing, file I/O and display. The only place with `anyhow`.
+
+pub mod args;
+
+use clap::{Parser, Subcommand};
+
+/// Vibration bands of a herringbone gearbox: rotordynamic model, polynomial chaos, ROS 2 node.
+#[derive(Debug, Parser)]
+#[command(name = "gearbox_monitor", version, about)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {}
+
+pub fn main() -> anyhow::Result<()> {
+    let cli = Cli::parse();
+    match cli.command {}
+}

@@ -1,0 +1,8 @@
+//! gearbox_monitor: vibration bands of a herringbone gear-shaft-bearing system from a finite-element
+//! rotordynamic model and polynomial chaos, served by a ROS 2 condition-monitoring node.
+//!
+//! Dependencies point one way: `cli` → `node` → `surrogate` → {`uq`, `model`/`response`}.
+//! Everything below `node` is pure: no files, clocks, environment, network or global RNG.
+
+pub mod units;
+pub mod cli;
