@@ -9,14 +9,40 @@
 //!
 //! Both are exact (the Woodbury identity), so a sample costs one r × r solve: a few thousand flops.
 
+use arrayvec::ArrayVec;
 use faer::linalg::solvers::Solve;
 use faer::{c64, Mat};
-use nalgebra::{DMatrix, DVector};
+use nalgebra::{DMatrix, DVector, Matrix2};
 use rayon::prelude::*;
 
 use super::excitation::Excitation;
 use super::system::{Blocks, MeshDampingScaling, NominalCoefficients, ParametricSystem, Scales};
 use super::{check_outputs, check_speed, ResponseError};
+
+/// Most meshes one system may have (a herringbone pair has two).
+pub const MAX_MESHES: usize = 4;
+/// Most bearings one system may have.
+pub const MAX_BEARINGS: usize = 8;
+const MAX_BLOCKS: usize = MAX_MESHES + MAX_BEARINGS;
+const MAX_RANK: usize = MAX_MESHES + 2 * MAX_BEARINGS;
+
+/// The change ΔD of one block (1 × 1 for a mesh, 2 × 2 for a bearing) for one sample [N/m].
+#[derive(Debug, Clone, Copy)]
+struct BlockDelta {
+    /// First row/column of the block in the reduced space.
+    start: usize,
+    /// 1 or 2.
+    size: usize,
+    /// The change; only the leading `size` × `size` part is used.
+    delta: Matrix2<c64>,
+}
+
+impl BlockDelta {
+    /// Whether the block differs from nominal at all (an unchanged block drops out exactly).
+    fn changed(&self) -> bool {
+        self.delta.iter().any(|z| *z != c64::ZERO)
+    }
+}
 
 /// How the load enters the reduced solve.
 #[derive(Debug, Clone)]
@@ -55,6 +81,14 @@ impl LowRankPoint {
         check_speed(speed)?;
         check_outputs(outputs, sys.ndof())?;
         excitation.validate(sys)?;
+        if sys.meshes.len() > MAX_MESHES || sys.supports.len() > MAX_BEARINGS {
+            return Err(ResponseError::TooManyTerms {
+                meshes: sys.meshes.len(),
+                bearings: sys.supports.len(),
+                max_meshes: MAX_MESHES,
+                max_bearings: MAX_BEARINGS,
+            });
+        }
         let omega = excitation.frequency(sys, speed);
         let nominal_scales = Scales::nominal(sys.supports.len());
         let a0 = sys.dynamic_stiffness(speed, omega, &nominal_scales);
@@ -128,52 +162,41 @@ impl LowRankPoint {
 
     /// Complex responses at the outputs for one parameter sample [m, rad], written into `out`.
     /// `scales` must be valid for the system (see [`Scales::validate`]).
+    ///
+    /// Only the blocks whose coefficients actually change enter the reduced solve: their rows of
+    /// I + ΔD S are the only ones that differ from the identity, so the system is block triangular and
+    /// a study of the mesh stiffness alone solves 2 × 2, of the bearings alone 8 × 8.
     pub fn solve_into(&self, scales: &Scales, out: &mut [c64]) {
-        let blocks = self.nominal.blocks(self.scaling, self.omega, scales);
-        let r = self.s.nrows();
-        let nm = blocks.mesh.len();
-        // M = I + ΔD S, row block by row block (ΔD is block diagonal).
-        let mut m = DMatrix::<c64>::identity(r, r);
-        for (j, (d, d0)) in blocks.mesh.iter().zip(&self.base.mesh).enumerate() {
-            let delta = d - d0;
-            for col in 0..r {
-                m[(j, col)] += delta * self.s[(j, col)];
-            }
-        }
-        for (b, (d, d0)) in blocks.supports.iter().zip(&self.base.supports).enumerate() {
-            let i0 = nm + 2 * b;
-            let delta = d - d0;
-            for p in 0..2 {
-                for col in 0..r {
-                    m[(i0 + p, col)] +=
-                        delta[(p, 0)] * self.s[(i0, col)] + delta[(p, 1)] * self.s[(i0 + 1, col)];
-                }
-            }
-        }
-        let mut rhs = DVector::<c64>::zeros(r);
+        let blocks = self.deltas(scales);
+        // Right-hand side in the full reduced space, and the unknowns initialised to it: rows of
+        // unchanged blocks are identity rows, so their unknowns equal their right-hand side.
+        let mut x = [c64::ZERO; MAX_RANK];
         match &self.load {
             PointLoad::InSpan { amplitude } => {
-                for (j, d) in blocks.mesh.iter().enumerate() {
-                    rhs[j] = d * *amplitude;
+                for (j, d0) in self.base.mesh.iter().enumerate() {
+                    x[j] = (d0 + blocks[j].delta[(0, 0)]) * *amplitude;
                 }
             }
             PointLoad::Fixed { y, .. } => {
-                for (j, (d, d0)) in blocks.mesh.iter().zip(&self.base.mesh).enumerate() {
-                    rhs[j] = (d - d0) * y[j];
-                }
-                for (b, (d, d0)) in blocks.supports.iter().zip(&self.base.supports).enumerate() {
-                    let i0 = nm + 2 * b;
-                    let delta = d - d0;
-                    for p in 0..2 {
-                        rhs[i0 + p] = delta[(p, 0)] * y[i0] + delta[(p, 1)] * y[i0 + 1];
+                for b in &blocks {
+                    for p in 0..b.size {
+                        x[b.start + p] =
+                            (0..b.size).map(|q| b.delta[(p, q)] * y[b.start + q]).sum();
                     }
                 }
             }
         }
-        let x = m
-            .lu()
-            .solve(&rhs)
-            .unwrap_or_else(|| DVector::from_element(r, c64::new(f64::NAN, f64::NAN)));
+        let mut active = ArrayVec::<usize, MAX_RANK>::new();
+        for b in blocks.iter().filter(|b| b.changed()) {
+            active.extend(b.start..b.start + b.size);
+        }
+        if !active.is_empty() {
+            let solved = self.active_solve(&blocks, &active, &x);
+            for (&i, v) in active.iter().zip(solved) {
+                x[i] = v;
+            }
+        }
+        let r = self.s.nrows();
         for (o, slot) in out.iter_mut().enumerate() {
             let wx: c64 = (0..r).map(|j| self.w_out[(o, j)] * x[j]).sum();
             *slot = match &self.load {
@@ -181,6 +204,112 @@ impl LowRankPoint {
                 PointLoad::Fixed { z_out, .. } => z_out[o] - wx,
             };
         }
+    }
+
+    /// Solves the rows of the changed blocks: (I + ΔD_a S_aa) x_a = rhs_a − ΔD_a S_ai x_i, where `x`
+    /// holds the right-hand side on the active rows and the (known) unknowns elsewhere.
+    fn active_solve(
+        &self,
+        blocks: &[BlockDelta],
+        active: &[usize],
+        x: &[c64; MAX_RANK],
+    ) -> ArrayVec<c64, MAX_RANK> {
+        // The reduced system is tiny: solve it on the stack with its size known at compile time.
+        macro_rules! by_size {
+            ($($n:literal)*) => {
+                match active.len() {
+                    $($n => self.sized_solve(nalgebra::Const::<$n>, blocks, active, x),)*
+                    n => self.sized_solve(nalgebra::Dyn(n), blocks, active, x),
+                }
+            };
+        }
+        by_size!(1 2 3 4 5 6 7 8 9 10 11 12)
+    }
+
+    fn sized_solve<N>(
+        &self,
+        n: N,
+        blocks: &[BlockDelta],
+        active: &[usize],
+        x: &[c64; MAX_RANK],
+    ) -> ArrayVec<c64, MAX_RANK>
+    where
+        N: nalgebra::DimMin<N, Output = N>,
+        nalgebra::DefaultAllocator:
+            nalgebra::allocator::Allocator<N, N> + nalgebra::allocator::Allocator<N>,
+    {
+        let r = self.s.nrows();
+        let is_active = |k: usize| active.contains(&k);
+        // S x over the inactive columns, for every row of S (only active rows are read).
+        let mut s_xi = [c64::ZERO; MAX_RANK];
+        for &row in active {
+            s_xi[row] = (0..r)
+                .filter(|&k| !is_active(k))
+                .map(|k| self.s[(row, k)] * x[k])
+                .sum();
+        }
+        let mut m = nalgebra::OMatrix::<c64, N, N>::identity_generic(n, n);
+        let mut rhs = nalgebra::OVector::<c64, N>::zeros_generic(n, nalgebra::Const::<1>);
+        let mut ia = 0;
+        for b in blocks.iter().filter(|b| b.changed()) {
+            for p in 0..b.size {
+                let mut correction = c64::ZERO;
+                for q in 0..b.size {
+                    let d = b.delta[(p, q)];
+                    let srow = b.start + q;
+                    for (ja, &col) in active.iter().enumerate() {
+                        m[(ia, ja)] += d * self.s[(srow, col)];
+                    }
+                    correction += d * s_xi[srow];
+                }
+                rhs[ia] = x[b.start + p] - correction;
+                ia += 1;
+            }
+        }
+        match m.lu().solve(&rhs) {
+            Some(sol) => sol.iter().copied().collect(),
+            None => active
+                .iter()
+                .map(|_| c64::new(f64::NAN, f64::NAN))
+                .collect(),
+        }
+    }
+
+    /// ΔD(θ) = D(θ) − D(1) at this point, block by block: per mesh (s−1)k + iω(g(s)−1)c, per
+    /// bearing (s_k−1)K + iω(s_c−1)C [N/m]. Allocation-free.
+    fn deltas(&self, scales: &Scales) -> ArrayVec<BlockDelta, MAX_BLOCKS> {
+        let sm = scales.mesh_stiffness;
+        let dg = self.scaling.factor(sm) - 1.0;
+        let nm = self.nominal.mesh.len();
+        let mesh = self
+            .nominal
+            .mesh
+            .iter()
+            .enumerate()
+            .map(|(j, &(k, c))| BlockDelta {
+                start: j,
+                size: 1,
+                delta: Matrix2::new(
+                    c64::new((sm - 1.0) * k, self.omega * dg * c),
+                    c64::ZERO,
+                    c64::ZERO,
+                    c64::ZERO,
+                ),
+            });
+        let supports = self
+            .nominal
+            .supports
+            .iter()
+            .zip(scales.bearing_stiffness.iter().zip(&scales.bearing_damping))
+            .enumerate()
+            .map(|(b, ((k, c), (&sk, &sc)))| BlockDelta {
+                start: nm + 2 * b,
+                size: 2,
+                delta: Matrix2::from_fn(|p, q| {
+                    c64::new((sk - 1.0) * k[(p, q)], self.omega * (sc - 1.0) * c[(p, q)])
+                }),
+            });
+        mesh.chain(supports).collect()
     }
 
     /// Complex responses at the outputs for one sample [m, rad].

@@ -44,6 +44,13 @@ pub enum ResponseError {
         expected: usize,
         got: usize,
     },
+    #[error("the low-rank solver takes at most {max_meshes} meshes and {max_bearings} bearings, the system has {meshes} and {bearings}")]
+    TooManyTerms {
+        meshes: usize,
+        bearings: usize,
+        max_meshes: usize,
+        max_bearings: usize,
+    },
     #[error("the response at {speed} rad/s is not finite (singular dynamic stiffness?)")]
     NonFinite { speed: f64 },
 }

@@ -193,11 +193,20 @@ fn low_rank_equals_direct_over_random_draws() {
         let direct = DirectSolver::new(&sys, exc).unwrap();
         for &speed in &[50.0, 400.0, 1200.0] {
             let point = LowRankPoint::new(&sys, &exc, speed, &outputs).unwrap();
-            for _ in 0..20 {
+            for draw in 0..40 {
+                // Vary everything, or only some kinds: unchanged blocks drop out of the reduced
+                // solve, and that path must be exact too.
+                let mut pick = |kind: usize| {
+                    if draw % 4 == 0 || draw % 4 == kind {
+                        rng.random_range(0.5..1.5)
+                    } else {
+                        1.0
+                    }
+                };
                 let scales = Scales {
-                    mesh_stiffness: rng.random_range(0.5..1.5),
-                    bearing_stiffness: (0..4).map(|_| rng.random_range(0.5..1.5)).collect(),
-                    bearing_damping: (0..4).map(|_| rng.random_range(0.5..1.5)).collect(),
+                    mesh_stiffness: pick(1),
+                    bearing_stiffness: (0..4).map(|_| pick(2)).collect(),
+                    bearing_damping: (0..4).map(|_| pick(3)).collect(),
                 };
                 let a = direct.solve(speed, &scales, &outputs).unwrap();
                 let b = point.solve(&scales);
