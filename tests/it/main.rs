@@ -1,1 +1,4 @@
 //! The one integration-test binary: each concept has its own module.
+
+mod config;
+mod model;

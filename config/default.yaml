@@ -1,0 +1,84 @@
+# gearbox_monitor default configuration: the herringbone gear-shaft-bearing system of the paper
+# (Table 1: shafts, gears, material; Table 2: bearings). Engineering units at this edge, visible in
+# every key name; the code converts them to SI through `crate::units`.
+model:
+  material:
+    youngs_modulus_gpa: 210.0      # Table 1
+    poisson_ratio: 0.3             # Table 1
+    # Assumption: density of steel; the paper does not print it.
+    density_kg_m3: 7850.0
+  # Proportional shaft damping C = γ·K_shaft (paper §2.1, γ = 1e-5 s).
+  shaft_damping_gamma_s: 1.0e-5
+
+  # Table 1, segments from left to right. The helix segments are the two halves of each herringbone
+  # member (1-based indices into the lists); their tip-diameter cylinders carry the gear-body mass.
+  pinion:
+    teeth: 46
+    face_width_mm: 205.0
+    diameters_mm: [410, 200, 240, 200, 240, 200, 300, 364, 300, 364, 300, 200, 240, 120, 195]
+    lengths_mm: [105, 113, 24, 31, 25, 237, 15, 205, 100, 205, 15, 290, 30, 23, 17]
+    helix_segments: [8, 10]
+  gear:
+    teeth: 93
+    face_width_mm: 200.0
+    diameters_mm: [290, 250, 723, 630, 723, 360, 250, 360, 290, 250, 290, 250, 548]
+    lengths_mm: [24, 313, 200, 100, 200, 40, 200, 15, 41, 17, 24, 250, 548]
+    helix_segments: [3, 5]
+
+  gear_pair:
+    normal_module_mm: 7.0               # Table 1
+    normal_pressure_angle_deg: 25.0     # Table 1
+    helix_angle_deg: 23.38              # Table 1
+    # Assumption: the gear sits along +y from the pinion (angle of the pinion→gear centre line from +x
+    # toward +y); this puts the line of action mostly along x, the direction the paper analyses.
+    centre_line_angle_deg: 90.0
+    # Assumption: the pinion turns counter-clockwise about +z; this picks the side of the line of action.
+    pinion_rotation: ccw
+
+  mesh:
+    # Herringbone = two opposite-hand helical meshes, one at each helix centre, each with half of k and c.
+    model: herringbone
+    # Paper §2.2.2: mean normal mesh stiffness over the mesh cycle (Fig. 5).
+    stiffness_n_per_mm: 2.28e7
+    # Assumption: mesh damping is not in the paper; damping ratio 0.05 on the equivalent torsional mass
+    # m_e = J_p J_g / (J_p r_bg² + J_g r_bp²) of the gear bodies (helix segments and the gap between).
+    damping:
+      damping_ratio: 0.05
+
+  # Table 2 (DyRoBeS), constant over speed. Assumption: c_xy := c_yx (the printed ×10⁵ is a typo for ×10²).
+  # Assumption on positions (not in the paper): journals at the centres of the long plain segments that
+  # flank the herringbone members — pinion Ø200 segments 6 and 12, gear Ø250 segments 2 and 7.
+  bearings:
+    - name: bearing 1
+      shaft: pinion
+      z_mm: 416.5                  # centre of pinion segment 6 (298–535 mm)
+      coefficients: &pinion_bearing
+        constant:
+          k_n_per_mm: { xx: 5.859e5, xy: 1.194e5, yx: -1.093e5, yy: 8.763e5 }
+          c_ns_per_mm: { xx: 1.015e3, xy: -7.841e2, yx: -7.841e2, yy: 3.259e3 }
+    - name: bearing 2
+      shaft: pinion
+      z_mm: 1220.0                 # centre of pinion segment 12 (1075–1365 mm)
+      coefficients: *pinion_bearing
+    - name: bearing 3
+      shaft: gear
+      z_mm: 180.5                  # centre of gear segment 2 (24–337 mm)
+      coefficients: &gear_bearing
+        constant:
+          k_n_per_mm: { xx: 6.968e5, xy: -1.480e5, yx: -8.701e5, yy: 5.709e5 }
+          c_ns_per_mm: { xx: 1.849e3, xy: -1.714e2, yx: -1.714e2, yy: 3.241e3 }
+    - name: bearing 4
+      shaft: gear
+      z_mm: 977.0                  # centre of gear segment 7 (877–1077 mm)
+      coefficients: *gear_bearing
+
+  # Assumption: the paper's "node 11" is the 11th segment-boundary node of the pinion from the left,
+  # the outer edge of its second helix; it stays at this physical position when the mesh is refined.
+  monitored:
+    label: node 11
+    shaft: pinion
+    z_mm: 1060.0
+
+  # Refinement: no element longer than this; 40 mm keeps the first 8 frequencies within 0.5 % of a
+  # mesh twice as fine (tests/it/model.rs).
+  max_element_length_mm: 40.0

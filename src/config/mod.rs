@@ -1,0 +1,77 @@
+//! Configuration: a struct of sections, each parsed strictly (unknown keys are errors) and validated
+//! on load. Loading is pure: [`Config::from_yaml_str`] takes text; reading files is the CLI's job.
+//!
+//! Engineering units live here, visible in every key name (`_mm`, `_n_per_mm`, `_deg`, ...); the model
+//! converts them to SI through [`crate::units`].
+
+pub mod model;
+
+use serde::Deserialize;
+
+pub use model::ModelConfig;
+
+/// The built-in default configuration (the paper's system), `config/default.yaml`.
+pub const DEFAULT_YAML: &str = include_str!("../../config/default.yaml");
+
+/// The whole configuration file.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Config {
+    /// The rotordynamic model: shafts, gears, mesh, bearings, monitored point.
+    pub model: ModelConfig,
+}
+
+/// A configuration that cannot be used, with the field and the value that broke it.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    /// The text is not valid YAML for this schema (unknown key, wrong type, missing field).
+    #[error("configuration does not parse: {0}")]
+    Parse(#[from] serde_yaml_ng::Error),
+    /// A value is out of range.
+    #[error("`{field}` = {value}: {reason}")]
+    Invalid {
+        /// Dotted path of the offending field, e.g. `model.pinion.diameters_mm[3]`.
+        field: String,
+        /// The offending value as written.
+        value: String,
+        /// What is wrong with it.
+        reason: String,
+    },
+}
+
+impl ConfigError {
+    /// Shorthand for [`ConfigError::Invalid`].
+    pub fn invalid(
+        field: impl Into<String>,
+        value: impl ToString,
+        reason: impl Into<String>,
+    ) -> Self {
+        Self::Invalid {
+            field: field.into(),
+            value: value.to_string(),
+            reason: reason.into(),
+        }
+    }
+}
+
+impl Config {
+    /// Parses and validates a configuration.
+    pub fn from_yaml_str(text: &str) -> Result<Self, ConfigError> {
+        // Enums with data are written as one-key maps (`constant: {...}`), not YAML tags.
+        let cfg: Config = serde_yaml_ng::with::singleton_map_recursive::deserialize(
+            serde_yaml_ng::Deserializer::from_str(text),
+        )?;
+        cfg.validate()?;
+        Ok(cfg)
+    }
+
+    /// The built-in default configuration (the paper's system).
+    pub fn default_builtin() -> Self {
+        Self::from_yaml_str(DEFAULT_YAML).expect("config/default.yaml is valid")
+    }
+
+    /// Checks every section.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        self.model.validate()
+    }
+}

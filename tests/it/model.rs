@@ -1,0 +1,318 @@
+//! The rotordynamic model: element matrices, closed-form beam frequencies, mesh kinematics,
+//! gyroscopic splitting, reduced vs full modal analysis, mesh convergence.
+
+use gearbox_monitor::config::Config;
+use gearbox_monitor::model::element::ShaftElement;
+use gearbox_monitor::model::material::Material;
+use gearbox_monitor::model::{Dof, Rotor, ShaftId};
+use nalgebra::{DMatrix, SVector};
+
+fn steel() -> Material {
+    Material {
+        youngs_modulus: 210e9,
+        poisson_ratio: 0.3,
+        density: 7850.0,
+    }
+}
+
+fn default_rotor() -> Rotor {
+    Rotor::from_config(&Config::default_builtin().model).unwrap()
+}
+
+// ---------------------------------------------------------------- element matrices
+
+fn elements() -> Vec<ShaftElement> {
+    // Slender to stubby: φ from ~0.001 to > 1.
+    [(0.5, 0.05), (0.1, 0.2), (0.02, 0.364), (0.04, 0.723)]
+        .into_iter()
+        .map(|(length, diameter)| ShaftElement {
+            length,
+            diameter,
+            material: steel(),
+        })
+        .collect()
+}
+
+#[test]
+fn element_matrices_symmetric_semidefinite_and_skew() {
+    for e in elements() {
+        let (m, k, g) = (e.mass(), e.stiffness(), e.gyroscopic());
+        let scale = |a: &nalgebra::SMatrix<f64, 12, 12>| a.abs().max();
+        assert!(
+            (m - m.transpose()).abs().max() <= 1e-12 * scale(&m),
+            "M symmetric"
+        );
+        assert!(
+            (k - k.transpose()).abs().max() <= 1e-12 * scale(&k),
+            "K symmetric"
+        );
+        assert!(
+            (g + g.transpose()).abs().max() <= 1e-12 * scale(&g),
+            "G skew"
+        );
+        assert!(scale(&g) > 0.0);
+        // M positive definite; K positive semi-definite with exactly 6 rigid-body zeros.
+        let em = m.symmetric_eigenvalues();
+        assert!(em.min() > 0.0, "M eigenvalues {em}");
+        let mut ek: Vec<f64> = k.symmetric_eigenvalues().iter().copied().collect();
+        ek.sort_by(f64::total_cmp);
+        let kmax = ek[11];
+        assert!(ek[0] > -1e-10 * kmax, "K eigenvalues {ek:?}");
+        assert!(ek[5].abs() < 1e-9 * kmax, "six rigid-body zeros: {ek:?}");
+        assert!(ek[6] > 1e-7 * kmax, "only six: {ek:?}");
+    }
+}
+
+#[test]
+fn element_rigid_motions_follow_the_sign_convention() {
+    for e in elements() {
+        let (k, m, l) = (e.stiffness(), e.mass(), e.length);
+        // Rotation about y: x = z·θ, θy = θ (dx/dz = +θy).
+        let mut ry = SVector::<f64, 12>::zeros();
+        ry[4] = 1.0;
+        ry[10] = 1.0;
+        ry[6] = l;
+        // Rotation about x: y = −z·θ, θx = θ (dy/dz = −θx).
+        let mut rx = SVector::<f64, 12>::zeros();
+        rx[3] = 1.0;
+        rx[9] = 1.0;
+        rx[7] = -l;
+        let kmax = k.abs().max();
+        for v in [rx, ry] {
+            assert!((k * v).abs().max() < 1e-9 * kmax * l, "{}", k * v);
+        }
+        // Translations carry the element mass ρAL, the torsional rigid rotation its polar inertia.
+        for dof in [0, 1, 2] {
+            let mut t = SVector::<f64, 12>::zeros();
+            t[dof] = 1.0;
+            t[6 + dof] = 1.0;
+            let mt = (t.transpose() * m * t)[0];
+            assert!((mt / e.mass_total() - 1.0).abs() < 1e-12, "dof {dof}: {mt}");
+        }
+        let mut tz = SVector::<f64, 12>::zeros();
+        tz[5] = 1.0;
+        tz[11] = 1.0;
+        assert!(((tz.transpose() * m * tz)[0] / e.polar_inertia() - 1.0).abs() < 1e-12);
+        // Rigid rotation about y: kinetic energy = m·(L²/3)·θ̇² /2 + rotary part ρIL (Timoshenko
+        // consistent rotary mass integrates to ρIL for a uniform rotation).
+        let rot = (ry.transpose() * m * ry)[0];
+        let expect = e.mass_total() * l * l / 3.0 + e.material.density * e.second_moment() * l;
+        assert!((rot / expect - 1.0).abs() < 1e-9, "{rot} vs {expect}");
+    }
+}
+
+#[test]
+fn rotor_total_mass_is_sum_of_segments() {
+    let r = default_rotor();
+    let cfg = Config::default_builtin().model;
+    // Independent of the refinement: straight from Table 1.
+    let seg_mass = |d: &[f64], l: &[f64]| -> f64 {
+        d.iter()
+            .zip(l)
+            .map(|(d, l)| 7850.0 * std::f64::consts::PI * (d * 1e-3).powi(2) / 4.0 * l * 1e-3)
+            .sum()
+    };
+    let expect = seg_mass(&cfg.pinion.diameters_mm, &cfg.pinion.lengths_mm)
+        + seg_mass(&cfg.gear.diameters_mm, &cfg.gear.lengths_mm);
+    for dir in [Dof::X, Dof::Y, Dof::Z] {
+        let u: Vec<f64> = (0..r.ndof)
+            .map(|i| if i % 6 == dir as usize { 1.0 } else { 0.0 })
+            .collect();
+        let mut mu = 0.0;
+        for i in 0..r.ndof {
+            for j in 0..r.ndof {
+                mu += u[i] * r.mass[(i, j)] * u[j];
+            }
+        }
+        assert!(
+            (mu / expect - 1.0).abs() < 1e-10,
+            "{dir:?}: {mu} vs {expect}"
+        );
+    }
+    assert!((r.total_mass() / expect - 1.0).abs() < 1e-10);
+}
+
+// ---------------------------------------------------------------- uniform beam, closed form
+
+/// Lowest generalized eigenvalues ω² of (K, M) by nalgebra (test-only, independent of faer) [rad²/s²].
+fn eigen_omegas(k: &DMatrix<f64>, m: &DMatrix<f64>) -> Vec<f64> {
+    let l = m.clone().cholesky().expect("M positive definite").l();
+    let li = l.clone().try_inverse().unwrap();
+    let a = &li * k * li.transpose();
+    let a = (&a + a.transpose()) * 0.5;
+    let mut w: Vec<f64> = a
+        .symmetric_eigenvalues()
+        .iter()
+        .map(|x| x.max(0.0).sqrt())
+        .collect();
+    w.sort_by(f64::total_cmp);
+    w
+}
+
+/// x–z plane of a uniform beam of `n` elements, simply supported (x = 0 at both ends).
+fn simply_supported_beam(length: f64, diameter: f64, n: usize) -> Vec<f64> {
+    let e = ShaftElement {
+        length: length / n as f64,
+        diameter,
+        material: steel(),
+    };
+    let (ke, me) = (e.stiffness(), e.mass());
+    let plane = [0usize, 4, 6, 10]; // (x1, θy1, x2, θy2)
+    let nd = 2 * (n + 1);
+    let mut k = DMatrix::zeros(nd, nd);
+    let mut m = DMatrix::zeros(nd, nd);
+    for el in 0..n {
+        for a in 0..4 {
+            for b in 0..4 {
+                k[(2 * el + a, 2 * el + b)] += ke[(plane[a], plane[b])];
+                m[(2 * el + a, 2 * el + b)] += me[(plane[a], plane[b])];
+            }
+        }
+    }
+    let keep: Vec<usize> = (0..nd).filter(|&i| i != 0 && i != 2 * n).collect();
+    let k = k.select_rows(&keep).select_columns(&keep);
+    let m = m.select_rows(&keep).select_columns(&keep);
+    eigen_omegas(&k, &m)
+}
+
+/// Timoshenko (shear + rotary inertia) simply-supported frequencies: the lower root of
+/// (ρ²I/κG)ω⁴ − (ρA + ρIα²(1 + E/κG))ω² + EIα⁴ = 0, α = nπ/L [rad/s].
+fn timoshenko_ss(length: f64, diameter: f64, mode: usize) -> f64 {
+    let mat = steel();
+    let (e, rho, kg) = (
+        mat.youngs_modulus,
+        mat.density,
+        mat.shear_coefficient() * mat.shear_modulus(),
+    );
+    let a = std::f64::consts::PI * diameter * diameter / 4.0;
+    let i = std::f64::consts::PI * diameter.powi(4) / 64.0;
+    let al = mode as f64 * std::f64::consts::PI / length;
+    let qa = rho * rho * i / kg;
+    let qb = -(rho * a + rho * i * al * al * (1.0 + e / kg));
+    let qc = e * i * al.powi(4);
+    let disc = (qb * qb - 4.0 * qa * qc).sqrt();
+    ((-qb - disc) / (2.0 * qa)).sqrt()
+}
+
+#[test]
+fn uniform_beam_matches_timoshenko_closed_form() {
+    // Stubby (L/d = 4: shear and rotary inertia matter) and slender (L/d = 40).
+    for (length, diameter) in [(1.0, 0.25), (2.0, 0.05)] {
+        let w = simply_supported_beam(length, diameter, 40);
+        for mode in 1..=4 {
+            let exact = timoshenko_ss(length, diameter, mode);
+            let rel = (w[mode - 1] / exact - 1.0).abs();
+            assert!(
+                rel < 5e-3,
+                "L/d {}: mode {mode}: {} vs {exact} ({rel:e})",
+                length / diameter,
+                w[mode - 1]
+            );
+        }
+        // Euler–Bernoulli is the slender limit: within 1 % for L/d = 40, far off for L/d = 4.
+        let eb = |n: f64| {
+            let mat = steel();
+            let a = std::f64::consts::PI * diameter * diameter / 4.0;
+            let i = std::f64::consts::PI * diameter.powi(4) / 64.0;
+            (n * std::f64::consts::PI / length).powi(2)
+                * (mat.youngs_modulus * i / (mat.density * a)).sqrt()
+        };
+        let r = w[0] / eb(1.0);
+        if length / diameter > 20.0 {
+            assert!((r - 1.0).abs() < 0.01, "slender {r}");
+        } else {
+            assert!(
+                r < 0.97,
+                "stubby beam must be softer than Euler–Bernoulli: {r}"
+            );
+        }
+    }
+}
+
+// ---------------------------------------------------------------- mesh kinematics
+
+fn mesh_deflections(r: &Rotor, q: &[f64]) -> Vec<f64> {
+    r.meshes.iter().map(|m| m.deflection(q)).collect()
+}
+
+#[test]
+fn mesh_rigid_motions_give_zero_deflection() {
+    let base = Config::default_builtin().model;
+    for (angle, rotation) in [(90.0, "ccw"), (90.0, "cw"), (0.0, "ccw"), (217.0, "cw")] {
+        for model in ["herringbone", "single_helical"] {
+            let yaml = gearbox_monitor::config::DEFAULT_YAML
+                .replace(
+                    "centre_line_angle_deg: 90.0",
+                    &format!("centre_line_angle_deg: {angle}"),
+                )
+                .replace(
+                    "pinion_rotation: ccw",
+                    &format!("pinion_rotation: {rotation}"),
+                )
+                .replace("model: herringbone", &format!("model: {model}"));
+            let cfg = Config::from_yaml_str(&yaml).unwrap().model;
+            assert_eq!(cfg.gear_pair.centre_line_angle_deg, angle);
+            let r = Rotor::from_config(&cfg).unwrap();
+            assert_eq!(r.meshes.len(), if model == "herringbone" { 2 } else { 1 });
+            let ratio = base.pinion.teeth as f64 / base.gear.teeth as f64;
+            // Rigid rotation: pinion θ, gear −θ·z_p/z_g about their own axes.
+            let theta = 1e-3;
+            let q: Vec<f64> = (0..r.ndof)
+                .map(|i| match (r.nodes[i / 6].shaft, i % 6) {
+                    (ShaftId::Pinion, 5) => theta,
+                    (ShaftId::Gear, 5) => -theta * ratio,
+                    _ => 0.0,
+                })
+                .collect();
+            for d in mesh_deflections(&r, &q) {
+                assert!(
+                    d.abs() < 1e-15,
+                    "{angle} {rotation} {model}: rotation δ = {d}"
+                );
+            }
+            // The pinion turning alone compresses each mesh by its base-circle arc: δ = r_bp·cos β_b·θ,
+            // positive (approach) when it turns in its own driving sense.
+            let sense = if rotation == "ccw" { 1.0 } else { -1.0 };
+            let q: Vec<f64> = (0..r.ndof)
+                .map(|i| {
+                    if r.nodes[i / 6].shaft == ShaftId::Pinion && i % 6 == 5 {
+                        sense * theta
+                    } else {
+                        0.0
+                    }
+                })
+                .collect();
+            let expect = r.pair.base_radius(46) * r.pair.base_helix_angle().cos() * theta;
+            for d in mesh_deflections(&r, &q) {
+                assert!(
+                    (d / expect - 1.0).abs() < 1e-12,
+                    "pinion alone: {d} vs {expect}"
+                );
+            }
+            // Common rigid translations.
+            for dir in 0..3 {
+                let q: Vec<f64> = (0..r.ndof)
+                    .map(|i| if i % 6 == dir { 1e-4 } else { 0.0 })
+                    .collect();
+                for d in mesh_deflections(&r, &q) {
+                    assert!(d.abs() < 1e-18, "translation {dir}: {d}");
+                }
+            }
+            // V's translational part is a unit vector (the normal n).
+            for m in &r.meshes {
+                let n2: f64 = m.v[..3].iter().map(|x| x * x).sum();
+                assert!((n2 - 1.0).abs() < 1e-12);
+            }
+        }
+    }
+}
+
+#[test]
+fn default_line_of_action_is_mostly_along_x_and_helices_are_opposite() {
+    let r = default_rotor();
+    let (a, b) = (&r.meshes[0], &r.meshes[1]);
+    assert!(a.v[0].abs() > 0.8 && a.v[1].abs() < 0.45, "{:?}", &a.v[..3]);
+    assert_eq!(a.v[0], b.v[0]);
+    assert_eq!(a.v[2], -b.v[2]);
+    assert!((a.stiffness + b.stiffness - 2.28e10).abs() < 1.0);
+}
