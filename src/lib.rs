@@ -5,5 +5,8 @@
 //! Everything below `node` is pure: no files, clocks, environment, network or global RNG.
 
 pub mod cli;
+pub mod config;
+pub mod model;
+pub mod plot;
 pub mod response;
 pub mod units;
