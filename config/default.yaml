@@ -82,3 +82,17 @@ model:
   # Refinement: no element longer than this; 40 mm keeps the first 8 frequencies within 0.5 % of a
   # mesh twice as fine (tests/it/model.rs).
   max_element_length_mm: 40.0
+
+response:
+  # Assumption (DESIGN §1): the paper's critical speeds and its sweep around 5929 r/min read most
+  # simply as order 1 — once per pinion revolution, e.g. runout-induced transmission error.
+  excitation:
+    transmission_error:
+      amplitude_um: 10.0   # Assumption: the paper gives no transmission-error amplitude.
+      order: 1.0           # ω = order·Ω; the mesh order is z_p = 46.
+  # The paper studies the x direction of node 11 (the `monitored` point above).
+  output_direction: x
+  # Paper Fig. 9: the region around the third critical speed, 5929 r/min.
+  paper_range_rpm: { start: 5600, stop: 6100, count: 501 }
+  # The whole operating range, through all the paper's critical speeds up to 12135 r/min.
+  operating_range_rpm: { start: 500, stop: 15000, count: 1451 }

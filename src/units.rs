@@ -36,6 +36,11 @@ pub fn to_um(v: f64) -> f64 {
     v * 1e6
 }
 
+/// Unbalance moment in gram-millimetres to kilogram-metres [kg·m].
+pub fn g_mm(v: f64) -> f64 {
+    v * 1e-6
+}
+
 /// Gigapascals to pascals [Pa].
 pub fn gpa(v: f64) -> f64 {
     v * PA_PER_GPA

@@ -1,6 +1,9 @@
 //! The command-line edge: argument parsing, file I/O and display. The only place with `anyhow`.
 
 pub mod args;
+pub mod bench;
+pub mod common;
+pub mod response;
 
 use clap::{Parser, Subcommand};
 
@@ -13,9 +16,17 @@ pub struct Cli {
 }
 
 #[derive(Debug, Subcommand)]
-pub enum Command {}
+pub enum Command {
+    /// Forced response of a DOF against speed (paper Figs. 8–9): CSV and SVG.
+    Response(response::ResponseArgs),
+    /// Timing figures as JSON (medians over repeats).
+    Bench(bench::BenchArgs),
+}
 
 pub fn main() -> anyhow::Result<()> {
     let cli = Cli::parse();
-    match cli.command {}
+    match cli.command {
+        Command::Response(a) => response::run(a),
+        Command::Bench(a) => bench::run(a),
+    }
 }

@@ -5,10 +5,12 @@
 //! converts them to SI through [`crate::units`].
 
 pub mod model;
+pub mod response;
 
 use serde::Deserialize;
 
 pub use model::ModelConfig;
+pub use response::ResponseConfig;
 
 /// The built-in default configuration (the paper's system), `config/default.yaml`.
 pub const DEFAULT_YAML: &str = include_str!("../../config/default.yaml");
@@ -19,6 +21,8 @@ pub const DEFAULT_YAML: &str = include_str!("../../config/default.yaml");
 pub struct Config {
     /// The rotordynamic model: shafts, gears, mesh, bearings, monitored point.
     pub model: ModelConfig,
+    /// The forced response: load case, output direction, speed ranges.
+    pub response: ResponseConfig,
 }
 
 /// A configuration that cannot be used, with the field and the value that broke it.
@@ -72,6 +76,7 @@ impl Config {
 
     /// Checks every section.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        self.model.validate()
+        self.model.validate()?;
+        self.response.validate()
     }
 }

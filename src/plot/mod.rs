@@ -1,1 +1,2 @@
 //! Plots.
+pub mod amplitude;

@@ -10,12 +10,12 @@
 //! Both are exact (the Woodbury identity), so a sample costs one r × r solve: a few thousand flops.
 
 use arrayvec::ArrayVec;
-use faer::linalg::solvers::Solve;
 use faer::{c64, Mat};
 use nalgebra::{DMatrix, DVector, Matrix2};
 use rayon::prelude::*;
 
 use super::excitation::Excitation;
+use super::sparse::SparseAssembly;
 use super::system::{Blocks, MeshDampingScaling, NominalCoefficients, ParametricSystem, Scales};
 use super::{check_outputs, check_speed, ResponseError};
 
@@ -78,6 +78,17 @@ impl LowRankPoint {
         speed: f64,
         outputs: &[usize],
     ) -> Result<Self, ResponseError> {
+        Self::with_assembly(sys, &SparseAssembly::new(sys), excitation, speed, outputs)
+    }
+
+    /// As [`Self::new`], with the sparse pattern analysed once for many speeds.
+    pub fn with_assembly(
+        sys: &ParametricSystem,
+        assembly: &SparseAssembly,
+        excitation: &Excitation,
+        speed: f64,
+        outputs: &[usize],
+    ) -> Result<Self, ResponseError> {
         check_speed(speed)?;
         check_outputs(outputs, sys.ndof())?;
         excitation.validate(sys)?;
@@ -91,8 +102,9 @@ impl LowRankPoint {
         }
         let omega = excitation.frequency(sys, speed);
         let nominal_scales = Scales::nominal(sys.supports.len());
-        let a0 = sys.dynamic_stiffness(speed, omega, &nominal_scales);
-        let lu = a0.partial_piv_lu();
+        let nominal = sys.coefficients_at(speed);
+        let base = nominal.blocks(sys.mesh_damping_scaling, omega, &nominal_scales);
+        let lu = assembly.factorize(sys, speed, omega, &base);
         let u = sys.coupling_basis();
         let r = u.ncols();
         let mut rhs = Mat::<c64>::from_fn(sys.ndof(), r + 1, |i, j| {
@@ -102,8 +114,6 @@ impl LowRankPoint {
                 c64::ZERO
             }
         });
-        let nominal = sys.coefficients_at(speed);
-        let base = nominal.blocks(sys.mesh_damping_scaling, omega, &nominal_scales);
         let fixed = matches!(excitation, Excitation::Unbalance { .. });
         if fixed {
             let q = excitation.load(sys, speed, &base);
@@ -111,7 +121,7 @@ impl LowRankPoint {
                 rhs[(i, r)] = q[i];
             }
         }
-        lu.solve_in_place(rhs.as_mut());
+        SparseAssembly::solve_in_place(&lu, rhs.as_mut());
         // Uᵀ·(columns of A₀⁻¹[U Q]) exploiting the sparsity of U's columns.
         let ut_times = |col: usize| -> DVector<c64> {
             DVector::from_fn(r, |i, _| {
@@ -239,14 +249,19 @@ impl LowRankPoint {
             nalgebra::allocator::Allocator<N, N> + nalgebra::allocator::Allocator<N>,
     {
         let r = self.s.nrows();
-        let is_active = |k: usize| active.contains(&k);
-        // S x over the inactive columns, for every row of S (only active rows are read).
+        // S x over the inactive columns, for every active row of S.
         let mut s_xi = [c64::ZERO; MAX_RANK];
-        for &row in active {
-            s_xi[row] = (0..r)
-                .filter(|&k| !is_active(k))
-                .map(|k| self.s[(row, k)] * x[k])
-                .sum();
+        if active.len() < r {
+            let mut inactive = [true; MAX_RANK];
+            for &k in active {
+                inactive[k] = false;
+            }
+            for &row in active {
+                s_xi[row] = (0..r)
+                    .filter(|&k| inactive[k])
+                    .map(|k| self.s[(row, k)] * x[k])
+                    .sum();
+            }
         }
         let mut m = nalgebra::OMatrix::<c64, N, N>::identity_generic(n, n);
         let mut rhs = nalgebra::OVector::<c64, N>::zeros_generic(n, nalgebra::Const::<1>);
@@ -339,9 +354,10 @@ impl LowRankSweep {
         if speeds.is_empty() {
             return Err(ResponseError::EmptySpeeds);
         }
+        let assembly = SparseAssembly::new(sys);
         let points = speeds
             .par_iter()
-            .map(|&speed| LowRankPoint::new(sys, excitation, speed, outputs))
+            .map(|&speed| LowRankPoint::with_assembly(sys, &assembly, excitation, speed, outputs))
             .collect::<Result<Vec<_>, _>>()?;
         Ok(Self {
             points,

@@ -10,6 +10,8 @@
 pub mod direct;
 pub mod excitation;
 pub mod lowrank;
+pub mod rotor;
+pub mod sparse;
 pub mod system;
 
 pub use direct::DirectSolver;

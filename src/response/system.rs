@@ -142,7 +142,7 @@ pub struct ParametricSystem {
     pub supports: Vec<SupportTerm>,
     /// How mesh damping follows mesh stiffness.
     pub mesh_damping_scaling: MeshDampingScaling,
-    /// Spin of each node's shaft relative to the reference speed (+1 pinion, −z_p/z_g gear).
+    /// Signed spin of each node's shaft per unit reference speed about +z (e.g. +1 pinion, −z_p/z_g gear).
     pub node_speed_ratio: Vec<f64>,
 }
 

@@ -296,3 +296,46 @@ fn bad_input_is_named() {
     .unwrap_err();
     assert_eq!(e, ResponseError::NoSuchNode { node: 9, nodes: 4 });
 }
+
+/// The paper's system from the built-in configuration, as a parametric system.
+fn default_system() -> (gearbox_monitor::model::assembly::Rotor, ParametricSystem) {
+    let cfg = gearbox_monitor::config::Config::default_builtin();
+    let rotor = gearbox_monitor::model::assembly::Rotor::from_config(&cfg.model).unwrap();
+    let sys = ParametricSystem::from_rotor(&rotor, (&cfg.model.mesh.damping).into());
+    (rotor, sys)
+}
+
+#[test]
+fn default_model_low_rank_equals_direct() {
+    use gearbox_monitor::model::assembly::Dof;
+    let (rotor, sys) = default_system();
+    assert_eq!(sys.rank(), 10, "two meshes and four bearings");
+    let node = rotor.monitored.node;
+    let outputs = [rotor.dof(node, Dof::X), rotor.dof(node, Dof::Y)];
+    let mut rng = StdRng::seed_from_u64(2024);
+    let te = Excitation::TransmissionError {
+        amplitude: 1e-5,
+        order: 1.0,
+    };
+    let direct = DirectSolver::new(&sys, te).unwrap();
+    let mut worst: f64 = 0.0;
+    for rpm in [600.0, 5929.0, 9000.0] {
+        let speed = gearbox_monitor::units::rpm(rpm);
+        let point = LowRankPoint::new(&sys, &te, speed, &outputs).unwrap();
+        for _ in 0..8 {
+            let scales = Scales {
+                mesh_stiffness: rng.random_range(0.5..1.5),
+                bearing_stiffness: (0..4).map(|_| rng.random_range(0.5..1.5)).collect(),
+                bearing_damping: (0..4).map(|_| rng.random_range(0.5..1.5)).collect(),
+            };
+            let a = direct.solve(speed, &scales, &outputs).unwrap();
+            let b = point.solve(&scales);
+            let scale = a.iter().map(|z| z.norm()).fold(0.0, f64::max);
+            assert!(scale > 0.0);
+            for (x, y) in a.iter().zip(&b) {
+                worst = worst.max((x - y).norm() / scale);
+            }
+        }
+    }
+    assert!(worst <= 1e-9, "worst relative difference {worst:e}");
+}

@@ -1,0 +1,220 @@
+//! `gearbox_monitor response`: amplitude of one DOF against speed (paper Figs. 8–9).
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+use std::str::FromStr;
+
+use anyhow::{bail, Context};
+use clap::Args;
+
+use super::args::SpeedRangeRpm;
+use super::common::{load_config, output_dir, write_file};
+use crate::config::response::RangeRpm;
+use crate::model::assembly::{Dof, Rotor};
+use crate::plot::amplitude::{AmplitudeChart, Curve};
+use crate::response::rotor::excitation_from_config;
+use crate::response::{Excitation, LowRankSweep, ParametricSystem, Scales};
+use crate::units;
+
+/// Arguments of `response`.
+#[derive(Debug, Args)]
+pub struct ResponseArgs {
+    /// Configuration file (YAML); the built-in paper system without one.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Speeds START:STOP:COUNT [r/min]; without it, both the paper's range and the operating range
+    /// from the config are written.
+    #[arg(long)]
+    pub speed_range: Option<SpeedRangeRpm>,
+    /// Excitation order of the transmission error (ω = order·Ω); overrides the config.
+    #[arg(long)]
+    pub order: Option<f64>,
+    /// DOFs to report: `monitored:x` (the config's monitored point), or `NODE:DIR` with a global
+    /// node index; DIR is x, y, z, tx, ty or tz. Comma-separated.
+    #[arg(long, value_delimiter = ',')]
+    pub dof: Vec<DofSpec>,
+    /// Output folder.
+    #[arg(long, default_value = "out/response")]
+    pub out: PathBuf,
+}
+
+/// A DOF named on the command line.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DofSpec {
+    /// Global node index, or `None` for the monitored point.
+    pub node: Option<usize>,
+    /// Direction.
+    pub dof: Dof,
+}
+
+impl FromStr for DofSpec {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let (node, dir) = s
+            .split_once(':')
+            .ok_or_else(|| format!("DOF `{s}`: expected NODE:DIR, e.g. monitored:x or 12:y"))?;
+        let dof = match dir.trim() {
+            "x" => Dof::X,
+            "y" => Dof::Y,
+            "z" => Dof::Z,
+            "tx" => Dof::ThetaX,
+            "ty" => Dof::ThetaY,
+            "tz" => Dof::ThetaZ,
+            other => {
+                return Err(format!(
+                    "DOF `{s}`: direction `{other}` is not one of x, y, z, tx, ty, tz"
+                ))
+            }
+        };
+        let node = match node.trim() {
+            "monitored" => None,
+            n => Some(n.parse().map_err(|_| {
+                format!("DOF `{s}`: node `{n}` is neither `monitored` nor a node index")
+            })?),
+        };
+        Ok(Self { node, dof })
+    }
+}
+
+impl DofSpec {
+    fn label(&self, rotor: &Rotor) -> String {
+        let dir = format!("{:?}", self.dof).to_lowercase();
+        match self.node {
+            None => format!("{} {dir}", rotor.monitored.label),
+            Some(n) => format!("node {n} {dir}"),
+        }
+    }
+}
+
+fn range_speeds(r: &RangeRpm) -> SpeedRangeRpm {
+    SpeedRangeRpm {
+        start: r.start,
+        stop: r.stop,
+        count: r.count,
+    }
+}
+
+/// Runs `response`.
+pub fn run(args: ResponseArgs) -> anyhow::Result<()> {
+    let cfg = load_config(args.config.as_deref())?;
+    let rotor = Rotor::from_config(&cfg.model).context("building the rotor model")?;
+    let sys = ParametricSystem::from_rotor(&rotor, (&cfg.model.mesh.damping).into());
+    let mut excitation = excitation_from_config(&cfg.response.excitation, &rotor);
+    if let Some(order) = args.order {
+        match &mut excitation {
+            Excitation::TransmissionError { order: o, .. } => *o = order,
+            Excitation::Unbalance { .. } => {
+                bail!("--order {order}: the configured load is an unbalance, which is synchronous")
+            }
+        }
+    }
+    let specs = if args.dof.is_empty() {
+        vec![DofSpec {
+            node: None,
+            dof: cfg.response.output_direction.into(),
+        }]
+    } else {
+        args.dof.clone()
+    };
+    let mut outputs = Vec::new();
+    for s in &specs {
+        let node = s.node.unwrap_or(rotor.monitored.node);
+        if node >= rotor.nodes.len() {
+            bail!(
+                "--dof {}: node {node} does not exist (the model has {} nodes, 0–{})",
+                s.label(&rotor),
+                rotor.nodes.len(),
+                rotor.nodes.len() - 1
+            );
+        }
+        outputs.push(rotor.dof(node, s.dof));
+    }
+    let runs: Vec<(&str, SpeedRangeRpm)> = match args.speed_range {
+        Some(r) => vec![("response", r)],
+        None => vec![
+            ("response", range_speeds(&cfg.response.paper_range_rpm)),
+            ("operating", range_speeds(&cfg.response.operating_range_rpm)),
+        ],
+    };
+    let dir = output_dir(&args.out)?;
+    println!(
+        "model: {} DOFs, {} meshes, {} bearings; load: {excitation:?}",
+        rotor.ndof,
+        rotor.meshes.len(),
+        rotor.bearings.len()
+    );
+    for (name, range) in runs {
+        let speeds = range.speeds_rad_s();
+        let sweep = LowRankSweep::new(&sys, &excitation, &speeds, &outputs)
+            .with_context(|| format!("{name} sweep"))?;
+        let nominal = Scales::nominal(sys.supports.len());
+        let mut csv = String::from("speed_rpm,frequency_hz");
+        for s in &specs {
+            let l = s.label(&rotor).replace(' ', "_");
+            write!(csv, ",{l}_amplitude_m,{l}_phase_deg").unwrap();
+        }
+        csv.push('\n');
+        let responses: Vec<Vec<faer::c64>> = sweep
+            .points()
+            .iter()
+            .map(|p| p.solve(&nominal))
+            .collect();
+        for (p, resp) in sweep.points().iter().zip(&responses) {
+            write!(
+                csv,
+                "{:.3},{:.4}",
+                units::to_rpm(p.speed),
+                units::to_hz(p.omega)
+            )
+            .unwrap();
+            for z in resp {
+                write!(csv, ",{:.6e},{:.3}", z.norm(), units::to_deg(z.arg())).unwrap();
+            }
+            csv.push('\n');
+        }
+        let x: Vec<f64> = speeds.iter().map(|&w| units::to_rpm(w)).collect();
+        let chart = AmplitudeChart {
+            title: format!("Forced response, {name} range"),
+            x_label: "pinion speed [r/min]".into(),
+            y_label: "amplitude [µm]".into(),
+            curves: specs
+                .iter()
+                .enumerate()
+                .map(|(o, s)| Curve {
+                    label: s.label(&rotor),
+                    x: x.clone(),
+                    y: responses
+                        .iter()
+                        .map(|r| units::to_um(r[o].norm()))
+                        .collect(),
+                    dashed: false,
+                })
+                .collect(),
+            ..Default::default()
+        };
+        let csv_path = write_file(&dir, &format!("{name}.csv"), &csv)?;
+        let svg_path = write_file(
+            &dir,
+            &format!("{name}.svg"),
+            &chart.to_svg(900, 560).map_err(anyhow::Error::msg)?,
+        )?;
+        let (imax, amax) = responses
+            .iter()
+            .map(|r| r[0].norm())
+            .enumerate()
+            .fold((0, 0.0), |acc, (i, a)| if a > acc.1 { (i, a) } else { acc });
+        println!(
+            "{name}: {} speeds {:.0}–{:.0} r/min; peak {:.4} µm at {:.1} r/min ({}); wrote {} and {}",
+            speeds.len(),
+            range.start,
+            range.stop,
+            units::to_um(amax),
+            x[imax],
+            specs[0].label(&rotor),
+            csv_path.display(),
+            svg_path.display()
+        );
+    }
+    Ok(())
+}
