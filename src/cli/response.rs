@@ -155,11 +155,8 @@ pub fn run(args: ResponseArgs) -> anyhow::Result<()> {
             write!(csv, ",{l}_amplitude_m,{l}_phase_deg").unwrap();
         }
         csv.push('\n');
-        let responses: Vec<Vec<faer::c64>> = sweep
-            .points()
-            .iter()
-            .map(|p| p.solve(&nominal))
-            .collect();
+        let responses: Vec<Vec<faer::c64>> =
+            sweep.points().iter().map(|p| p.solve(&nominal)).collect();
         for (p, resp) in sweep.points().iter().zip(&responses) {
             write!(
                 csv,

@@ -255,13 +255,8 @@ fn bad_input_is_named() {
     let nominal = Scales::nominal(4);
     let d = DirectSolver::new(&sys, te(1.0)).unwrap();
     for bad in [0.0, -5.0, f64::NAN, f64::INFINITY] {
-        assert_eq!(
-            d.solve(bad, &nominal, &[0])
-                .unwrap_err()
-                .to_string()
-                .contains("speed"),
-            true
-        );
+        let e = d.solve(bad, &nominal, &[0]).unwrap_err();
+        assert!(e.to_string().contains("speed"), "{e}");
         assert!(matches!(
             LowRankPoint::new(&sys, &te(1.0), bad, &[0]),
             Err(ResponseError::BadSpeed { .. })
