@@ -4,5 +4,8 @@
 //! Dependencies point one way: `cli` → `node` → `surrogate` → {`uq`, `model`/`response`}.
 //! Everything below `node` is pure: no files, clocks, environment, network or global RNG.
 
-pub mod units;
+pub mod alarm;
 pub mod cli;
+pub mod msgs;
+pub mod ros_args;
+pub mod units;

@@ -1,0 +1,22 @@
+# The predicted band of vibration amplitude at the monitored point for one shaft-speed sample.
+# Published on ~/prediction for every speed sample. SI units (REP 103).
+
+uint8 DIRECTION_X = 0
+uint8 DIRECTION_Y = 1
+
+# How lower/upper were obtained.
+uint8 BOUNDS_INTERVAL = 0   # min/max over the uncertain-parameter box (the paper's bounds)
+uint8 BOUNDS_QUANTILE = 1   # quantiles of the output distribution
+
+std_msgs/Header header      # stamp: the speed sample's stamp (or its arrival time if unstamped)
+float64 shaft_speed         # shaft speed the band is for [rad/s]
+uint32 monitored_node       # finite-element node index of the monitored point
+uint8 direction             # DIRECTION_X or DIRECTION_Y
+float64 mean                # mean amplitude [m]
+float64 std                 # standard deviation of the amplitude [m]
+float64 lower               # lower bound of the amplitude [m]
+float64 upper               # upper bound of the amplitude [m]
+float64 alarm_threshold     # upper * (1 + margin), capped by the absolute limit; NaN out of range [m]
+uint8 bounds_kind           # BOUNDS_INTERVAL or BOUNDS_QUANTILE
+bool in_range               # false: speed outside the surrogate's range, band not trustworthy
+uint64 surrogate_id         # which surrogate made this prediction (bumped at every rebuild)

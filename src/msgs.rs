@@ -1,0 +1,180 @@
+//! Wire messages: our `gearbox_monitor_msgs` (the `.msg` files in `msg/msg/`) and the standard ones
+//! we use (std_msgs, builtin_interfaces, diagnostic_msgs). Serde structs whose fields follow the
+//! `.msg` field order exactly, because CDR is positional. SI units on the wire (REP 103).
+//!
+//! A test (`tests/interop/cdr_check.py`) checks our CDR bytes against `rosbags` reading the same
+//! `.msg` files.
+
+use serde::{Deserialize, Serialize};
+
+/// `builtin_interfaces/msg/Time`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct Time {
+    /// Seconds since the epoch [s].
+    pub sec: i32,
+    /// Nanoseconds past `sec` [ns].
+    pub nanosec: u32,
+}
+
+impl Time {
+    /// From seconds since the epoch [s].
+    pub fn from_secs_f64(t: f64) -> Self {
+        let sec = t.floor();
+        let nanosec = ((t - sec) * 1e9).round().min(999_999_999.0) as u32;
+        Time {
+            sec: sec as i32,
+            nanosec,
+        }
+    }
+
+    /// Seconds since the epoch [s].
+    pub fn as_secs_f64(&self) -> f64 {
+        self.sec as f64 + self.nanosec as f64 * 1e-9
+    }
+}
+
+/// `std_msgs/msg/Header`.
+#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct Header {
+    pub stamp: Time,
+    pub frame_id: String,
+}
+
+/// `std_msgs/msg/Float64`.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Float64 {
+    pub data: f64,
+}
+
+/// `std_msgs/msg/Empty` (CDR needs one member; rosidl names it so).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct Empty {
+    pub structure_needs_at_least_one_member: u8,
+}
+
+/// `diagnostic_msgs/msg/KeyValue`.
+#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct KeyValue {
+    pub key: String,
+    pub value: String,
+}
+
+/// `diagnostic_msgs/msg/DiagnosticStatus`.
+#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct DiagnosticStatus {
+    /// One of [`DiagnosticStatus::OK`], `WARN`, `ERROR`, `STALE`.
+    pub level: u8,
+    pub name: String,
+    pub message: String,
+    pub hardware_id: String,
+    pub values: Vec<KeyValue>,
+}
+
+impl DiagnosticStatus {
+    pub const OK: u8 = 0;
+    pub const WARN: u8 = 1;
+    pub const ERROR: u8 = 2;
+    pub const STALE: u8 = 3;
+}
+
+/// `diagnostic_msgs/msg/DiagnosticArray`.
+#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct DiagnosticArray {
+    pub header: Header,
+    pub status: Vec<DiagnosticStatus>,
+}
+
+/// `gearbox_monitor_msgs/msg/Prediction`: the band for one speed sample.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct Prediction {
+    pub header: Header,
+    /// Shaft speed [rad/s].
+    pub shaft_speed: f64,
+    /// Finite-element node index of the monitored point.
+    pub monitored_node: u32,
+    /// [`Prediction::DIRECTION_X`] or `DIRECTION_Y`.
+    pub direction: u8,
+    /// Mean amplitude [m].
+    pub mean: f64,
+    /// Standard deviation of the amplitude [m].
+    pub std: f64,
+    /// Lower bound [m].
+    pub lower: f64,
+    /// Upper bound [m].
+    pub upper: f64,
+    /// Alarm threshold, NaN out of range [m].
+    pub alarm_threshold: f64,
+    /// [`Prediction::BOUNDS_INTERVAL`] or `BOUNDS_QUANTILE`.
+    pub bounds_kind: u8,
+    pub in_range: bool,
+    pub surrogate_id: u64,
+}
+
+impl Prediction {
+    pub const DIRECTION_X: u8 = 0;
+    pub const DIRECTION_Y: u8 = 1;
+    pub const BOUNDS_INTERVAL: u8 = 0;
+    pub const BOUNDS_QUANTILE: u8 = 1;
+}
+
+/// `gearbox_monitor_msgs/msg/AlarmState`. `state` and `decision` use the numbering of
+/// [`crate::alarm::State`] and [`crate::alarm::Decision`].
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct AlarmState {
+    pub header: Header,
+    pub state: u8,
+    pub asserted: bool,
+    pub latched: bool,
+    pub decision: u8,
+    /// Last measured amplitude, NaN if none [m].
+    pub measured: f64,
+    /// Lower bound of the band [m].
+    pub lower: f64,
+    /// Upper bound of the band [m].
+    pub upper: f64,
+    /// Alarm threshold, NaN without a decision [m].
+    pub threshold: f64,
+    /// Measured − threshold, NaN without a decision [m].
+    pub residual: f64,
+    /// Speed of the band [rad/s].
+    pub shaft_speed: f64,
+    pub surrogate_id: u64,
+}
+
+/// `gearbox_monitor_msgs/msg/UncertainParameter`: new scale and deviation of one parameter.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct UncertainParameter {
+    pub header: Header,
+    /// Multiplies the configured nominal, > 0 [-].
+    pub scale: f64,
+    /// Deviation coefficient ξ, 0 < ξ < 1 [-].
+    pub deviation: f64,
+}
+
+/// `gearbox_monitor_msgs/msg/Measurement`: a stamped measured amplitude.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct Measurement {
+    pub header: Header,
+    /// Measured amplitude [m].
+    pub amplitude: f64,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn time_round_trip() {
+        for t in [0.0, 1.5, 1_700_000_000.123_456] {
+            let back = Time::from_secs_f64(t).as_secs_f64();
+            assert!((back - t).abs() < 1e-6, "{t} -> {back}");
+        }
+        assert_eq!(
+            Time::from_secs_f64(2.25),
+            Time {
+                sec: 2,
+                nanosec: 250_000_000
+            }
+        );
+    }
+}

@@ -1,0 +1,202 @@
+//! Our CDR bytes vs `rosbags` reading the same `.msg` files (driven by `tests/interop/cdr.sh`).
+//!
+//! Writes every case as NAME.cdr (our bytes, CDR little-endian with the 4-byte encapsulation
+//! header) plus NAME.json (the values), runs the Python checker, which demands that rosbags read
+//! exactly those values and serialise them to the same bytes, then reads rosbags' bytes back.
+
+use std::path::Path;
+
+use gearbox_monitor::msgs::*;
+use serde::{de::DeserializeOwned, Serialize};
+
+const CDR_LE: [u8; 4] = [0x00, 0x01, 0x00, 0x00];
+
+fn to_cdr<T: Serialize>(v: &T) -> Vec<u8> {
+    let mut out = CDR_LE.to_vec();
+    out.extend(cdr_encoding::to_vec::<T, byteorder::LittleEndian>(v).unwrap());
+    out
+}
+
+fn from_cdr<T: DeserializeOwned>(b: &[u8]) -> T {
+    assert_eq!(b[..4], CDR_LE, "encapsulation header");
+    cdr_encoding::from_bytes::<T, byteorder::LittleEndian>(&b[4..])
+        .unwrap()
+        .0
+}
+
+fn header(frame: &str) -> Header {
+    Header {
+        stamp: Time {
+            sec: 1_700_000_123,
+            nanosec: 456_789_012,
+        },
+        frame_id: frame.into(),
+    }
+}
+
+struct Case {
+    name: &'static str,
+    typename: &'static str,
+    bytes: Vec<u8>,
+    json: serde_json::Value,
+    check_back: Box<dyn Fn(&[u8])>,
+}
+
+fn case<T>(name: &'static str, typename: &'static str, v: T) -> Case
+where
+    T: Serialize + DeserializeOwned + PartialEq + std::fmt::Debug + 'static,
+{
+    let bytes = to_cdr(&v);
+    let json = serde_json::to_value(&v).unwrap();
+    Case {
+        name,
+        typename,
+        bytes,
+        json,
+        check_back: Box::new(move |b| assert_eq!(from_cdr::<T>(b), v, "{name} read back")),
+    }
+}
+
+fn cases() -> Vec<Case> {
+    vec![
+        case(
+            "prediction",
+            "gearbox_monitor_msgs/msg/Prediction",
+            Prediction {
+                header: header("gearbox"),
+                shaft_speed: 620.5,
+                monitored_node: 11,
+                direction: Prediction::DIRECTION_Y,
+                mean: 1.25e-6,
+                std: 3.5e-8,
+                lower: 1.1e-6,
+                upper: 1.4e-6,
+                alarm_threshold: 1.54e-6,
+                bounds_kind: Prediction::BOUNDS_QUANTILE,
+                in_range: true,
+                surrogate_id: 0x0102_0304_0506_0708,
+            },
+        ),
+        case(
+            "alarm",
+            "gearbox_monitor_msgs/msg/AlarmState",
+            AlarmState {
+                header: header(""),
+                state: 4,
+                asserted: true,
+                latched: true,
+                decision: 0,
+                measured: 2.0e-6,
+                lower: 1.1e-6,
+                upper: 1.4e-6,
+                threshold: 1.54e-6,
+                residual: 0.46e-6,
+                shaft_speed: 600.0,
+                surrogate_id: 7,
+            },
+        ),
+        case(
+            "uncertain",
+            "gearbox_monitor_msgs/msg/UncertainParameter",
+            UncertainParameter {
+                header: header("plant"),
+                scale: 0.95,
+                deviation: 0.15,
+            },
+        ),
+        case(
+            "measurement",
+            "gearbox_monitor_msgs/msg/Measurement",
+            Measurement {
+                header: header("accelerometer_3"),
+                amplitude: 4.2e-6,
+            },
+        ),
+        case(
+            "float64",
+            "std_msgs/msg/Float64",
+            Float64 { data: -1.0e300 },
+        ),
+        case("empty", "std_msgs/msg/Empty", Empty::default()),
+        case(
+            "diagnostics",
+            "diagnostic_msgs/msg/DiagnosticArray",
+            DiagnosticArray {
+                header: header("x"),
+                status: vec![
+                    DiagnosticStatus {
+                        level: DiagnosticStatus::WARN,
+                        name: "gearbox_monitor: inputs".into(),
+                        message: "shaft_speed stale".into(),
+                        hardware_id: "gearbox-7".into(),
+                        values: vec![
+                            KeyValue {
+                                key: "bad_speed".into(),
+                                value: "3".into(),
+                            },
+                            KeyValue {
+                                key: "λ µm".into(),
+                                value: "ünïcode".into(),
+                            },
+                        ],
+                    },
+                    DiagnosticStatus::default(),
+                ],
+            },
+        ),
+    ]
+}
+
+#[test]
+#[ignore = "needs python3 + rosbags: run tests/interop/cdr.sh"]
+fn rosbags_reads_and_writes_the_same_bytes() {
+    let cmd = std::env::var("GEARBOX_CDR_CHECK")
+        .unwrap_or_else(|_| "python3 tests/interop/cdr_check.py".into());
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = std::env::temp_dir().join(format!("gearbox_cdr_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let cases = cases();
+    for c in &cases {
+        std::fs::write(dir.join(format!("{}.cdr", c.name)), &c.bytes).unwrap();
+        let spec = serde_json::json!({"type": c.typename, "value": c.json});
+        std::fs::write(dir.join(format!("{}.json", c.name)), spec.to_string()).unwrap();
+    }
+    let mut parts = cmd.split_whitespace();
+    let status = std::process::Command::new(parts.next().unwrap())
+        .args(parts)
+        .arg(root.join("msg/msg"))
+        .arg(&dir)
+        .current_dir(root)
+        .status()
+        .expect("start the rosbags checker");
+    assert!(status.success(), "rosbags checker failed: {status}");
+    for c in &cases {
+        let theirs = std::fs::read(dir.join(format!("{}.rosbags.cdr", c.name))).unwrap();
+        (c.check_back)(&theirs);
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// Layout facts that hold without rosbags: CDR alignment of a Float64 after the header, and
+/// the size of a header-only prefix.
+#[test]
+fn cdr_layout_by_hand() {
+    let b = to_cdr(&Float64 { data: 1.0 });
+    assert_eq!(b.len(), 4 + 8);
+    assert_eq!(&b[4..], &1.0f64.to_le_bytes());
+    // Measurement: sec(4) nanosec(4) len(4) "ab\0"(3) pad to 8 → 16, then f64 at 16.
+    let m = Measurement {
+        header: Header {
+            stamp: Time { sec: 1, nanosec: 2 },
+            frame_id: "ab".into(),
+        },
+        amplitude: 3.0,
+    };
+    let b = to_cdr(&m);
+    assert_eq!(&b[4..8], &1i32.to_le_bytes());
+    assert_eq!(&b[8..12], &2u32.to_le_bytes());
+    assert_eq!(&b[12..16], &3u32.to_le_bytes());
+    assert_eq!(&b[16..19], b"ab\0");
+    assert_eq!(&b[4 + 16..4 + 24], &3.0f64.to_le_bytes());
+    assert_eq!(from_cdr::<Measurement>(&b), m);
+}
