@@ -7,5 +7,6 @@
 pub mod alarm;
 pub mod cli;
 pub mod msgs;
+pub mod node;
 pub mod ros_args;
 pub mod units;

@@ -34,12 +34,15 @@ fn header(frame: &str) -> Header {
     }
 }
 
+/// Reads rosbags' bytes back and compares with the value we wrote.
+type CheckBack = Box<dyn Fn(&[u8])>;
+
 struct Case {
     name: &'static str,
     typename: &'static str,
     bytes: Vec<u8>,
     json: serde_json::Value,
-    check_back: Box<dyn Fn(&[u8])>,
+    check_back: CheckBack,
 }
 
 fn case<T>(name: &'static str, typename: &'static str, v: T) -> Case

@@ -1,0 +1,16 @@
+//! The condition-monitoring node. The logic is DDS-free and testable on its own:
+//! [`band`] (the surrogate trait, the atomic slot and the coalescing rebuild worker),
+//! [`settings`] (config section and declared parameters), [`monitor`] (input checks, alarm,
+//! staleness, the published messages). [`ros`] (feature `ros`) wires these to ros2-client.
+
+pub mod band;
+pub mod monitor;
+pub mod settings;
+
+#[cfg(feature = "ros")]
+pub mod ros;
+
+pub use band::{
+    Band, BandModel, BandModelBuilder, BoundKind, ParamSetting, UncertainKind, UncertainParams,
+};
+pub use settings::NodeSettings;

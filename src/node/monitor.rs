@@ -1,0 +1,498 @@
+//! The node's logic without DDS: input checks and counters, the alarm, staleness, and the
+//! messages it publishes. The DDS layer (`node::ros`) only moves messages in and out of this.
+
+use crate::alarm::{Alarm, BandInput, Decision, Freshness, State, Verdict};
+use crate::msgs::{AlarmState, DiagnosticArray, DiagnosticStatus, Header, KeyValue, Prediction};
+use crate::node::band::{Band, BandModel, BoundKind, ParamSetting, RebuildStatus, UncertainKind};
+use crate::node::settings::{Direction, Effect, NodeSettings, SettingsError};
+use crate::ros_args::ParamValue;
+
+/// Counts of what came in and what was refused.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Counters {
+    pub speed_samples: u64,
+    pub predictions: u64,
+    pub out_of_range: u64,
+    pub measurements: u64,
+    /// NaN, infinite, negative or above `max_speed`.
+    pub bad_speed: u64,
+    /// NaN, infinite or negative.
+    pub bad_measurement: u64,
+    /// Parameter-topic updates or parameter sets refused.
+    pub bad_parameter: u64,
+    pub acknowledgements: u64,
+}
+
+/// An input refused, with the reason (counted, reported in diagnostics).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum Rejected {
+    #[error("shaft_speed = {value} {unit}: {reason}")]
+    Speed {
+        value: f64,
+        unit: &'static str,
+        reason: &'static str,
+    },
+    #[error("measured amplitude = {value} m: {reason}")]
+    Measurement { value: f64, reason: &'static str },
+    #[error(transparent)]
+    Parameter(#[from] SettingsError),
+}
+
+/// The condition monitor.
+pub struct Monitor {
+    settings: NodeSettings,
+    alarm: Alarm,
+    fresh: Freshness,
+    counters: Counters,
+    measured: Option<f64>,
+    /// Last good speed [rad/s], its band and the surrogate id.
+    last: Option<(f64, Band, u64)>,
+    last_rejection: Option<String>,
+}
+
+impl Monitor {
+    /// Starts monitoring at time `now` [s] (inputs become stale `stale_timeout` after it).
+    pub fn new(settings: NodeSettings, now: f64) -> Self {
+        Monitor {
+            alarm: Alarm::new(settings.alarm.config()),
+            fresh: Freshness::new(settings.stale_timeout, now),
+            settings,
+            counters: Counters::default(),
+            measured: None,
+            last: None,
+            last_rejection: None,
+        }
+    }
+
+    pub fn settings(&self) -> &NodeSettings {
+        &self.settings
+    }
+
+    pub fn counters(&self) -> Counters {
+        self.counters
+    }
+
+    pub fn verdict(&self) -> Verdict {
+        self.alarm.verdict()
+    }
+
+    fn reject<T>(&mut self, r: Rejected) -> Result<T, Rejected> {
+        self.last_rejection = Some(r.to_string());
+        Err(r)
+    }
+
+    /// A speed sample `raw` (in the configured unit) at time `t` [s]: the prediction to publish,
+    /// and whether the alarm state changed.
+    pub fn on_speed(
+        &mut self,
+        t: f64,
+        raw: f64,
+        model: &dyn BandModel,
+        header: Header,
+    ) -> Result<(Prediction, bool), Rejected> {
+        self.counters.speed_samples += 1;
+        let unit = self.settings.speed_unit;
+        let omega = unit.to_rad_per_s(raw);
+        let reason = if !raw.is_finite() {
+            Some("not a finite number")
+        } else if raw < 0.0 {
+            Some("negative")
+        } else if omega > self.settings.max_speed {
+            Some("above max_speed")
+        } else {
+            None
+        };
+        if let Some(reason) = reason {
+            self.counters.bad_speed += 1;
+            return self.reject(Rejected::Speed {
+                value: raw,
+                unit: unit.name(),
+                reason,
+            });
+        }
+        self.fresh.speed(t);
+        let band = model.predict(omega);
+        let id = model.id();
+        self.last = Some((omega, band, id));
+        self.counters.predictions += 1;
+        if !band.in_range {
+            self.counters.out_of_range += 1;
+        }
+        let changed = self.evaluate(t);
+        let v = self.alarm.verdict();
+        let msg = Prediction {
+            header,
+            shaft_speed: omega,
+            monitored_node: self.settings.monitored_node,
+            direction: match self.settings.direction {
+                Direction::X => Prediction::DIRECTION_X,
+                Direction::Y => Prediction::DIRECTION_Y,
+            },
+            mean: band.mean,
+            std: band.std,
+            lower: band.lower,
+            upper: band.upper,
+            alarm_threshold: if band.in_range {
+                self.settings.alarm.config().threshold(band.upper)
+            } else {
+                f64::NAN
+            },
+            bounds_kind: match band.kind {
+                BoundKind::Interval => Prediction::BOUNDS_INTERVAL,
+                BoundKind::Quantile => Prediction::BOUNDS_QUANTILE,
+            },
+            in_range: band.in_range && v.decision != Decision::OutOfRange,
+            surrogate_id: id,
+        };
+        Ok((msg, changed))
+    }
+
+    /// A measured amplitude `m` [m] at time `t` [s]; true if the alarm state changed.
+    pub fn on_measurement(&mut self, t: f64, m: f64) -> Result<bool, Rejected> {
+        if !m.is_finite() || m < 0.0 {
+            self.counters.bad_measurement += 1;
+            let reason = if m.is_finite() {
+                "negative"
+            } else {
+                "not a finite number"
+            };
+            return self.reject(Rejected::Measurement { value: m, reason });
+        }
+        self.counters.measurements += 1;
+        self.fresh.measurement(t);
+        self.measured = Some(m);
+        Ok(self.evaluate(t))
+    }
+
+    /// Re-evaluates the alarm with the latest band and measurement; true if its state changed.
+    fn evaluate(&mut self, t: f64) -> bool {
+        let Some((_, band, _)) = self.last else {
+            return false;
+        };
+        let before = self.alarm.verdict();
+        let measured = if self.fresh.at(t).measurement_stale {
+            None
+        } else {
+            self.measured
+        };
+        let after = self.alarm.evaluate(
+            t,
+            measured,
+            BandInput {
+                upper: band.upper,
+                in_range: band.in_range,
+            },
+        );
+        (
+            before.state,
+            before.asserted,
+            before.latched,
+            before.decision,
+        ) != (after.state, after.asserted, after.latched, after.decision)
+    }
+
+    /// Acknowledges the alarm; true if its state changed.
+    pub fn acknowledge(&mut self) -> bool {
+        self.counters.acknowledgements += 1;
+        let before = self.alarm.verdict();
+        let after = self.alarm.acknowledge();
+        (before.state, before.latched) != (after.state, after.latched)
+    }
+
+    /// A parameter-topic update. On success, the surrogate parameters to rebuild for.
+    pub fn on_uncertain(
+        &mut self,
+        k: UncertainKind,
+        scale: f64,
+        deviation: f64,
+    ) -> Result<crate::node::band::UncertainParams, Rejected> {
+        match self
+            .settings
+            .set_uncertain(k, ParamSetting { scale, deviation })
+        {
+            Ok(()) => Ok(self.settings.uncertain_params()),
+            Err(e) => {
+                self.counters.bad_parameter += 1;
+                self.reject(e.into())
+            }
+        }
+    }
+
+    /// Checks a parameter set without applying it (the parameter-service validator).
+    pub fn check_param(&self, name: &str, value: &ParamValue) -> Result<Effect, SettingsError> {
+        self.settings.clone().apply_param(name, value)
+    }
+
+    /// Applies a parameter (already validated by the service, but checked again).
+    pub fn on_param(&mut self, name: &str, value: &ParamValue) -> Result<Effect, Rejected> {
+        match self.settings.apply_param(name, value) {
+            Ok(e) => {
+                self.alarm.set_config(self.settings.alarm.config());
+                self.fresh.timeout = self.settings.stale_timeout;
+                Ok(e)
+            }
+            Err(e) => {
+                self.counters.bad_parameter += 1;
+                self.reject(e.into())
+            }
+        }
+    }
+
+    /// The alarm message for the current state.
+    pub fn alarm_msg(&self, header: Header) -> AlarmState {
+        let v = self.alarm.verdict();
+        let (speed, band, id) = self.last.unwrap_or((
+            f64::NAN,
+            Band {
+                mean: f64::NAN,
+                std: f64::NAN,
+                lower: f64::NAN,
+                upper: f64::NAN,
+                kind: BoundKind::Interval,
+                in_range: false,
+            },
+            0,
+        ));
+        AlarmState {
+            header,
+            state: v.state as u8,
+            asserted: v.asserted,
+            latched: v.latched,
+            decision: v.decision as u8,
+            measured: self.measured.unwrap_or(f64::NAN),
+            lower: band.lower,
+            upper: band.upper,
+            threshold: v.threshold,
+            residual: v.residual,
+            shaft_speed: speed,
+            surrogate_id: id,
+        }
+    }
+
+    /// The `/diagnostics` message at time `now` [s]: inputs (WARN when stale), surrogate (WARN when
+    /// the last rebuild failed), alarm (WARN while asserted).
+    pub fn diagnostics(
+        &self,
+        now: f64,
+        node_fqn: &str,
+        rebuild: &RebuildStatus,
+        current_id: u64,
+        header: Header,
+    ) -> DiagnosticArray {
+        let kv = |k: &str, v: String| KeyValue {
+            key: k.into(),
+            value: v,
+        };
+        let hw = self.settings.hardware_id.clone();
+        let c = self.counters;
+        let st = self.fresh.at(now);
+        let mut stale = Vec::new();
+        if st.speed_stale {
+            stale.push("shaft_speed");
+        }
+        if st.measurement_stale {
+            stale.push("vibration/measured");
+        }
+        let inputs = DiagnosticStatus {
+            level: if stale.is_empty() {
+                DiagnosticStatus::OK
+            } else {
+                DiagnosticStatus::WARN
+            },
+            name: format!("{node_fqn}: inputs"),
+            message: if stale.is_empty() {
+                "inputs fresh".into()
+            } else {
+                format!(
+                    "stale: {} (no message for > {} s)",
+                    stale.join(", "),
+                    self.settings.stale_timeout
+                )
+            },
+            hardware_id: hw.clone(),
+            values: vec![
+                kv("speed_stale", st.speed_stale.to_string()),
+                kv("measurement_stale", st.measurement_stale.to_string()),
+                kv("speed_samples", c.speed_samples.to_string()),
+                kv("predictions", c.predictions.to_string()),
+                kv("out_of_range", c.out_of_range.to_string()),
+                kv("measurements", c.measurements.to_string()),
+                kv("bad_speed", c.bad_speed.to_string()),
+                kv("bad_measurement", c.bad_measurement.to_string()),
+                kv("bad_parameter", c.bad_parameter.to_string()),
+                kv(
+                    "last_rejection",
+                    self.last_rejection.clone().unwrap_or_default(),
+                ),
+                kv(
+                    "shaft_speed [rad/s]",
+                    self.last.map_or(String::new(), |l| format!("{}", l.0)),
+                ),
+                kv(
+                    "measured [m]",
+                    self.measured.map_or(String::new(), |m| format!("{m:e}")),
+                ),
+            ],
+        };
+        let mut values = vec![
+            kv("surrogate_id", current_id.to_string()),
+            kv("builds", rebuild.builds.to_string()),
+            kv("rebuild_failures", rebuild.failures.to_string()),
+            kv("rebuilds_coalesced", rebuild.coalesced.to_string()),
+            kv("rebuilding", rebuild.busy.to_string()),
+            kv("last_rebuild [s]", format!("{:.3}", rebuild.last_duration)),
+            kv(
+                "last_rebuild_error",
+                rebuild.last_error.clone().unwrap_or_default(),
+            ),
+        ];
+        if let Some(p) = rebuild.params {
+            for k in UncertainKind::ALL {
+                let s = p.get(k);
+                values.push(kv(&format!("{}.scale", k.name()), s.scale.to_string()));
+                values.push(kv(
+                    &format!("{}.deviation", k.name()),
+                    s.deviation.to_string(),
+                ));
+            }
+        }
+        let surrogate = DiagnosticStatus {
+            level: if rebuild.last_error.is_some() {
+                DiagnosticStatus::WARN
+            } else {
+                DiagnosticStatus::OK
+            },
+            name: format!("{node_fqn}: surrogate"),
+            message: match &rebuild.last_error {
+                Some(e) => format!("rebuild failed, keeping surrogate {current_id}: {e}"),
+                None => format!("surrogate {current_id} in use"),
+            },
+            hardware_id: hw.clone(),
+            values,
+        };
+        let v = self.alarm.verdict();
+        let alarm = DiagnosticStatus {
+            level: if v.asserted {
+                DiagnosticStatus::WARN
+            } else {
+                DiagnosticStatus::OK
+            },
+            name: format!("{node_fqn}: alarm"),
+            message: match (v.state, v.decision) {
+                (_, Decision::OutOfRange) => "no decision: speed outside the surrogate's range",
+                (State::Normal, Decision::NoMeasurement) => "no decision: no measurement",
+                (State::Normal, _) => "normal",
+                (State::Pending, _) => "exceedance, waiting for the on-delay",
+                (State::Active, _) => "ALARM: vibration above threshold",
+                (State::Clearing, _) => "alarm clearing (off-delay)",
+                (State::Latched, _) => "alarm latched, waiting for acknowledgement",
+            }
+            .into(),
+            hardware_id: hw,
+            values: vec![
+                kv("state", format!("{:?}", v.state)),
+                kv("asserted", v.asserted.to_string()),
+                kv("latched", v.latched.to_string()),
+                kv("decision", format!("{:?}", v.decision)),
+                kv("threshold [m]", format!("{:e}", v.threshold)),
+                kv("residual [m]", format!("{:e}", v.residual)),
+                kv("acknowledgements", c.acknowledgements.to_string()),
+            ],
+        };
+        DiagnosticArray {
+            header,
+            status: vec![inputs, surrogate, alarm],
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    struct Const;
+    impl BandModel for Const {
+        fn id(&self) -> u64 {
+            5
+        }
+        fn predict(&self, speed: f64) -> Band {
+            Band {
+                mean: 1e-6,
+                std: 1e-7,
+                lower: 0.8e-6,
+                upper: 1.2e-6,
+                kind: BoundKind::Interval,
+                in_range: speed < 100.0,
+            }
+        }
+    }
+
+    fn settings() -> NodeSettings {
+        let mut s = NodeSettings::default();
+        s.alarm.on_delay = 0.0;
+        s.alarm.off_delay = 0.0;
+        s.alarm.margin = 0.5; // threshold 1.8 µm
+        s
+    }
+
+    #[test]
+    fn bad_inputs_are_counted_and_refused() {
+        let mut m = Monitor::new(settings(), 0.0);
+        for raw in [f64::NAN, -1.0, f64::INFINITY, 1e9] {
+            let e = m.on_speed(0.1, raw, &Const, Header::default()).unwrap_err();
+            assert!(e.to_string().contains("shaft_speed"), "{e}");
+        }
+        for a in [f64::NAN, -1e-6] {
+            m.on_measurement(0.1, a).unwrap_err();
+        }
+        m.on_uncertain(UncertainKind::BearingDamping, 1.0, 1.0)
+            .unwrap_err();
+        m.on_uncertain(UncertainKind::MeshStiffness, -1.0, 0.1)
+            .unwrap_err();
+        let c = m.counters();
+        assert_eq!((c.bad_speed, c.bad_measurement, c.bad_parameter), (4, 2, 2));
+        assert_eq!(c.predictions, 0);
+        let d = m.diagnostics(0.2, "/n", &RebuildStatus::default(), 5, Header::default());
+        let get = |k: &str| {
+            d.status[0]
+                .values
+                .iter()
+                .find(|kv| kv.key == k)
+                .unwrap()
+                .value
+                .clone()
+        };
+        assert_eq!(get("bad_speed"), "4");
+        assert!(get("last_rejection").contains("mesh_stiffness.scale"));
+    }
+
+    #[test]
+    fn prediction_carries_the_band_and_threshold() {
+        let mut m = Monitor::new(settings(), 0.0);
+        let (p, _) = m.on_speed(0.0, 50.0, &Const, Header::default()).unwrap();
+        assert_eq!(
+            (p.mean, p.upper, p.surrogate_id, p.in_range),
+            (1e-6, 1.2e-6, 5, true)
+        );
+        assert!((p.alarm_threshold - 1.8e-6).abs() < 1e-18);
+        let (p, _) = m.on_speed(0.0, 150.0, &Const, Header::default()).unwrap();
+        assert!(!p.in_range && p.alarm_threshold.is_nan());
+        assert_eq!(m.counters().out_of_range, 1);
+    }
+
+    #[test]
+    fn stale_measurement_is_no_decision_and_warns() {
+        let mut m = Monitor::new(settings(), 0.0);
+        m.on_speed(0.0, 50.0, &Const, Header::default()).unwrap();
+        assert!(m.on_measurement(0.1, 5e-6).unwrap(), "raises at once");
+        assert!(m.verdict().asserted);
+        // 3 s later (timeout 2 s) the measurement is stale: no decision, the alarm holds.
+        m.on_speed(3.1, 50.0, &Const, Header::default()).unwrap();
+        assert_eq!(m.verdict().decision, Decision::NoMeasurement);
+        assert!(m.verdict().asserted);
+        let d = m.diagnostics(3.2, "/n", &RebuildStatus::default(), 5, Header::default());
+        assert_eq!(d.status[0].level, DiagnosticStatus::WARN);
+        assert!(d.status[0].message.contains("vibration/measured"));
+        assert!(!d.status[0].message.contains("shaft_speed"));
+    }
+}

@@ -1,0 +1,505 @@
+//! The node's settings: one struct that is both the `node:` section of the config file (serde)
+//! and the node's declared ROS 2 parameters (flat dotted names, see [`NodeSettings::apply_param`]).
+//! SI units throughout, as on the wire.
+
+use serde::{Deserialize, Serialize};
+
+use crate::alarm::AlarmConfig;
+use crate::node::band::{ParamSetting, UncertainKind, UncertainParams};
+use crate::ros_args::ParamValue;
+
+/// Unit of the incoming `shaft_speed` (REP 103 says rad/s; some plants publish r/min).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SpeedUnit {
+    RadPerS,
+    Rpm,
+}
+
+impl SpeedUnit {
+    pub fn name(self) -> &'static str {
+        match self {
+            SpeedUnit::RadPerS => "rad_per_s",
+            SpeedUnit::Rpm => "rpm",
+        }
+    }
+
+    /// A raw sample in this unit to rad/s [rad/s].
+    pub fn to_rad_per_s(self, raw: f64) -> f64 {
+        match self {
+            SpeedUnit::RadPerS => raw,
+            SpeedUnit::Rpm => crate::units::rpm(raw),
+        }
+    }
+}
+
+/// Message type on `vibration/measured`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MeasurementType {
+    /// `std_msgs/msg/Float64` [m].
+    Float64,
+    /// `gearbox_monitor_msgs/msg/Measurement` [m].
+    Stamped,
+}
+
+/// Direction of the monitored amplitude.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Direction {
+    X,
+    Y,
+}
+
+/// The alarm section (see [`AlarmConfig`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct AlarmSettings {
+    /// Threshold = upper × (1 + margin) [-].
+    pub margin: f64,
+    /// Absolute cap on the threshold; absent = no cap [m].
+    pub absolute_limit: Option<f64>,
+    /// [s]
+    pub on_delay: f64,
+    /// [s]
+    pub off_delay: f64,
+    /// Clear level = threshold × (1 − hysteresis) [-].
+    pub hysteresis: f64,
+    pub latching: bool,
+}
+
+impl Default for AlarmSettings {
+    fn default() -> Self {
+        let d = AlarmConfig::default();
+        AlarmSettings {
+            margin: d.margin,
+            absolute_limit: d.absolute_limit,
+            on_delay: d.on_delay,
+            off_delay: d.off_delay,
+            hysteresis: d.hysteresis,
+            latching: d.latching,
+        }
+    }
+}
+
+impl AlarmSettings {
+    pub fn config(&self) -> AlarmConfig {
+        AlarmConfig {
+            margin: self.margin,
+            absolute_limit: self.absolute_limit,
+            on_delay: self.on_delay,
+            off_delay: self.off_delay,
+            hysteresis: self.hysteresis,
+            latching: self.latching,
+        }
+    }
+}
+
+/// One uncertain parameter in the config file.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct UncertainSetting {
+    /// Multiplies the configured nominal [-].
+    pub scale: f64,
+    /// Deviation coefficient ξ [-].
+    pub deviation: f64,
+}
+
+impl Default for UncertainSetting {
+    fn default() -> Self {
+        UncertainSetting {
+            scale: 1.0,
+            deviation: 0.1,
+        }
+    }
+}
+
+/// The uncertain section.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct UncertainSettings {
+    pub mesh_stiffness: UncertainSetting,
+    pub bearing_stiffness: UncertainSetting,
+    pub bearing_damping: UncertainSetting,
+}
+
+/// Everything the node needs besides the surrogate.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct NodeSettings {
+    /// Default node name (`-r __node:=` overrides).
+    pub node_name: String,
+    /// Default namespace (`-r __ns:=` overrides).
+    pub namespace: String,
+    /// `hardware_id` of the diagnostics.
+    pub hardware_id: String,
+    /// Finite-element node index of the monitored point (reported in predictions).
+    pub monitored_node: u32,
+    pub direction: Direction,
+    pub speed_unit: SpeedUnit,
+    pub measurement_type: MeasurementType,
+    /// Speeds above this are refused as absurd [rad/s].
+    pub max_speed: f64,
+    /// An input silent for longer is stale (WARN in diagnostics) [s].
+    pub stale_timeout: f64,
+    /// Period of `/diagnostics` [s].
+    pub diagnostics_period: f64,
+    pub alarm: AlarmSettings,
+    pub uncertain: UncertainSettings,
+}
+
+impl Default for NodeSettings {
+    fn default() -> Self {
+        NodeSettings {
+            node_name: "gearbox_monitor".into(),
+            namespace: "/".into(),
+            hardware_id: "gearbox".into(),
+            monitored_node: 11,
+            direction: Direction::X,
+            speed_unit: SpeedUnit::RadPerS,
+            measurement_type: MeasurementType::Float64,
+            max_speed: crate::units::rpm(30_000.0),
+            stale_timeout: 2.0,
+            diagnostics_period: 1.0,
+            alarm: AlarmSettings::default(),
+            uncertain: UncertainSettings::default(),
+        }
+    }
+}
+
+/// A setting or parameter refused, with the reason.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SettingsError {
+    #[error("node setting `{name}` = {value}: {reason}")]
+    Invalid {
+        name: String,
+        value: String,
+        reason: String,
+    },
+    #[error("parameter `{name}` is not a parameter of this node (known: {known})")]
+    Unknown { name: String, known: String },
+    #[error("parameter `{name}` = {value:?}: expected {expected}")]
+    WrongType {
+        name: String,
+        value: ParamValue,
+        expected: &'static str,
+    },
+}
+
+/// What changing a parameter affects.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Effect {
+    /// Takes effect at once (alarm logic, diagnostics, input handling).
+    Immediate,
+    /// Needs a new surrogate.
+    Rebuild,
+}
+
+impl NodeSettings {
+    /// The uncertain parameters the surrogate is to be built for.
+    pub fn uncertain_params(&self) -> UncertainParams {
+        let p = |s: UncertainSetting| ParamSetting {
+            scale: s.scale,
+            deviation: s.deviation,
+        };
+        UncertainParams {
+            mesh_stiffness: p(self.uncertain.mesh_stiffness),
+            bearing_stiffness: p(self.uncertain.bearing_stiffness),
+            bearing_damping: p(self.uncertain.bearing_damping),
+        }
+    }
+
+    fn uncertain_mut(&mut self, k: UncertainKind) -> &mut UncertainSetting {
+        match k {
+            UncertainKind::MeshStiffness => &mut self.uncertain.mesh_stiffness,
+            UncertainKind::BearingStiffness => &mut self.uncertain.bearing_stiffness,
+            UncertainKind::BearingDamping => &mut self.uncertain.bearing_damping,
+        }
+    }
+
+    /// Sets an uncertain parameter (from a parameter topic or a parameter), validated.
+    pub fn set_uncertain(
+        &mut self,
+        k: UncertainKind,
+        s: ParamSetting,
+    ) -> Result<(), SettingsError> {
+        s.validate(k).map_err(|e| SettingsError::Invalid {
+            name: format!("{}.{}", k.name(), e.field),
+            value: e.value.to_string(),
+            reason: e.reason.into(),
+        })?;
+        *self.uncertain_mut(k) = UncertainSetting {
+            scale: s.scale,
+            deviation: s.deviation,
+        };
+        Ok(())
+    }
+
+    /// Checks every field; the error names the first bad one and its value.
+    pub fn validate(&self) -> Result<(), SettingsError> {
+        let bad = |name: &str, value: f64, reason: &str| SettingsError::Invalid {
+            name: name.into(),
+            value: value.to_string(),
+            reason: reason.into(),
+        };
+        if !(self.max_speed.is_finite() && self.max_speed > 0.0) {
+            return Err(bad(
+                "max_speed",
+                self.max_speed,
+                "must be finite and > 0 [rad/s]",
+            ));
+        }
+        if !(self.stale_timeout.is_finite() && self.stale_timeout > 0.0) {
+            return Err(bad(
+                "stale_timeout",
+                self.stale_timeout,
+                "must be finite and > 0 [s]",
+            ));
+        }
+        if !(self.diagnostics_period.is_finite() && self.diagnostics_period >= 0.01) {
+            return Err(bad(
+                "diagnostics_period",
+                self.diagnostics_period,
+                "must be finite and ≥ 0.01 [s]",
+            ));
+        }
+        self.alarm
+            .config()
+            .validate()
+            .map_err(|e| SettingsError::Invalid {
+                name: format!("alarm.{}", e.field),
+                value: e.value.to_string(),
+                reason: e.reason.into(),
+            })?;
+        self.uncertain_params()
+            .validate()
+            .map_err(|e| SettingsError::Invalid {
+                name: format!("{}.{}", e.which.name(), e.field),
+                value: e.value.to_string(),
+                reason: e.reason.into(),
+            })
+    }
+
+    /// The declared ROS 2 parameters with their current values. `alarm.absolute_limit` = 0 means
+    /// no cap (a ROS parameter cannot be absent).
+    pub fn to_params(&self) -> Vec<(String, ParamValue)> {
+        let mut v = vec![
+            (
+                "hardware_id".to_string(),
+                ParamValue::String(self.hardware_id.clone()),
+            ),
+            (
+                "speed_unit".into(),
+                ParamValue::String(self.speed_unit.name().into()),
+            ),
+            ("max_speed".into(), ParamValue::Double(self.max_speed)),
+            (
+                "stale_timeout".into(),
+                ParamValue::Double(self.stale_timeout),
+            ),
+            ("alarm.margin".into(), ParamValue::Double(self.alarm.margin)),
+            (
+                "alarm.absolute_limit".into(),
+                ParamValue::Double(self.alarm.absolute_limit.unwrap_or(0.0)),
+            ),
+            (
+                "alarm.on_delay".into(),
+                ParamValue::Double(self.alarm.on_delay),
+            ),
+            (
+                "alarm.off_delay".into(),
+                ParamValue::Double(self.alarm.off_delay),
+            ),
+            (
+                "alarm.hysteresis".into(),
+                ParamValue::Double(self.alarm.hysteresis),
+            ),
+            (
+                "alarm.latching".into(),
+                ParamValue::Bool(self.alarm.latching),
+            ),
+        ];
+        let p = self.uncertain_params();
+        for k in UncertainKind::ALL {
+            let s = p.get(k);
+            v.push((format!("{}.scale", k.name()), ParamValue::Double(s.scale)));
+            v.push((
+                format!("{}.deviation", k.name()),
+                ParamValue::Double(s.deviation),
+            ));
+        }
+        v
+    }
+
+    /// Applies one parameter (from a parameter file, `-p`, or the parameter services): type-checked
+    /// and validated as a whole; on error `self` is unchanged.
+    pub fn apply_param(&mut self, name: &str, value: &ParamValue) -> Result<Effect, SettingsError> {
+        let mut next = self.clone();
+        let double = || {
+            value.as_f64().ok_or_else(|| SettingsError::WrongType {
+                name: name.into(),
+                value: value.clone(),
+                expected: "a double",
+            })
+        };
+        let mut effect = Effect::Immediate;
+        match name {
+            "hardware_id" => match value {
+                ParamValue::String(s) => next.hardware_id = s.clone(),
+                _ => {
+                    return Err(SettingsError::WrongType {
+                        name: name.into(),
+                        value: value.clone(),
+                        expected: "a string",
+                    })
+                }
+            },
+            "speed_unit" => {
+                next.speed_unit = match value {
+                    ParamValue::String(s) if s == "rad_per_s" => SpeedUnit::RadPerS,
+                    ParamValue::String(s) if s == "rpm" => SpeedUnit::Rpm,
+                    _ => {
+                        return Err(SettingsError::WrongType {
+                            name: name.into(),
+                            value: value.clone(),
+                            expected: "\"rad_per_s\" or \"rpm\"",
+                        })
+                    }
+                }
+            }
+            "max_speed" => next.max_speed = double()?,
+            "stale_timeout" => next.stale_timeout = double()?,
+            "alarm.margin" => next.alarm.margin = double()?,
+            "alarm.absolute_limit" => {
+                let l = double()?;
+                next.alarm.absolute_limit = (l != 0.0).then_some(l);
+            }
+            "alarm.on_delay" => next.alarm.on_delay = double()?,
+            "alarm.off_delay" => next.alarm.off_delay = double()?,
+            "alarm.hysteresis" => next.alarm.hysteresis = double()?,
+            "alarm.latching" => match value {
+                ParamValue::Bool(b) => next.alarm.latching = *b,
+                _ => {
+                    return Err(SettingsError::WrongType {
+                        name: name.into(),
+                        value: value.clone(),
+                        expected: "a bool",
+                    })
+                }
+            },
+            _ => {
+                let (k, field) = name
+                    .split_once('.')
+                    .and_then(|(p, f)| {
+                        Some((UncertainKind::ALL.into_iter().find(|k| k.name() == p)?, f))
+                    })
+                    .ok_or_else(|| SettingsError::Unknown {
+                        name: name.into(),
+                        known: self
+                            .to_params()
+                            .into_iter()
+                            .map(|(n, _)| n)
+                            .collect::<Vec<_>>()
+                            .join(", "),
+                    })?;
+                let x = double()?;
+                let s = next.uncertain_mut(k);
+                match field {
+                    "scale" => s.scale = x,
+                    "deviation" => s.deviation = x,
+                    _ => {
+                        return Err(SettingsError::Unknown {
+                            name: name.into(),
+                            known: format!("{0}.scale, {0}.deviation", k.name()),
+                        })
+                    }
+                }
+                effect = Effect::Rebuild;
+            }
+        }
+        next.validate()?;
+        *self = next;
+        Ok(effect)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_valid_and_round_trip_through_params() {
+        let d = NodeSettings::default();
+        d.validate().unwrap();
+        let mut s = NodeSettings {
+            hardware_id: "other".into(),
+            ..Default::default()
+        };
+        s.alarm.absolute_limit = Some(1e-3);
+        for (n, v) in d.to_params() {
+            s.apply_param(&n, &v).unwrap();
+        }
+        // absolute_limit 0 means no cap: applying the defaults restores None.
+        assert_eq!(s, d);
+    }
+
+    #[test]
+    fn config_section_yaml() {
+        let s: NodeSettings = serde_yaml_ng::from_str(
+            "hardware_id: gb-7\nspeed_unit: rpm\nalarm: {margin: 0.3, absolute_limit: 5.0e-5}\nuncertain: {mesh_stiffness: {scale: 1.1, deviation: 0.15}}\n",
+        )
+        .unwrap();
+        assert_eq!(s.speed_unit, SpeedUnit::Rpm);
+        assert_eq!(s.alarm.absolute_limit, Some(5e-5));
+        assert_eq!(s.uncertain_params().mesh_stiffness.deviation, 0.15);
+        assert_eq!(s.uncertain.bearing_damping, UncertainSetting::default());
+        let e = serde_yaml_ng::from_str::<NodeSettings>("alarm: {margn: 0.3}").unwrap_err();
+        assert!(e.to_string().contains("margn"), "{e}");
+    }
+
+    #[test]
+    fn apply_param_effects_and_refusals() {
+        let mut s = NodeSettings::default();
+        assert_eq!(
+            s.apply_param("mesh_stiffness.deviation", &ParamValue::Double(0.15)),
+            Ok(Effect::Rebuild)
+        );
+        assert_eq!(
+            s.apply_param("alarm.margin", &ParamValue::Integer(1)),
+            Ok(Effect::Immediate)
+        );
+        assert_eq!(s.alarm.margin, 1.0);
+        let before = s.clone();
+        let refusals = [
+            (
+                "bearing_damping.deviation",
+                ParamValue::Double(1.0),
+                "bearing_damping.deviation",
+            ),
+            (
+                "bearing_stiffness.scale",
+                ParamValue::Double(-1.0),
+                "bearing_stiffness.scale",
+            ),
+            (
+                "alarm.hysteresis",
+                ParamValue::Double(1.5),
+                "alarm.hysteresis",
+            ),
+            ("alarm.latching", ParamValue::Double(1.0), "a bool"),
+            ("speed_unit", ParamValue::String("rps".into()), "rpm"),
+            ("max_speed", ParamValue::Double(f64::NAN), "max_speed"),
+            ("nonsense", ParamValue::Double(1.0), "known: hardware_id"),
+            (
+                "mesh_stiffness.nominal",
+                ParamValue::Double(1.0),
+                "mesh_stiffness.scale",
+            ),
+        ];
+        for (n, v, needle) in refusals {
+            let e = s.apply_param(n, &v).unwrap_err().to_string();
+            assert!(e.contains(needle) && e.contains(n), "{n}: {e}");
+            assert_eq!(s, before, "{n} must leave the settings unchanged");
+        }
+    }
+}
