@@ -4,6 +4,7 @@
 //! staleness, the published messages). [`ros`] (feature `ros`) wires these to ros2-client.
 
 pub mod band;
+pub mod launch;
 pub mod monitor;
 pub mod settings;
 

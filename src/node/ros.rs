@@ -1,1 +1,428 @@
-//! placeholder
+//! The node over DDS (ros2-client + tokio): a Context honouring the environment, subscriptions,
+//! publishers, `/diagnostics`, declared parameters served by ros2-client's parameter services, and
+//! the event loop that drives the [`Monitor`].
+//!
+//! Topics (relative names resolve in the node's namespace, `~/` under the node; all remappable):
+//!
+//! | topic | type | QoS |
+//! |---|---|---|
+//! | `shaft_speed` (in) | std_msgs/Float64 [rad/s or r/min] | best-effort |
+//! | `vibration/measured` (in) | std_msgs/Float64 or gearbox_monitor_msgs/Measurement [m] | best-effort |
+//! | `uncertain/{mesh_stiffness,bearing_stiffness,bearing_damping}` (in) | gearbox_monitor_msgs/UncertainParameter | reliable, transient-local |
+//! | `~/acknowledge` (in) | std_msgs/Empty | reliable |
+//! | `~/prediction` (out) | gearbox_monitor_msgs/Prediction | reliable |
+//! | `~/alarm` (out) | gearbox_monitor_msgs/AlarmState | reliable, transient-local |
+//! | `/diagnostics` (out) | diagnostic_msgs/DiagnosticArray, every `diagnostics_period` | reliable |
+
+use std::future::Future;
+use std::net::Ipv4Addr;
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use futures::StreamExt;
+use ros2_client::dds::rustdds::DomainParticipantBuilder;
+use ros2_client::qos::{Durability, History, WhenFull};
+use ros2_client::{
+    Context, MessageTypeName, Name, NodeName, NodeOptions, ParameterValue, Publisher, QosProfile,
+    Subscription,
+};
+use serde::{de::DeserializeOwned, Serialize};
+use tokio::sync::mpsc;
+
+use crate::msgs::{
+    AlarmState, DiagnosticArray, Empty, Float64, Header, Measurement, Prediction, Time,
+    UncertainParameter,
+};
+use crate::node::band::{BandModelBuilder, Rebuilder, UncertainKind, UncertainParams};
+use crate::node::launch::Launch;
+use crate::node::monitor::Monitor;
+use crate::node::settings::MeasurementType;
+use crate::ros_args::{ParamValue, RosEnv};
+
+/// Why the node could not start or had to stop.
+#[derive(Debug, thiserror::Error)]
+pub enum NodeError {
+    #[error("DDS: {0}")]
+    Dds(String),
+    #[error("topic or node name `{name}`: {reason}")]
+    Name { name: String, reason: String },
+    #[error("initial surrogate: {0}")]
+    Surrogate(String),
+}
+
+fn dds<E: std::fmt::Debug>(what: &str) -> impl FnOnce(E) -> NodeError + '_ {
+    move |e| NodeError::Dds(format!("{what}: {e:?}"))
+}
+
+/// A Context for the environment: domain id, and loopback only when `ROS_LOCALHOST_ONLY=1` or
+/// `ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST|OFF`.
+pub fn context(env: &RosEnv) -> Result<Context, NodeError> {
+    let mut b = DomainParticipantBuilder::new(env.domain_id);
+    if env.localhost_only() {
+        b = b.with_only_networks([Ipv4Addr::LOCALHOST]);
+    }
+    let dp = b.build().map_err(dds("domain participant"))?;
+    Context::from_domain_participant(dp).map_err(dds("context"))
+}
+
+/// QoS for telemetry subscriptions: best-effort matches reliable and best-effort publishers.
+pub fn telemetry_qos() -> QosProfile {
+    QosProfile::subscription_default()
+        .reliability_best_effort()
+        .durability(Durability::Volatile)
+        .history(History::KeepLast { depth: 100 })
+}
+
+/// QoS of the latched topics (alarm, parameter topics): late joiners get the last value.
+pub fn latched_qos() -> QosProfile {
+    QosProfile::publisher_default()
+        .reliability_reliable(WhenFull::DEFAULT)
+        .durability(Durability::TransientLocal)
+        .history(History::KeepLast { depth: 1 })
+}
+
+/// QoS of predictions and diagnostics.
+pub fn reliable_qos(depth: usize) -> QosProfile {
+    QosProfile::publisher_default()
+        .reliability_reliable(WhenFull::DEFAULT)
+        .durability(Durability::Volatile)
+        .history(History::KeepLast { depth })
+}
+
+/// Type names on the wire.
+pub mod types {
+    use ros2_client::MessageTypeName;
+    pub fn float64() -> MessageTypeName {
+        MessageTypeName::new("std_msgs", "Float64")
+    }
+    pub fn empty() -> MessageTypeName {
+        MessageTypeName::new("std_msgs", "Empty")
+    }
+    pub fn diagnostic_array() -> MessageTypeName {
+        MessageTypeName::new("diagnostic_msgs", "DiagnosticArray")
+    }
+    pub fn ours(name: &str) -> MessageTypeName {
+        MessageTypeName::new("gearbox_monitor_msgs", name)
+    }
+}
+
+fn to_ros(v: &ParamValue) -> ParameterValue {
+    match v.clone() {
+        ParamValue::Bool(b) => ParameterValue::Boolean(b),
+        ParamValue::Integer(i) => ParameterValue::Integer(i),
+        ParamValue::Double(d) => ParameterValue::Double(d),
+        ParamValue::String(s) => ParameterValue::String(s),
+        ParamValue::BoolArray(a) => ParameterValue::BooleanArray(a),
+        ParamValue::IntegerArray(a) => ParameterValue::IntegerArray(a),
+        ParamValue::DoubleArray(a) => ParameterValue::DoubleArray(a),
+        ParamValue::StringArray(a) => ParameterValue::StringArray(a),
+    }
+}
+
+fn from_ros(v: &ParameterValue) -> Option<ParamValue> {
+    Some(match v.clone() {
+        ParameterValue::Boolean(b) => ParamValue::Bool(b),
+        ParameterValue::Integer(i) => ParamValue::Integer(i),
+        ParameterValue::Double(d) => ParamValue::Double(d),
+        ParameterValue::String(s) => ParamValue::String(s),
+        ParameterValue::BooleanArray(a) => ParamValue::BoolArray(a),
+        ParameterValue::IntegerArray(a) => ParamValue::IntegerArray(a),
+        ParameterValue::DoubleArray(a) => ParamValue::DoubleArray(a),
+        ParameterValue::StringArray(a) => ParamValue::StringArray(a),
+        ParameterValue::NotSet | ParameterValue::ByteArray(_) => return None,
+    })
+}
+
+/// Wall-clock stamp for a header.
+pub fn stamp_now() -> Time {
+    let d = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap_or_default();
+    Time {
+        sec: d.as_secs() as i32,
+        nanosec: d.subsec_nanos(),
+    }
+}
+
+enum Event {
+    Speed(f64),
+    Measured(f64),
+    Uncertain(UncertainKind, UncertainParameter),
+    Acknowledge,
+    Param(String, ParamValue),
+    /// A sample that did not deserialize, on this topic.
+    Undecodable(&'static str),
+}
+
+fn topic_name(full: &str) -> Result<Name, NodeError> {
+    Name::parse(full).map_err(|e| NodeError::Name {
+        name: full.into(),
+        reason: format!("{e:?}"),
+    })
+}
+
+/// Forwards every sample of `sub` into the event loop as `f(sample)`.
+fn forward<M, F>(sub: Subscription<M>, tx: mpsc::UnboundedSender<Event>, what: &'static str, f: F)
+where
+    M: DeserializeOwned + Send + 'static,
+    F: Fn(M) -> Event + Send + 'static,
+{
+    // `Subscription` is not `Sync`, so its stream is not `Send`: forwarders are local tasks.
+    tokio::task::spawn_local(async move {
+        let mut stream = std::pin::pin!(sub.async_stream());
+        while let Some(r) = stream.next().await {
+            let ev = match r {
+                Ok((m, _info)) => f(m),
+                Err(_) => Event::Undecodable(what),
+            };
+            if tx.send(ev).is_err() {
+                break;
+            }
+        }
+    });
+}
+
+/// Runs the node until `shutdown` resolves. The initial surrogate is built before the node
+/// appears on the network (a failure there is an error); later rebuilds run on their own thread.
+///
+/// The future is not `Send` (ros2-client's subscription streams are not): drive it with
+/// `Runtime::block_on` (or inside a `LocalSet`); it runs its own tasks on a `LocalSet`.
+pub async fn run(
+    launch: Launch,
+    builder: Arc<dyn BandModelBuilder>,
+    shutdown: impl Future<Output = ()>,
+) -> Result<(), NodeError> {
+    tokio::task::LocalSet::new()
+        .run_until(run_local(launch, builder, shutdown))
+        .await
+}
+
+async fn run_local(
+    launch: Launch,
+    builder: Arc<dyn BandModelBuilder>,
+    shutdown: impl Future<Output = ()>,
+) -> Result<(), NodeError> {
+    let Launch {
+        settings,
+        names,
+        env,
+        ..
+    } = launch;
+    let t0 = Instant::now();
+    let now = move || t0.elapsed().as_secs_f64();
+    let rebuilder =
+        Rebuilder::start(builder, settings.uncertain_params()).map_err(NodeError::Surrogate)?;
+    let slot = rebuilder.slot();
+    let mut requested: UncertainParams = settings.uncertain_params();
+
+    let ctx = context(&env)?;
+    let (tx, mut rx) = mpsc::unbounded_channel::<Event>();
+
+    // Declared parameters: the validator checks against the settings in force; the set action
+    // records the new value and tells the event loop.
+    let shared = Arc::new(Mutex::new(settings.clone()));
+    let mut opts = NodeOptions::new()
+        .enable_rosout(true)
+        .start_parameter_services(true);
+    for (n, v) in settings.to_params() {
+        opts = opts.declare_parameter(&n, to_ros(&v));
+    }
+    let (sv, sa, txp) = (shared.clone(), shared.clone(), tx.clone());
+    let opts = opts
+        .parameter_validator(Box::new(move |name, value| {
+            let v =
+                from_ros(value).ok_or_else(|| format!("{name}: unsupported value {value:?}"))?;
+            let mut s = sv.lock().unwrap_or_else(|e| e.into_inner()).clone();
+            s.apply_param(name, &v)
+                .map(|_| ())
+                .map_err(|e| e.to_string())
+        }))
+        .parameter_set_action(Box::new(move |name, value| {
+            let v =
+                from_ros(value).ok_or_else(|| format!("{name}: unsupported value {value:?}"))?;
+            let mut s = sa.lock().unwrap_or_else(|e| e.into_inner());
+            s.apply_param(name, &v).map_err(|e| e.to_string())?;
+            let _ = txp.send(Event::Param(name.to_string(), v));
+            Ok(())
+        }));
+    let node_name =
+        NodeName::new(&names.namespace, &names.node_name).map_err(|e| NodeError::Name {
+            name: names.fqn(),
+            reason: format!("{e:?}"),
+        })?;
+    let mut node = ctx.new_node(node_name, opts).map_err(dds("node"))?;
+    let fqn = names.fqn();
+
+    // Publishers.
+    let mk_pub =
+        |node: &mut ros2_client::Node, name: &str, ty: MessageTypeName, qos: QosProfile| {
+            let t = node
+                .create_topic(&topic_name(&names.resolve(name))?, ty, &qos)
+                .map_err(dds("topic"))?;
+            Ok::<_, NodeError>((t, qos))
+        };
+    let (t, q) = mk_pub(
+        &mut node,
+        "~/prediction",
+        types::ours("Prediction"),
+        reliable_qos(100),
+    )?;
+    let pred_pub: Publisher<Prediction> = node.create_publisher(&t, Some(q)).map_err(dds("pub"))?;
+    let (t, q) = mk_pub(
+        &mut node,
+        "~/alarm",
+        types::ours("AlarmState"),
+        latched_qos(),
+    )?;
+    let alarm_pub: Publisher<AlarmState> =
+        node.create_publisher(&t, Some(q)).map_err(dds("pub"))?;
+    let (t, q) = mk_pub(
+        &mut node,
+        "/diagnostics",
+        types::diagnostic_array(),
+        reliable_qos(10),
+    )?;
+    let diag_pub: Publisher<DiagnosticArray> =
+        node.create_publisher(&t, Some(q)).map_err(dds("pub"))?;
+
+    // Subscriptions, each forwarded into the event loop.
+    fn sub<M: DeserializeOwned + Serialize + 'static>(
+        node: &mut ros2_client::Node,
+        full: &str,
+        ty: MessageTypeName,
+        qos: QosProfile,
+    ) -> Result<Subscription<M>, NodeError> {
+        let t = node
+            .create_topic(&topic_name(full)?, ty, &qos)
+            .map_err(dds("topic"))?;
+        node.create_subscription(&t, Some(qos)).map_err(dds("sub"))
+    }
+    let s: Subscription<Float64> = sub(
+        &mut node,
+        &names.resolve("shaft_speed"),
+        types::float64(),
+        telemetry_qos(),
+    )?;
+    forward(s, tx.clone(), "shaft_speed", |m| Event::Speed(m.data));
+    let measured = names.resolve("vibration/measured");
+    match settings.measurement_type {
+        MeasurementType::Float64 => {
+            let s: Subscription<Float64> =
+                sub(&mut node, &measured, types::float64(), telemetry_qos())?;
+            forward(s, tx.clone(), "vibration/measured", |m| {
+                Event::Measured(m.data)
+            });
+        }
+        MeasurementType::Stamped => {
+            let s: Subscription<Measurement> = sub(
+                &mut node,
+                &measured,
+                types::ours("Measurement"),
+                telemetry_qos(),
+            )?;
+            forward(s, tx.clone(), "vibration/measured", |m| {
+                Event::Measured(m.amplitude)
+            });
+        }
+    }
+    for k in UncertainKind::ALL {
+        let name = names.resolve(&format!("uncertain/{}", k.name()));
+        let s: Subscription<UncertainParameter> = sub(
+            &mut node,
+            &name,
+            types::ours("UncertainParameter"),
+            latched_qos(),
+        )?;
+        forward(s, tx.clone(), "uncertain", move |m| Event::Uncertain(k, m));
+    }
+    let s: Subscription<Empty> = sub(
+        &mut node,
+        &names.resolve("~/acknowledge"),
+        types::empty(),
+        reliable_qos(10),
+    )?;
+    forward(s, tx.clone(), "~/acknowledge", |_| Event::Acknowledge);
+    drop(tx);
+
+    let spinner = node.spinner().map_err(dds("spinner"))?;
+    let spin = tokio::spawn(spinner.spin());
+
+    let header = || Header {
+        stamp: stamp_now(),
+        frame_id: String::new(),
+    };
+    let mut monitor = Monitor::new(settings.clone(), now());
+    let _ = alarm_pub.async_publish(monitor.alarm_msg(header())).await;
+    let mut undecodable = 0u64;
+    let mut undecodable_topic = "";
+    let period = Duration::from_secs_f64(settings.diagnostics_period);
+    let mut tick = tokio::time::interval(period);
+    tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
+    let mut shutdown = std::pin::pin!(shutdown);
+
+    loop {
+        tokio::select! {
+            _ = &mut shutdown => break,
+            _ = tick.tick() => {
+                let model = slot.snapshot();
+                let mut d = monitor.diagnostics(now(), &fqn, &rebuilder.status(), model.id(), header());
+                if let Some(s) = d.status.first_mut() {
+                    s.values.push(crate::msgs::KeyValue {
+                        key: "undecodable".into(),
+                        value: undecodable.to_string(),
+                    });
+                    s.values.push(crate::msgs::KeyValue {
+                        key: "last_undecodable_topic".into(),
+                        value: undecodable_topic.into(),
+                    });
+                }
+                let _ = diag_pub.async_publish(d).await;
+                let _ = alarm_pub.async_publish(monitor.alarm_msg(header())).await;
+            }
+            ev = rx.recv() => {
+                let Some(ev) = ev else { break };
+                let mut alarm_changed = false;
+                match ev {
+                    Event::Speed(raw) => {
+                        let model = slot.snapshot();
+                        if let Ok((p, changed)) = monitor.on_speed(now(), raw, &*model, header()) {
+                            let _ = pred_pub.async_publish(p).await;
+                            alarm_changed = changed;
+                        }
+                    }
+                    Event::Measured(m) => {
+                        alarm_changed = monitor.on_measurement(now(), m).unwrap_or(false);
+                    }
+                    Event::Acknowledge => alarm_changed = monitor.acknowledge(),
+                    Event::Uncertain(k, u) => {
+                        if monitor.on_uncertain(k, u.scale, u.deviation).is_ok() {
+                            // Mirror into the declared parameters so `ros2 param get` agrees;
+                            // the set actions come back as Param events (deduplicated below).
+                            let _ = node.set_parameter(&format!("{}.scale", k.name()), ParameterValue::Double(u.scale));
+                            let _ = node.set_parameter(&format!("{}.deviation", k.name()), ParameterValue::Double(u.deviation));
+                        }
+                    }
+                    Event::Param(name, v) => {
+                        // Already validated by the parameter service; a refusal is counted.
+                        let _ = monitor.on_param(&name, &v);
+                    }
+                    Event::Undecodable(topic) => {
+                        undecodable += 1;
+                        undecodable_topic = topic;
+                    }
+                }
+                let want = monitor.settings().uncertain_params();
+                if want != requested {
+                    requested = want;
+                    rebuilder.request(want);
+                }
+                if alarm_changed {
+                    let _ = alarm_pub.async_publish(monitor.alarm_msg(header())).await;
+                }
+            }
+        }
+    }
+    node.stop_spinner();
+    spin.abort();
+    Ok(())
+}

@@ -1,0 +1,126 @@
+//! Putting a node's start-up together (pure): config settings, then parameter files, then `-p`
+//! overrides (later wins, as in ROS 2), node name and namespace, topic remaps and environment.
+//! The CLI reads the files and the environment and passes their contents in.
+
+use std::collections::HashMap;
+
+use crate::node::settings::{NodeSettings, SettingsError};
+use crate::ros_args::{parse_params_file, NameResolver, RosArgs, RosArgsError, RosEnv};
+
+/// Everything the node needs to start, resolved.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Launch {
+    pub settings: NodeSettings,
+    pub names: NameResolver,
+    pub env: RosEnv,
+    /// `--log-level`, if given.
+    pub log_level: Option<String>,
+}
+
+/// Why the node cannot start with these arguments.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum LaunchError {
+    #[error(transparent)]
+    RosArgs(#[from] RosArgsError),
+    #[error("{source_name}: {error}")]
+    Param {
+        /// The parameter file, or `-p`.
+        source_name: String,
+        error: SettingsError,
+    },
+}
+
+/// Resolves the start-up. `params_files` are (path, text) in `--params-file` order.
+pub fn launch(
+    settings: NodeSettings,
+    ros_args: &RosArgs,
+    params_files: &[(String, String)],
+    env: &HashMap<String, String>,
+) -> Result<Launch, LaunchError> {
+    settings.validate().map_err(|error| LaunchError::Param {
+        source_name: "config".into(),
+        error,
+    })?;
+    let names = NameResolver::new(&settings.node_name, &settings.namespace, ros_args);
+    let fqn = names.fqn();
+    let mut settings = settings;
+    for (path, text) in params_files {
+        for (name, value) in parse_params_file(path, text, &fqn)? {
+            if name == "use_sim_time" {
+                continue; // ros2-client serves it itself
+            }
+            settings
+                .apply_param(&name, &value)
+                .map_err(|error| LaunchError::Param {
+                    source_name: path.clone(),
+                    error,
+                })?;
+        }
+    }
+    for (name, value) in &ros_args.params {
+        settings
+            .apply_param(name, value)
+            .map_err(|error| LaunchError::Param {
+                source_name: "-p".into(),
+                error,
+            })?;
+    }
+    Ok(Launch {
+        settings,
+        names,
+        env: RosEnv::from_vars(env)?,
+        log_level: ros_args.log_level.clone(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ros_args::{parse_ros_args, split_ros_args};
+
+    #[test]
+    fn files_then_overrides_then_names() {
+        let argv: Vec<String> = [
+            "run",
+            "--ros-args",
+            "--params-file",
+            "a.yaml",
+            "-p",
+            "alarm.margin:=0.4",
+            "-r",
+            "__ns:=/plant",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        let (_, ros) = split_ros_args(&argv);
+        let args = parse_ros_args(&ros).unwrap();
+        let file = "/plant/gearbox_monitor:\n  ros__parameters:\n    alarm:\n      margin: 0.3\n      latching: true\n    mesh_stiffness:\n      deviation: 0.15\n    use_sim_time: false\n";
+        let env: HashMap<String, String> = [("ROS_DOMAIN_ID".to_string(), "7".to_string())].into();
+        let l = launch(
+            NodeSettings::default(),
+            &args,
+            &[("a.yaml".into(), file.into())],
+            &env,
+        )
+        .unwrap();
+        assert_eq!(l.settings.alarm.margin, 0.4, "-p wins over the file");
+        assert!(l.settings.alarm.latching);
+        assert_eq!(l.settings.uncertain.mesh_stiffness.deviation, 0.15);
+        assert_eq!(l.names.fqn(), "/plant/gearbox_monitor");
+        assert_eq!(l.env.domain_id, 7);
+        let bad = "/**:\n  ros__parameters:\n    bearing_damping:\n      deviation: 1.2\n";
+        let e = launch(
+            NodeSettings::default(),
+            &args,
+            &[("b.yaml".into(), bad.into())],
+            &env,
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.contains("b.yaml") && e.contains("bearing_damping.deviation") && e.contains("1.2"),
+            "{e}"
+        );
+    }
+}
