@@ -1,0 +1,480 @@
+//! The node over DDS against a peer in a second ros2-client Context (same process; two Contexts
+//! match on plain `lo`). Each test uses its own DDS domain so they can run in parallel.
+//!
+//! These start DDS, so they are `#[ignore]`d: run them with `tests/interop/node.sh`, which runs
+//! them inside a private network namespace (`unshare --net`) whose only interface is `lo`.
+//!
+//! The surrogate here is an honest closed form — a 1-DOF oscillator under unbalance, whose
+//! interval bounds over the parameter box are computed exactly — not the real PCE surrogate.
+
+use std::collections::HashMap;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use gearbox_monitor::msgs::*;
+use gearbox_monitor::node::band::{Band, BandModel, BandModelBuilder, BoundKind, UncertainParams};
+use gearbox_monitor::node::launch::launch;
+use gearbox_monitor::node::ros::{self, types};
+use gearbox_monitor::node::settings::NodeSettings;
+use gearbox_monitor::ros_args::{RosArgs, RosEnv};
+use ros2_client::{Context, Name, NodeName, NodeOptions, Publisher, QosProfile, Subscription};
+
+/// 1-DOF rotor: m ẍ + c ẋ + k x = m_u e ω² cos ωt. Stiffness k scales with the mesh-stiffness
+/// setting, c with the bearing-damping setting. Amplitude |X| = m_u e ω² / √((k − mω²)² + (cω)²).
+pub struct Oscillator {
+    id: u64,
+    /// Stiffness interval [N/m].
+    k: (f64, f64),
+    /// Damping interval [N·s/m].
+    c: (f64, f64),
+    /// Speed range of validity [rad/s].
+    range: (f64, f64),
+}
+
+pub const MASS: f64 = 100.0; // [kg]
+pub const K0: f64 = 4.0e7; // [N/m]  → ω_n = 632 rad/s
+pub const C0: f64 = 4.0e3; // [N·s/m] (ζ ≈ 3 %)
+pub const UNBALANCE: f64 = 1.0e-4; // m_u e [kg·m]
+
+pub fn amplitude(k: f64, c: f64, w: f64) -> f64 {
+    UNBALANCE * w * w / ((k - MASS * w * w).powi(2) + (c * w).powi(2)).sqrt()
+}
+
+impl BandModel for Oscillator {
+    fn id(&self) -> u64 {
+        self.id
+    }
+    fn predict(&self, w: f64) -> Band {
+        // |X| decreases with c; in k it peaks at k = mω², so over an interval the maximum is at
+        // the point nearest mω² and the minimum at an end.
+        let kstar = (MASS * w * w).clamp(self.k.0, self.k.1);
+        let upper = amplitude(kstar, self.c.0, w);
+        let lower = amplitude(self.k.0, self.c.1, w).min(amplitude(self.k.1, self.c.1, w));
+        let mid = amplitude(0.5 * (self.k.0 + self.k.1), 0.5 * (self.c.0 + self.c.1), w);
+        Band {
+            mean: mid,
+            std: (upper - lower) / 12f64.sqrt(),
+            lower,
+            upper,
+            kind: BoundKind::Interval,
+            in_range: (self.range.0..=self.range.1).contains(&w),
+        }
+    }
+}
+
+pub fn oscillator(p: &UncertainParams, id: u64) -> Oscillator {
+    let iv = |nom: f64, s: gearbox_monitor::node::ParamSetting| {
+        (
+            nom * s.scale * (1.0 - s.deviation),
+            nom * s.scale * (1.0 + s.deviation),
+        )
+    };
+    Oscillator {
+        id,
+        k: iv(K0, p.mesh_stiffness),
+        c: iv(C0, p.bearing_damping),
+        range: (100.0, 1500.0),
+    }
+}
+
+/// Builds [`Oscillator`]s, slowly if asked (to see predictions flow during a rebuild); refuses a
+/// mesh-stiffness scale above `fail_above`.
+pub struct OscBuilder {
+    pub delay: Duration,
+    pub fail_above: f64,
+    pub builds: AtomicU64,
+}
+
+impl BandModelBuilder for OscBuilder {
+    fn build(&self, p: &UncertainParams, id: u64) -> Result<Arc<dyn BandModel>, String> {
+        self.builds.fetch_add(1, Ordering::SeqCst);
+        std::thread::sleep(self.delay);
+        if p.mesh_stiffness.scale > self.fail_above {
+            return Err(format!(
+                "test builder refuses mesh_stiffness.scale = {}",
+                p.mesh_stiffness.scale
+            ));
+        }
+        Ok(Arc::new(oscillator(p, id)))
+    }
+}
+
+/// The node under test, on its own thread and runtime.
+pub struct NodeUnderTest {
+    stop: Option<tokio::sync::oneshot::Sender<()>>,
+    thread: Option<std::thread::JoinHandle<()>>,
+}
+
+impl NodeUnderTest {
+    pub fn start(domain: u16, settings: NodeSettings, builder: Arc<dyn BandModelBuilder>) -> Self {
+        let env: HashMap<String, String> = [
+            ("ROS_DOMAIN_ID".to_string(), domain.to_string()),
+            ("ROS_LOCALHOST_ONLY".to_string(), "1".to_string()),
+        ]
+        .into();
+        let l = launch(settings, &RosArgs::default(), &[], &env).unwrap();
+        let (tx, rx) = tokio::sync::oneshot::channel::<()>();
+        let thread = std::thread::spawn(move || {
+            let rt = tokio::runtime::Builder::new_multi_thread()
+                .worker_threads(2)
+                .enable_all()
+                .build()
+                .unwrap();
+            rt.block_on(ros::run(l, builder, async {
+                let _ = rx.await;
+            }))
+            .unwrap();
+        });
+        NodeUnderTest {
+            stop: Some(tx),
+            thread: Some(thread),
+        }
+    }
+}
+
+impl Drop for NodeUnderTest {
+    fn drop(&mut self) {
+        if let Some(s) = self.stop.take() {
+            let _ = s.send(());
+        }
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+/// The peer: another Context on the same domain, publishing inputs and reading outputs.
+pub struct Peer {
+    _node: ros2_client::Node,
+    pub speed: Publisher<Float64>,
+    pub measured: Publisher<Float64>,
+    pub mesh: Publisher<UncertainParameter>,
+    pub ack: Publisher<Empty>,
+    pub prediction: Subscription<Prediction>,
+    pub alarm: Subscription<AlarmState>,
+    pub diagnostics: Subscription<DiagnosticArray>,
+    _ctx: Context,
+}
+
+impl Peer {
+    pub fn new(domain: u16) -> Self {
+        let env = RosEnv {
+            domain_id: domain,
+            discovery_range: gearbox_monitor::ros_args::DiscoveryRange::Localhost,
+        };
+        let ctx = ros::context(&env).unwrap();
+        let mut node = ctx
+            .new_node(
+                NodeName::new("/", &format!("peer_{domain}")).unwrap(),
+                NodeOptions::new().enable_rosout(false),
+            )
+            .unwrap();
+        let publ = |name: &str, ty, qos: QosProfile| {
+            let t = node
+                .create_topic(&Name::parse(name).unwrap(), ty, &qos)
+                .unwrap();
+            (t, qos)
+        };
+        let reliable = || ros::reliable_qos(1000);
+        let (t1, q1) = publ("/shaft_speed", types::float64(), reliable());
+        let (t2, q2) = publ("/vibration/measured", types::float64(), reliable());
+        let (t3, q3) = publ(
+            "/uncertain/mesh_stiffness",
+            types::ours("UncertainParameter"),
+            ros::latched_qos(),
+        );
+        let (t4, q4) = publ("/gearbox_monitor/acknowledge", types::empty(), reliable());
+        let (t5, q5) = publ(
+            "/gearbox_monitor/prediction",
+            types::ours("Prediction"),
+            reliable(),
+        );
+        let (t6, q6) = publ(
+            "/gearbox_monitor/alarm",
+            types::ours("AlarmState"),
+            ros::latched_qos(),
+        );
+        let (t7, q7) = publ(
+            "/diagnostics",
+            types::diagnostic_array(),
+            ros::reliable_qos(10),
+        );
+        Peer {
+            speed: node.create_publisher(&t1, Some(q1)).unwrap(),
+            measured: node.create_publisher(&t2, Some(q2)).unwrap(),
+            mesh: node.create_publisher(&t3, Some(q3)).unwrap(),
+            ack: node.create_publisher(&t4, Some(q4)).unwrap(),
+            prediction: node.create_subscription(&t5, Some(q5)).unwrap(),
+            alarm: node.create_subscription(&t6, Some(q6)).unwrap(),
+            diagnostics: node.create_subscription(&t7, Some(q7)).unwrap(),
+            _node: node,
+            _ctx: ctx,
+        }
+    }
+
+    /// Publishes speed samples until a prediction arrives (discovery takes ~0.1–1 s).
+    pub fn wait_for_prediction(&self, w: f64, timeout: Duration) -> Prediction {
+        let t0 = Instant::now();
+        while t0.elapsed() < timeout {
+            self.speed.publish(Float64 { data: w }).unwrap();
+            std::thread::sleep(Duration::from_millis(20));
+            if let Some(p) = drain(&self.prediction).pop() {
+                return p;
+            }
+        }
+        panic!("no prediction within {timeout:?}");
+    }
+
+    /// Waits for a DiagnosticArray satisfying `f`.
+    pub fn wait_diagnostics(
+        &self,
+        timeout: Duration,
+        f: impl Fn(&DiagnosticArray) -> bool,
+    ) -> DiagnosticArray {
+        self.wait_diagnostics_feeding(timeout, None, f)
+    }
+
+    /// Waits for a DiagnosticArray satisfying `f`, publishing speed `feed` meanwhile if given.
+    pub fn wait_diagnostics_feeding(
+        &self,
+        timeout: Duration,
+        feed: Option<f64>,
+        f: impl Fn(&DiagnosticArray) -> bool,
+    ) -> DiagnosticArray {
+        let t0 = Instant::now();
+        while t0.elapsed() < timeout {
+            if let Some(w) = feed {
+                self.speed.publish(Float64 { data: w }).unwrap();
+            }
+            for d in drain(&self.diagnostics) {
+                if f(&d) {
+                    return d;
+                }
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        panic!("no matching /diagnostics within {timeout:?}");
+    }
+}
+
+/// Everything available now.
+pub fn drain<M: serde::de::DeserializeOwned + 'static>(s: &Subscription<M>) -> Vec<M> {
+    let mut v = Vec::new();
+    while let Ok(Some((m, _))) = s.take() {
+        v.push(m);
+    }
+    v
+}
+
+pub fn value<'a>(d: &'a DiagnosticArray, status: &str, key: &str) -> &'a str {
+    let s = d
+        .status
+        .iter()
+        .find(|s| s.name.ends_with(status))
+        .unwrap_or_else(|| panic!("no status {status}"));
+    &s.values
+        .iter()
+        .find(|kv| kv.key == key)
+        .unwrap_or_else(|| panic!("no key {key} in {status}"))
+        .value
+}
+
+fn builder(delay_ms: u64) -> Arc<OscBuilder> {
+    Arc::new(OscBuilder {
+        delay: Duration::from_millis(delay_ms),
+        fail_above: 1.5,
+        builds: AtomicU64::new(0),
+    })
+}
+
+fn fast_settings() -> NodeSettings {
+    NodeSettings {
+        diagnostics_period: 0.2,
+        ..Default::default()
+    }
+}
+
+const T: Duration = Duration::from_secs(10);
+
+#[test]
+#[ignore = "starts DDS: run tests/interop/node.sh (inside unshare --net)"]
+fn speed_in_prediction_out() {
+    let s = fast_settings();
+    let params = s.uncertain_params();
+    let _node = NodeUnderTest::start(41, s, builder(0));
+    let peer = Peer::new(41);
+    let w = 600.0;
+    let p = peer.wait_for_prediction(w, T);
+    // The band of the closed form, computed here independently of the node.
+    let lo_k = K0 * (1.0 - params.mesh_stiffness.deviation);
+    let hi_k = K0 * (1.0 + params.mesh_stiffness.deviation);
+    let lo_c = C0 * (1.0 - params.bearing_damping.deviation);
+    let hi_c = C0 * (1.0 + params.bearing_damping.deviation);
+    let upper = amplitude((MASS * w * w).clamp(lo_k, hi_k), lo_c, w);
+    let lower = amplitude(lo_k, hi_c, w).min(amplitude(hi_k, hi_c, w));
+    assert_eq!(p.shaft_speed, w);
+    assert_eq!(p.upper, upper);
+    assert_eq!(p.lower, lower);
+    assert!(p.lower < p.mean && p.mean < p.upper);
+    assert!(p.in_range);
+    assert_eq!(p.surrogate_id, 1);
+    assert_eq!(p.monitored_node, 11);
+    assert_eq!(p.direction, Prediction::DIRECTION_X);
+    assert_eq!(p.bounds_kind, Prediction::BOUNDS_INTERVAL);
+    assert!((p.alarm_threshold - upper * 1.1).abs() <= 1e-12 * upper);
+    assert!(p.header.stamp.sec > 1_600_000_000, "wall-clock stamp");
+    // Out of range: flagged, no threshold.
+    let far = peer.wait_for_prediction(2000.0, T);
+    let far = if far.shaft_speed == 2000.0 {
+        far
+    } else {
+        peer.wait_for_prediction(2000.0, T)
+    };
+    assert!(!far.in_range && far.alarm_threshold.is_nan());
+}
+
+#[test]
+#[ignore = "starts DDS: run tests/interop/node.sh (inside unshare --net)"]
+fn parameter_update_swaps_the_surrogate_while_predictions_flow() {
+    let b = builder(400);
+    let _node = NodeUnderTest::start(42, fast_settings(), b.clone());
+    let peer = Peer::new(42);
+    let w = 600.0;
+    assert_eq!(peer.wait_for_prediction(w, T).surrogate_id, 1);
+    peer.mesh
+        .publish(UncertainParameter {
+            header: Header::default(),
+            scale: 1.2,
+            deviation: 0.05,
+        })
+        .unwrap();
+    // Publish at 200 Hz for 2 s; record (arrival, id, upper).
+    let t0 = Instant::now();
+    let mut got: Vec<(f64, u64, f64)> = Vec::new();
+    while t0.elapsed() < Duration::from_secs(2) {
+        peer.speed.publish(Float64 { data: w }).unwrap();
+        std::thread::sleep(Duration::from_millis(5));
+        for p in drain(&peer.prediction) {
+            got.push((t0.elapsed().as_secs_f64(), p.surrogate_id, p.upper));
+        }
+    }
+    let switch = got
+        .iter()
+        .position(|g| g.1 == 2)
+        .expect("surrogate 2 never arrived");
+    assert!(
+        switch > 20,
+        "old surrogate kept answering during the 0.4 s build: {switch}"
+    );
+    assert!(got[switch..].iter().all(|g| g.1 == 2), "ids never go back");
+    let gaps = got.windows(2).map(|p| p[1].0 - p[0].0).fold(0.0, f64::max);
+    assert!(gaps < 0.2, "predictions stalled for {gaps} s");
+    let mut p = UncertainParams {
+        ..fast_settings().uncertain_params()
+    };
+    p.mesh_stiffness.scale = 1.2;
+    p.mesh_stiffness.deviation = 0.05;
+    assert_eq!(got.last().unwrap().2, oscillator(&p, 2).predict(w).upper);
+
+    // An invalid update is counted and changes nothing; a failing build keeps surrogate 2.
+    peer.mesh
+        .publish(UncertainParameter {
+            header: Header::default(),
+            scale: 1.0,
+            deviation: 1.0,
+        })
+        .unwrap();
+    let d = peer.wait_diagnostics(T, |d| value(d, "inputs", "bad_parameter") == "1");
+    assert!(value(&d, "inputs", "last_rejection").contains("mesh_stiffness.deviation"));
+    peer.mesh
+        .publish(UncertainParameter {
+            header: Header::default(),
+            scale: 2.0,
+            deviation: 0.05,
+        })
+        .unwrap();
+    let d = peer.wait_diagnostics(T, |d| value(d, "surrogate", "rebuild_failures") == "1");
+    assert_eq!(value(&d, "surrogate", "surrogate_id"), "2");
+    assert!(value(&d, "surrogate", "last_rebuild_error").contains("refuses"));
+    assert_eq!(peer.wait_for_prediction(w, T).surrogate_id, 2);
+}
+
+#[test]
+#[ignore = "starts DDS: run tests/interop/node.sh (inside unshare --net)"]
+fn alarm_raises_latches_and_is_acknowledged() {
+    let mut s = fast_settings();
+    s.alarm.on_delay = 0.2;
+    s.alarm.off_delay = 0.2;
+    s.alarm.latching = true;
+    let params = s.uncertain_params();
+    let _node = NodeUnderTest::start(43, s, builder(0));
+    let peer = Peer::new(43);
+    let w = 600.0;
+    let p = peer.wait_for_prediction(w, T);
+    let threshold = p.alarm_threshold;
+    assert_eq!(threshold, oscillator(&params, 1).predict(w).upper * 1.1);
+    let last_alarm = |peer: &Peer, ms: u64, measured: f64| -> AlarmState {
+        let t0 = Instant::now();
+        let mut last = None;
+        while t0.elapsed() < Duration::from_millis(ms) {
+            peer.speed.publish(Float64 { data: w }).unwrap();
+            peer.measured.publish(Float64 { data: measured }).unwrap();
+            std::thread::sleep(Duration::from_millis(10));
+            if let Some(a) = drain(&peer.alarm).pop() {
+                last = Some(a);
+            }
+        }
+        last.expect("no alarm message")
+    };
+    let a = last_alarm(&peer, 600, 0.5 * threshold);
+    assert_eq!((a.state, a.asserted), (0, false));
+    let a = last_alarm(&peer, 800, 2.0 * threshold);
+    assert_eq!((a.state, a.asserted, a.latched), (2, true, true));
+    assert!((a.residual - threshold).abs() < 1e-9 * threshold);
+    // Between threshold and clear level (hysteresis 5 %): still active.
+    let a = last_alarm(&peer, 600, 0.97 * threshold);
+    assert_eq!(a.state, 2);
+    // Below the clear level: clears after the off-delay but the latch holds.
+    let a = last_alarm(&peer, 800, 0.5 * threshold);
+    assert_eq!((a.state, a.asserted, a.latched), (4, true, true));
+    peer.ack.publish(Empty::default()).unwrap();
+    let a = last_alarm(&peer, 600, 0.5 * threshold);
+    assert_eq!((a.state, a.asserted, a.latched), (0, false, false));
+}
+
+#[test]
+#[ignore = "starts DDS: run tests/interop/node.sh (inside unshare --net)"]
+fn stale_inputs_warn_and_bad_messages_are_counted() {
+    let mut s = fast_settings();
+    s.stale_timeout = 0.5;
+    let _node = NodeUnderTest::start(44, s, builder(0));
+    let peer = Peer::new(44);
+    peer.wait_for_prediction(600.0, T);
+    drain(&peer.diagnostics); // from before the speed flowed
+                              // Speed flows, the measurement never came: WARN naming it.
+    let d = peer.wait_diagnostics_feeding(T, Some(600.0), |d| {
+        d.status[0].level == DiagnosticStatus::WARN
+    });
+    assert!(
+        d.status[0].message.contains("vibration/measured"),
+        "{:?}",
+        d.status[0]
+    );
+    assert!(!d.status[0].message.contains("shaft_speed"));
+    assert_eq!(d.status[0].hardware_id, "gearbox");
+    for bad in [f64::NAN, -5.0, 1e7, f64::INFINITY] {
+        peer.speed.publish(Float64 { data: bad }).unwrap();
+    }
+    peer.measured.publish(Float64 { data: -1e-6 }).unwrap();
+    peer.measured.publish(Float64 { data: f64::NAN }).unwrap();
+    let d = peer.wait_diagnostics(T, |d| {
+        value(d, "inputs", "bad_speed") == "4" && value(d, "inputs", "bad_measurement") == "2"
+    });
+    assert!(value(&d, "inputs", "last_rejection").contains("measured"));
+    // Still alive and predicting.
+    assert_eq!(peer.wait_for_prediction(700.0, T).surrogate_id, 1);
+    // Both inputs silent: both stale.
+    let d = peer.wait_diagnostics(T, |d| value(d, "inputs", "speed_stale") == "true");
+    assert!(d.status[0].message.contains("shaft_speed"));
+}
