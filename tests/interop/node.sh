@@ -1,8 +1,14 @@
 #!/bin/sh
-# The node's DDS tests (tests/it/node.rs) inside a private network namespace whose only interface
-# is lo (DESIGN §5: DDS traffic must never leave loopback). Needs root (or user namespaces).
+# The node's DDS tests (tests/it/node.rs), including interop with rclpy on FastDDS, inside a
+# private network namespace whose only interface is lo (DESIGN §5: DDS traffic never leaves
+# loopback). Needs root. The rclpy peer needs tests/interop/setup.sh to have run first.
 set -eu
 cd "$(dirname "$0")/../.."
 export RUST_LOG="${RUST_LOG:-error}"
+export GEARBOX_RCLPY_PYTHON="${GEARBOX_RCLPY_PYTHON:-${GEARBOX_ROS_VENV:-$HOME/.cache/gearbox_monitor/ros-venv}/bin/python}"
 cargo test --release --test it --no-run
-exec unshare --net sh -c 'ip link set lo up; exec cargo test --release --test it node:: -- --ignored --test-threads=4 "$@"' sh "$@"
+exec unshare --net sh -c '
+  ip link set lo up
+  ip link set lo multicast on
+  ip route add 224.0.0.0/4 dev lo 2>/dev/null || true
+  exec cargo test --release --test it node:: -- --ignored --test-threads=4 "$@"' sh "$@"

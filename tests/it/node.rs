@@ -478,3 +478,41 @@ fn stale_inputs_warn_and_bad_messages_are_counted() {
     let d = peer.wait_diagnostics(T, |d| value(d, "inputs", "speed_stale") == "true");
     assert!(d.status[0].message.contains("shaft_speed"));
 }
+
+/// Interop with real ROS 2: rclpy on FastDDS (PyPI `ros-jazzy-*` wheels, `tests/interop/setup.sh`)
+/// publishes speed, reads /diagnostics and sets parameters through our parameter services.
+/// A Rust peer checks meanwhile that rclpy's speed samples come out as predictions.
+#[test]
+#[ignore = "needs the ros-jazzy wheels and DDS: run tests/interop/node.sh"]
+fn rclpy_interop() {
+    let python = std::env::var("GEARBOX_RCLPY_PYTHON").unwrap_or_else(|_| "python3".into());
+    let domain = 45;
+    let _node = NodeUnderTest::start(domain, fast_settings(), builder(100));
+    let peer = Peer::new(domain);
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/interop/rclpy_peer.py");
+    let mut child = std::process::Command::new(&python)
+        .arg(script)
+        .env("ROS_DOMAIN_ID", domain.to_string())
+        .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        .env("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
+        .env("GM_NODE", "/gearbox_monitor")
+        .env("GM_SPEED", "612.5")
+        .spawn()
+        .unwrap_or_else(|e| panic!("cannot start {python}: {e}"));
+    // Predictions made from rclpy's samples (the Rust peer publishes no speed here).
+    let t0 = Instant::now();
+    let mut from_rclpy = 0;
+    let status = loop {
+        from_rclpy += drain(&peer.prediction)
+            .iter()
+            .filter(|p| p.shaft_speed == 612.5)
+            .count();
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        assert!(t0.elapsed() < Duration::from_secs(90), "rclpy peer hangs");
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    assert!(status.success(), "rclpy peer failed: {status}");
+    assert!(from_rclpy > 0, "no prediction for rclpy's speed samples");
+}

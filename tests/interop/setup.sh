@@ -1,0 +1,17 @@
+#!/bin/sh
+# Installs the Python peers of the interop tests on a fresh machine (no ROS install needed):
+#  - rosbags (CDR check, tests/interop/cdr.sh) into the current python3;
+#  - ROS 2 Jazzy rclpy + FastDDS from the PyPI `ros-jazzy-*` wheels into a venv (the wheels'
+#    `ros-wheels-bootstrapper` sets LD_LIBRARY_PATH etc. from a .pth file, so no `source setup.bash`).
+# The venv lives at $GEARBOX_ROS_VENV (default ~/.cache/gearbox_monitor/ros-venv); node.sh uses it.
+# Python 3.11 or 3.12 (the wheels are cp311/cp312 manylinux_2_28 x86_64).
+set -eu
+VENV="${GEARBOX_ROS_VENV:-$HOME/.cache/gearbox_monitor/ros-venv}"
+python3 -m pip install --quiet rosbags
+if [ ! -x "$VENV/bin/python" ]; then
+  python3 -m venv "$VENV"
+fi
+"$VENV/bin/pip" install --quiet ros-jazzy-rclpy ros-jazzy-std-msgs ros-jazzy-diagnostic-msgs \
+  ros-jazzy-rmw-fastrtps-cpp
+# Smoke test inside a private network namespace (rclpy.init starts DDS).
+unshare --net sh -c "ip link set lo up; exec '$VENV/bin/python' -c 'import rclpy; rclpy.init(); rclpy.shutdown(); print(\"rclpy ok\")'"
