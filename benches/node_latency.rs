@@ -1,0 +1,193 @@
+//! Benchmark (not a test): speed in → prediction out over loopback DDS at 1 kHz, and the time from
+//! a parameter-topic update to the first prediction from the new surrogate.
+//!
+//! Starts DDS, so run it inside a private network namespace:
+//! `unshare --net sh -c 'ip link set lo up; exec cargo bench --bench node_latency'`
+//! `GEARBOX_BENCH_SECS` sets the duration (default 60 s). The surrogate is a trivial closed form
+//! (this measures the node and DDS, not the PCE); the builder takes `GEARBOX_BENCH_BUILD_MS` (0).
+//! Goals: p99 ≤ 2 ms, no drops on reliable QoS, rebuild ≤ 1 s.
+
+use std::collections::HashMap;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use gearbox_monitor::msgs::{Float64, Header, Prediction, UncertainParameter};
+use gearbox_monitor::node::band::{Band, BandModel, BandModelBuilder, BoundKind, UncertainParams};
+use gearbox_monitor::node::launch::launch;
+use gearbox_monitor::node::ros::{self, types};
+use gearbox_monitor::node::settings::NodeSettings;
+use gearbox_monitor::ros_args::{DiscoveryRange, RosArgs, RosEnv};
+use ros2_client::{Name, NodeName, NodeOptions};
+
+struct Lorentz(u64, f64);
+impl BandModel for Lorentz {
+    fn id(&self) -> u64 {
+        self.0
+    }
+    fn predict(&self, w: f64) -> Band {
+        let a = self.1 / (1.0 + ((w - 600.0) / 30.0).powi(2));
+        Band {
+            mean: a,
+            std: 0.1 * a,
+            lower: 0.8 * a,
+            upper: 1.2 * a,
+            kind: BoundKind::Interval,
+            in_range: true,
+        }
+    }
+}
+struct B(Duration);
+impl BandModelBuilder for B {
+    fn build(&self, p: &UncertainParams, id: u64) -> Result<Arc<dyn BandModel>, String> {
+        std::thread::sleep(self.0);
+        Ok(Arc::new(Lorentz(id, 1e-5 * p.mesh_stiffness.scale)))
+    }
+}
+
+fn pct(v: &mut [f64], p: f64) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[((v.len() as f64 - 1.0) * p).round() as usize]
+}
+
+fn main() {
+    let secs: f64 = std::env::var("GEARBOX_BENCH_SECS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(60.0);
+    let build_ms: u64 = std::env::var("GEARBOX_BENCH_BUILD_MS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(0);
+    let domain = 77;
+    let env: HashMap<String, String> = [
+        ("ROS_DOMAIN_ID".to_string(), domain.to_string()),
+        ("ROS_LOCALHOST_ONLY".to_string(), "1".to_string()),
+    ]
+    .into();
+    let l = launch(NodeSettings::default(), &RosArgs::default(), &[], &env).unwrap();
+    let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
+    let node_thread = std::thread::spawn(move || {
+        let rt = tokio::runtime::Builder::new_multi_thread()
+            .worker_threads(2)
+            .enable_all()
+            .build()
+            .unwrap();
+        rt.block_on(ros::run(
+            l,
+            Arc::new(B(Duration::from_millis(build_ms))),
+            async {
+                let _ = stop_rx.await;
+            },
+        ))
+        .unwrap();
+    });
+
+    let ctx = ros::context(&RosEnv {
+        domain_id: domain,
+        discovery_range: DiscoveryRange::Localhost,
+    })
+    .unwrap();
+    let mut node = ctx
+        .new_node(
+            NodeName::new("/", "bench_peer").unwrap(),
+            NodeOptions::new().enable_rosout(false),
+        )
+        .unwrap();
+    let q = ros::reliable_qos(1000);
+    let t = node
+        .create_topic(&Name::parse("/shaft_speed").unwrap(), types::float64(), &q)
+        .unwrap();
+    let speed = node
+        .create_publisher::<Float64>(&t, Some(q.clone()))
+        .unwrap();
+    let t = node
+        .create_topic(
+            &Name::parse("/gearbox_monitor/prediction").unwrap(),
+            types::ours("Prediction"),
+            &q,
+        )
+        .unwrap();
+    let pred = node
+        .create_subscription::<Prediction>(&t, Some(q.clone()))
+        .unwrap();
+    let lq = ros::latched_qos();
+    let t = node
+        .create_topic(
+            &Name::parse("/uncertain/mesh_stiffness").unwrap(),
+            types::ours("UncertainParameter"),
+            &lq,
+        )
+        .unwrap();
+    let mesh = node
+        .create_publisher::<UncertainParameter>(&t, Some(lq))
+        .unwrap();
+
+    // Warm up until matched.
+    let t0 = Instant::now();
+    loop {
+        speed.publish(Float64 { data: 1.0 }).unwrap();
+        std::thread::sleep(Duration::from_millis(10));
+        if pred.take().ok().flatten().is_some() {
+            break;
+        }
+        assert!(t0.elapsed() < Duration::from_secs(20), "no match");
+    }
+    std::thread::sleep(Duration::from_millis(200));
+    while pred.take().ok().flatten().is_some() {}
+
+    // 1 kHz: sample i carries speed 100 + i·1e-3 rad/s, so each prediction names its sample.
+    let n = (secs * 1000.0) as usize;
+    let mut sent = vec![None::<Instant>; n];
+    let mut lat = Vec::with_capacity(n);
+    let start = Instant::now();
+    let mut i = 0;
+    while i < n || start.elapsed().as_secs_f64() < secs + 0.5 {
+        let due = start + Duration::from_micros(1000 * i as u64);
+        if i < n && Instant::now() >= due {
+            sent[i] = Some(Instant::now());
+            speed
+                .publish(Float64 {
+                    data: 100.0 + i as f64 * 1e-3,
+                })
+                .unwrap();
+            i += 1;
+        }
+        while let Ok(Some((p, _))) = pred.take() {
+            let k = ((p.shaft_speed - 100.0) * 1e3).round() as usize;
+            if let Some(Some(t)) = sent.get(k) {
+                lat.push(t.elapsed().as_secs_f64() * 1e3);
+            }
+        }
+        std::thread::sleep(Duration::from_micros(100)); // no busy-wait: leave the cores to the node
+    }
+    let got = lat.len();
+    let (p50, p99, max) = (pct(&mut lat, 0.5), pct(&mut lat, 0.99), pct(&mut lat, 1.0));
+    println!("latency over {secs} s at 1 kHz: {got}/{n} predictions, drops {}, p50 {p50:.3} ms, p99 {p99:.3} ms, max {max:.3} ms", n - got);
+
+    // Rebuild: parameter update → first prediction from the new surrogate.
+    let t_up = Instant::now();
+    mesh.publish(UncertainParameter {
+        header: Header::default(),
+        scale: 1.1,
+        deviation: 0.1,
+    })
+    .unwrap();
+    let mut seen = None;
+    while t_up.elapsed() < Duration::from_secs(10) && seen.is_none() {
+        speed.publish(Float64 { data: 600.0 }).unwrap();
+        std::thread::sleep(Duration::from_micros(500));
+        while let Ok(Some((p, _))) = pred.take() {
+            if p.surrogate_id == 2 && seen.is_none() {
+                seen = Some(t_up.elapsed().as_secs_f64() * 1e3);
+            }
+        }
+    }
+    match seen {
+        Some(ms) => {
+            println!("rebuild (builder {build_ms} ms): update → first new prediction {ms:.1} ms")
+        }
+        None => println!("rebuild: no new surrogate within 10 s"),
+    }
+    let _ = stop_tx.send(());
+    let _ = node_thread.join();
+}
