@@ -4,9 +4,13 @@
 //! Dependencies point one way: `cli` → `node` → `surrogate` → {`uq`, `model`/`response`}.
 //! Everything below `node` is pure: no files, clocks, environment, network or global RNG.
 
+pub mod alarm;
 pub mod cli;
 pub mod config;
 pub mod model;
+pub mod msgs;
+pub mod node;
 pub mod plot;
 pub mod response;
+pub mod ros_args;
 pub mod units;

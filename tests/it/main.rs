@@ -2,4 +2,7 @@
 
 mod config;
 mod model;
+mod msgs_cdr;
+#[cfg(feature = "ros")]
+mod node;
 mod response;
