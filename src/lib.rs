@@ -4,5 +4,6 @@
 //! Dependencies point one way: `cli` → `node` → `surrogate` → {`uq`, `model`/`response`}.
 //! Everything below `node` is pure: no files, clocks, environment, network or global RNG.
 
-pub mod units;
 pub mod cli;
+pub mod units;
+pub mod uq;

@@ -88,7 +88,9 @@ mod tests {
         assert_eq!(w.len(), 501);
         assert!((units::to_rpm(w[500]) - 6100.0).abs() < 1e-9);
         assert!((units::to_rpm(w[250]) - 5850.0).abs() < 1e-9);
-        for bad in ["", "1:2", "0:10:5", "-1:10:5", "10:5:3", "1:2:0", "1:2:x", "nan:3:4", "1:2:1"] {
+        for bad in [
+            "", "1:2", "0:10:5", "-1:10:5", "10:5:3", "1:2:0", "1:2:x", "nan:3:4", "1:2:1",
+        ] {
             let e = bad.parse::<SpeedRangeRpm>().unwrap_err();
             assert!(e.contains(bad), "{e}");
         }
