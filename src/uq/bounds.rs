@@ -12,6 +12,7 @@ use faer::linalg::matmul::matmul;
 use faer::{Accum, Mat, MatRef};
 
 use super::basis::Basis;
+use super::poly::Recurrence;
 
 /// Which kind of bound a [`Bounds`] holds.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -40,9 +41,12 @@ const STARTS: usize = 3;
 const SCAN: usize = 33;
 /// Points per refinement round and number of rounds (bracket shrinks ×4 per round).
 const REFINE: usize = 9;
-const ROUNDS: usize = 18;
+const ROUNDS: usize = 14;
 /// Maximum sweeps over all coordinates.
 const SWEEPS: usize = 50;
+/// A sweep that improves by less than this fraction of the output's range over the candidates ends
+/// the search.
+const SWEEP_TOL: f64 = 1e-10;
 
 /// Minimum and maximum over the box Π[−h_j, h_j] (standard space) of each output of the expansion
 /// with `coefficients` (terms × outputs), together with the standard-space points where they occur.
@@ -81,10 +85,16 @@ pub fn polynomial_extremes(
             order.select_nth_unstable_by(starts - 1, |&a, &b| {
                 (sign * v[a]).total_cmp(&(sign * v[b]))
             });
+            let (lo, hi) = v
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+                    (a.min(x), b.max(x))
+                });
+            let tol = SWEEP_TOL * (hi - lo).max(f64::MIN_POSITIVE);
             let mut best = (f64::INFINITY, vec![0.0; d]);
             for &start in &order[..starts] {
                 let z0: Vec<f64> = (0..d).map(|j| cand[(start, j)]).collect();
-                let (fz, z) = coordinate_search(&poly, sign, z0, half_widths);
+                let (fz, z) = coordinate_search(&poly, sign, z0, half_widths, tol);
                 if fz < best.0 {
                     best = (fz, z);
                 }
@@ -159,21 +169,31 @@ fn radical_inverse(mut i: u64, b: u64) -> f64 {
 struct Restrictable<'a> {
     basis: &'a Basis,
     coef: &'a [f64],
+    recurrences: Vec<Recurrence>,
 }
 
 impl<'a> Restrictable<'a> {
     fn new(basis: &'a Basis, coef: &'a [f64]) -> Self {
-        Self { basis, coef }
+        let recurrences = (0..basis.dim())
+            .map(|j| basis.families()[j].recurrence(basis.max_degree(j)))
+            .collect();
+        Self {
+            basis,
+            coef,
+            recurrences,
+        }
     }
 
     /// Coefficients a_k of the univariate expansion f(s) = Σ_k a_k ψ_k(s) along coordinate `j`
-    /// through the point `z`.
-    fn restrict(&self, z: &[f64], j: usize) -> Vec<f64> {
+    /// through the point `z`, written into `a` (length max_degree(j) + 1); `tables` is scratch.
+    fn restrict(&self, z: &[f64], j: usize, a: &mut Vec<f64>, tables: &mut [Vec<f64>]) {
         let b = self.basis;
-        let tables: Vec<Vec<f64>> = (0..b.dim())
-            .map(|i| b.families()[i].eval(z[i], b.max_degree(i)))
-            .collect();
-        let mut a = vec![0.0; b.max_degree(j) + 1];
+        for (i, t) in tables.iter_mut().enumerate() {
+            t.resize(b.max_degree(i) + 1, 0.0);
+            self.recurrences[i].eval_into(z[i], t);
+        }
+        a.clear();
+        a.resize(b.max_degree(j) + 1, 0.0);
         for (t, alpha) in b.indices().iter().enumerate() {
             let mut w = self.coef[t];
             for (i, &k) in alpha.iter().enumerate() {
@@ -183,13 +203,11 @@ impl<'a> Restrictable<'a> {
             }
             a[alpha[j] as usize] += w;
         }
-        a
     }
 
     /// Value of the restriction `a` along coordinate `j` at s.
-    fn line_value(&self, a: &[f64], j: usize, s: f64, scratch: &mut [f64]) -> f64 {
-        self.basis.families()[j].eval_into(s, scratch);
-        a.iter().zip(scratch.iter()).map(|(x, y)| x * y).sum()
+    fn line_value(&self, a: &[f64], j: usize, s: f64) -> f64 {
+        self.recurrences[j].series(a, s)
     }
 }
 
@@ -199,17 +217,19 @@ fn coordinate_search(
     sign: f64,
     mut z: Vec<f64>,
     h: &[f64],
+    tol: f64,
 ) -> (f64, Vec<f64>) {
     let d = z.len();
     let mut f = f64::INFINITY;
+    let mut a = Vec::new();
+    let mut tables = vec![Vec::new(); d];
     for _ in 0..SWEEPS {
         let f_start = f;
         for j in 0..d {
-            let a = poly.restrict(&z, j);
-            let mut scratch = vec![0.0; a.len()];
-            let mut eval = |s: f64| sign * poly.line_value(&a, j, s, &mut scratch);
+            poly.restrict(&z, j, &mut a, &mut tables);
+            let eval = |s: f64| sign * poly.line_value(&a, j, s);
             let (mut best_s, mut best_f) = (z[j], eval(z[j]));
-            let mut scan = |lo: f64, hi: f64, n: usize, best_s: &mut f64, best_f: &mut f64| {
+            let scan = |lo: f64, hi: f64, n: usize, best_s: &mut f64, best_f: &mut f64| {
                 for i in 0..n {
                     let s = lo + (hi - lo) * i as f64 / (n - 1) as f64;
                     let v = eval(s);
@@ -229,7 +249,7 @@ fn coordinate_search(
             z[j] = best_s;
             f = best_f;
         }
-        if f_start - f <= 1e-14 * f.abs().max(f64::MIN_POSITIVE) {
+        if f_start - f <= tol {
             break;
         }
     }

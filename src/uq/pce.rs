@@ -6,6 +6,7 @@
 //! LOO errors, interval and quantile bounds.
 
 use faer::linalg::matmul::matmul;
+use faer::reborrow::{Reborrow, ReborrowMut};
 use faer::{Accum, Mat, MatRef};
 use rand::Rng;
 
@@ -243,13 +244,17 @@ impl Pce {
         let (n, m) = (z.nrows(), self.n_outputs());
         let mut out = Mat::<f64>::zeros(n, m);
         let par = faer::get_global_parallelism();
+        let mut psi = Mat::<f64>::zeros(EVAL_BLOCK.min(n), self.basis.len());
+        let mut scratch = Vec::new();
         for start in (0..n).step_by(EVAL_BLOCK) {
             let len = EVAL_BLOCK.min(n - start);
-            let psi = self.basis.matrix(z.subrows(start, len));
+            let mut block = psi.as_mut().subrows_mut(0, len);
+            self.basis
+                .matrix_into(z.subrows(start, len), block.rb_mut(), &mut scratch);
             matmul(
                 out.as_mut().subrows_mut(start, len),
                 Accum::Replace,
-                psi.as_ref(),
+                block.rb(),
                 self.coefficients.as_ref(),
                 1.0,
                 par,
@@ -387,9 +392,4 @@ impl Pce {
         let z = standard_design(&self.inputs, n, DesignKind::MonteCarlo, rng);
         SampleStats::from_samples(self.evaluate_standard(z.as_ref()).as_ref(), levels)
     }
-}
-
-/// Physical points of a standard-space design (helper for callers that draw their own designs).
-pub fn design_points(inputs: &[Input], z: MatRef<'_, f64>) -> Mat<f64> {
-    to_physical(inputs, z)
 }

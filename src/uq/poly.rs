@@ -37,7 +37,8 @@ impl Family {
         }
         out[1] = z / self.sqrt_beta(1);
         for n in 1..degree {
-            out[n + 1] = (z * out[n] - self.sqrt_beta(n) * out[n - 1]) / self.sqrt_beta(n + 1);
+            out[n + 1] =
+                (z * out[n] - self.sqrt_beta(n) * out[n - 1]) * (1.0 / self.sqrt_beta(n + 1));
         }
     }
 
@@ -51,11 +52,22 @@ impl Family {
     /// Table of ψ_k(z_i) for every point and k = 0..=degree, stored degree-major:
     /// `table[k * z.len() + i] = ψ_k(z[i])`, so that each degree is one contiguous column.
     pub fn eval_table(self, z: &[f64], degree: usize) -> Vec<f64> {
+        let mut t = vec![0.0; z.len() * (degree + 1)];
+        self.eval_table_into(z, &mut t);
+        t
+    }
+
+    /// [`Family::eval_table`] into `t`, whose length (a multiple of `z.len()`) sets the degree.
+    pub fn eval_table_into(self, z: &[f64], t: &mut [f64]) {
         let n = z.len();
-        let mut t = vec![0.0; n * (degree + 1)];
+        assert!(
+            n > 0 && t.len() % n == 0 && !t.is_empty(),
+            "table must hold whole degrees"
+        );
+        let degree = t.len() / n - 1;
         t[..n].fill(1.0);
         if degree == 0 {
-            return t;
+            return;
         }
         let s1 = self.sqrt_beta(1);
         for (dst, &zi) in t[n..2 * n].iter_mut().zip(z) {
@@ -66,12 +78,25 @@ impl Family {
             let prev = &lo[(k - 1) * n..k * n];
             let cur = &lo[k * n..];
             let next = &mut hi[..n];
-            let (bk, bk1) = (self.sqrt_beta(k), self.sqrt_beta(k + 1));
+            let (bk, inv) = (self.sqrt_beta(k), 1.0 / self.sqrt_beta(k + 1));
             for i in 0..n {
-                next[i] = (z[i] * cur[i] - bk * prev[i]) / bk1;
+                next[i] = (z[i] * cur[i] - bk * prev[i]) * inv;
             }
         }
-        t
+    }
+
+    /// The recurrence coefficients up to `degree`, precomputed for fast repeated evaluation.
+    pub fn recurrence(self, degree: usize) -> Recurrence {
+        let sqrt_beta: Vec<f64> = (0..=degree + 1)
+            .map(|n| if n == 0 { 0.0 } else { self.sqrt_beta(n) })
+            .collect();
+        Recurrence {
+            inv_sqrt_beta: sqrt_beta
+                .iter()
+                .map(|&b| if b > 0.0 { 1.0 / b } else { 0.0 })
+                .collect(),
+            sqrt_beta,
+        }
     }
 
     /// Gauss quadrature with `n` nodes for this family's probability measure (Golub–Welsch: the
@@ -94,6 +119,43 @@ impl Family {
     }
 }
 
+/// Precomputed √β_n and 1/√β_n of a family (see [`Family::recurrence`]).
+#[derive(Debug, Clone)]
+pub struct Recurrence {
+    sqrt_beta: Vec<f64>,
+    inv_sqrt_beta: Vec<f64>,
+}
+
+impl Recurrence {
+    /// Highest degree this recurrence can evaluate.
+    pub fn degree(&self) -> usize {
+        self.sqrt_beta.len() - 2
+    }
+
+    /// Values ψ_0(z) … ψ_{out.len()−1}(z) written into `out` (out.len() − 1 ≤ degree).
+    pub fn eval_into(&self, z: f64, out: &mut [f64]) {
+        out[0] = 1.0;
+        let mut prev = 0.0;
+        for n in 1..out.len() {
+            let next = (z * out[n - 1] - self.sqrt_beta[n - 1] * prev) * self.inv_sqrt_beta[n];
+            prev = out[n - 1];
+            out[n] = next;
+        }
+    }
+
+    /// Σ_k a_k ψ_k(z) for k < a.len() (a.len() − 1 ≤ degree), without storing the ψ_k.
+    pub fn series(&self, a: &[f64], z: f64) -> f64 {
+        let (mut prev, mut cur) = (0.0, 1.0);
+        let mut sum = a[0];
+        for (n, &an) in a.iter().enumerate().skip(1) {
+            let next = (z * cur - self.sqrt_beta[n - 1] * prev) * self.inv_sqrt_beta[n];
+            sum += an * next;
+            (prev, cur) = (cur, next);
+        }
+        sum
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -108,6 +170,19 @@ mod tests {
         let h = Family::Hermite.eval(z, 3);
         assert!((h[2] - (z * z - 1.0) / 2f64.sqrt()).abs() < 1e-14);
         assert!((h[3] - (z.powi(3) - 3.0 * z) / 6f64.sqrt()).abs() < 1e-14);
+    }
+
+    #[test]
+    fn series_equals_sum_of_values() {
+        let a = [0.3, -1.2, 0.7, 2.0, -0.4];
+        for fam in [Family::Legendre, Family::Hermite] {
+            let rec = fam.recurrence(6);
+            for z in [-0.8, 0.2, 1.7] {
+                let v = fam.eval(z, 4);
+                let direct: f64 = a.iter().zip(&v).map(|(x, y)| x * y).sum();
+                assert!((rec.series(&a, z) - direct).abs() < 1e-12);
+            }
+        }
     }
 
     #[test]
