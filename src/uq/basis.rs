@@ -84,6 +84,9 @@ impl Basis {
             "points must have one column per dimension"
         );
         assert_eq!(psi.shape(), (n, self.len()), "Ψ must be points × terms");
+        if n == 0 {
+            return;
+        }
         // Table of dimension j, degree k starts at offset[j] + k·n.
         let mut offset = Vec::with_capacity(self.dim());
         let mut total = 0;

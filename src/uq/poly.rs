@@ -61,7 +61,7 @@ impl Family {
     pub fn eval_table_into(self, z: &[f64], t: &mut [f64]) {
         let n = z.len();
         assert!(
-            n > 0 && t.len() % n == 0 && !t.is_empty(),
+            n > 0 && t.len().is_multiple_of(n) && !t.is_empty(),
             "table must hold whole degrees"
         );
         let degree = t.len() / n - 1;
