@@ -703,3 +703,32 @@ fn bad_input_gets_an_error_naming_it() {
         Err(UqError::InvalidNormal { .. })
     ));
 }
+
+/// DESIGN §3's known trouble, reproduced: a 1-DOF oscillator at resonance (ζ = 0.02, k ±10 %).
+/// The identity fit of degree 6 with 2N samples misses the lower interval bound by more than 20 %
+/// (the amplitude is a narrow rational peak), while the reciprocal-square fit is exact.
+#[test]
+fn near_resonance_identity_fit_misses_the_lower_bound_reciprocal_square_does_not() {
+    let c = 0.04;
+    let amp = move |k: f64| 1.0 / ((k - 1.0f64).powi(2) + c * c).sqrt();
+    let inputs = vec![Input::interval("k", 1.0, 0.1, IntervalShape::Uniform).unwrap()];
+    let model = FnModel::new(1, 1, move |x: &[f64], y: &mut [f64]| y[0] = amp(x[0]));
+    let bounds = |transform| {
+        let o = PceOptions {
+            transform,
+            ..opts(6, 2.0)
+        };
+        build_pce(&model, &inputs, &o, &mut rng(1))
+            .unwrap()
+            .interval_bounds()
+    };
+    let (lo, hi) = (amp(0.9), amp(1.0));
+    let id = bounds(OutputTransform::Identity);
+    assert!(
+        (id.lower[0] - lo).abs() > 0.2 * lo,
+        "identity lower {}",
+        id.lower[0]
+    );
+    let rs = bounds(OutputTransform::ReciprocalSquare);
+    assert!((rs.lower[0] - lo).abs() < 1e-9 * lo && (rs.upper[0] - hi).abs() < 1e-9 * hi);
+}
