@@ -271,7 +271,8 @@ impl Pce {
         out
     }
 
-    /// Mean and variance's source: analytic (Identity) or surrogate sampling (ReciprocalSquare).
+    /// Where the moments and Sobol indices come from: analytic (Identity) or surrogate sampling
+    /// (ReciprocalSquare).
     pub fn stats_source(&self) -> StatsSource {
         self.moments.source
     }
