@@ -14,3 +14,4 @@ pub mod plot;
 pub mod response;
 pub mod ros_args;
 pub mod units;
+pub mod uq;

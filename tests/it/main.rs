@@ -5,4 +5,5 @@ mod model;
 mod msgs_cdr;
 #[cfg(feature = "ros")]
 mod node;
+mod pce;
 mod response;
