@@ -79,6 +79,6 @@ model:
     shaft: pinion
     z_mm: 1060.0
 
-  # Refinement: no element longer than this; 40 mm keeps the first 8 frequencies within 0.5 % of a
+  # Refinement: no element longer than this; 100 mm (354 DOF) keeps the first 8 frequencies within 0.5 % of a
   # mesh twice as fine (tests/it/model.rs).
-  max_element_length_mm: 40.0
+  max_element_length_mm: 100.0

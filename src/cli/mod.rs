@@ -1,6 +1,7 @@
 //! The command-line edge: argument parsing, file I/O and display. The only place with `anyhow`.
 
 pub mod args;
+pub mod campbell;
 
 use clap::{Parser, Subcommand};
 
@@ -13,9 +14,14 @@ pub struct Cli {
 }
 
 #[derive(Debug, Subcommand)]
-pub enum Command {}
+pub enum Command {
+    /// Campbell diagram and critical speeds of the model, compared with the paper.
+    Campbell(campbell::CampbellArgs),
+}
 
 pub fn main() -> anyhow::Result<()> {
     let cli = Cli::parse();
-    match cli.command {}
+    match cli.command {
+        Command::Campbell(a) => campbell::run(&a),
+    }
 }

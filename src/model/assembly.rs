@@ -351,12 +351,27 @@ impl Rotor {
         }
     }
 
-    /// Stiffness K_shaft + meshes + bearings at pinion speed `speed` [rad/s] → [N/m, N·m/rad].
-    pub fn stiffness(&self, speed: f64) -> Mat<f64> {
+    /// Speed-independent stiffness: shafts + meshes, no bearings [N/m, N·m/rad].
+    pub fn structural_stiffness(&self) -> Mat<f64> {
         let mut k = self.shaft_stiffness.clone();
         for m in &self.meshes {
             add_mesh(&mut k, m, m.stiffness);
         }
+        k
+    }
+
+    /// Speed-independent damping: shafts + meshes, no bearings, no gyroscopics [N·s/m].
+    pub fn structural_damping(&self) -> Mat<f64> {
+        let mut c = self.shaft_damping.clone();
+        for m in &self.meshes {
+            add_mesh(&mut c, m, m.damping);
+        }
+        c
+    }
+
+    /// Stiffness K_shaft + meshes + bearings at pinion speed `speed` [rad/s] → [N/m, N·m/rad].
+    pub fn stiffness(&self, speed: f64) -> Mat<f64> {
+        let mut k = self.structural_stiffness();
         for b in &self.bearings {
             add_bearing(&mut k, b.dofs, &b.coefficients.at(speed).0);
         }
@@ -365,10 +380,7 @@ impl Rotor {
 
     /// Damping C_shaft + meshes + bearings at pinion speed `speed` [rad/s], no gyroscopics [N·s/m].
     pub fn damping(&self, speed: f64) -> Mat<f64> {
-        let mut c = self.shaft_damping.clone();
-        for m in &self.meshes {
-            add_mesh(&mut c, m, m.damping);
-        }
+        let mut c = self.structural_damping();
         for b in &self.bearings {
             add_bearing(&mut c, b.dofs, &b.coefficients.at(speed).1);
         }

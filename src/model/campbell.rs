@@ -1,1 +1,201 @@
+//! Campbell diagram: damped natural frequencies over pinion speed, modes tracked between speeds by
+//! the modal assurance criterion, and critical speeds where a mode meets an excitation order line.
 
+use faer::c64;
+
+use super::assembly::Rotor;
+use super::modal::{ModalBasis, ModalError, ModalOptions, Mode, Whirl};
+
+/// Options of a Campbell computation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CampbellOptions {
+    /// Number of mode curves tracked (the lowest at the first speed).
+    pub tracked_modes: usize,
+    /// Extra candidates above the tracked ones offered to the tracker at each speed.
+    pub candidate_margin: usize,
+    /// Modal analysis options (basis size, root filter).
+    pub modal: ModalOptions,
+}
+
+impl Default for CampbellOptions {
+    fn default() -> Self {
+        Self {
+            tracked_modes: 12,
+            candidate_margin: 6,
+            modal: ModalOptions::default(),
+        }
+    }
+}
+
+/// One tracked mode over the speed grid.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModeCurve {
+    /// Damped natural frequency at each speed [rad/s].
+    pub frequency: Vec<f64>,
+    /// Damping ratio at each speed [-].
+    pub damping_ratio: Vec<f64>,
+    /// Whirl direction at each speed.
+    pub whirl: Vec<Whirl>,
+}
+
+/// A Campbell diagram.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Campbell {
+    /// Pinion speeds [rad/s].
+    pub speeds: Vec<f64>,
+    /// Tracked modes, numbered by increasing frequency at the first speed.
+    pub curves: Vec<ModeCurve>,
+}
+
+/// A crossing of a mode curve with an excitation line ω = order·Ω.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CriticalSpeed {
+    /// Excitation order (multiple of pinion speed) [-].
+    pub order: f64,
+    /// Index of the mode curve.
+    pub mode: usize,
+    /// Pinion speed of the crossing [rad/s].
+    pub speed: f64,
+    /// Natural frequency there, = order·speed [rad/s].
+    pub frequency: f64,
+    /// Damping ratio there (interpolated) [-].
+    pub damping_ratio: f64,
+    /// Whirl at the nearer grid speed.
+    pub whirl: Whirl,
+}
+
+/// Lateral (x, y) part of a mode shape, for the MAC.
+fn lateral(m: &Mode) -> Vec<c64> {
+    m.shape.chunks(6).flat_map(|n| [n[0], n[1]]).collect()
+}
+
+/// Modal assurance criterion |aᴴb|² / (|a|²|b|²) [-].
+pub fn mac(a: &[c64], b: &[c64]) -> f64 {
+    let ab: c64 = a.iter().zip(b).map(|(x, y)| x.conj() * y).sum();
+    let aa: f64 = a.iter().map(|x| x.norm_sqr()).sum();
+    let bb: f64 = b.iter().map(|x| x.norm_sqr()).sum();
+    ab.norm_sqr() / (aa * bb)
+}
+
+/// Computes the Campbell diagram over `speeds` [rad/s] (increasing). The reduced basis is built once,
+/// with the bearings of the middle speed.
+pub fn campbell(
+    rotor: &Rotor,
+    speeds: &[f64],
+    opts: &CampbellOptions,
+) -> Result<Campbell, ModalError> {
+    let reference = speeds.get(speeds.len() / 2).copied().unwrap_or(0.0);
+    let basis = ModalBasis::new(rotor, reference, &opts.modal)?;
+    let n = opts.tracked_modes;
+    let mut curves = vec![
+        ModeCurve {
+            frequency: Vec::with_capacity(speeds.len()),
+            damping_ratio: Vec::with_capacity(speeds.len()),
+            whirl: Vec::with_capacity(speeds.len()),
+        };
+        n
+    ];
+    let mut previous: Vec<Vec<c64>> = Vec::new();
+    for &speed in speeds {
+        let result = basis.analyse(rotor, speed, &opts.modal)?;
+        let candidates: Vec<&Mode> = result
+            .modes
+            .iter()
+            .take(n + opts.candidate_margin)
+            .collect();
+        let shapes: Vec<Vec<c64>> = candidates.iter().map(|m| lateral(m)).collect();
+        let assignment: Vec<Option<usize>> = if previous.is_empty() {
+            (0..n)
+                .map(|i| (i < candidates.len()).then_some(i))
+                .collect()
+        } else {
+            assign(&previous, &shapes)
+        };
+        let mut next = previous.clone();
+        for (c, curve) in curves.iter_mut().enumerate() {
+            match assignment.get(c).copied().flatten() {
+                Some(j) => {
+                    let m = candidates[j];
+                    curve.frequency.push(m.frequency());
+                    curve.damping_ratio.push(m.damping_ratio());
+                    curve.whirl.push(m.whirl);
+                    if c < next.len() {
+                        next[c] = shapes[j].clone();
+                    } else {
+                        next.push(shapes[j].clone());
+                    }
+                }
+                None => {
+                    curve.frequency.push(f64::NAN);
+                    curve.damping_ratio.push(f64::NAN);
+                    curve.whirl.push(Whirl::Mixed);
+                }
+            }
+        }
+        previous = next;
+    }
+    Ok(Campbell {
+        speeds: speeds.to_vec(),
+        curves,
+    })
+}
+
+/// Greedy MAC assignment: repeatedly pair the (previous, candidate) with the largest MAC.
+fn assign(previous: &[Vec<c64>], candidates: &[Vec<c64>]) -> Vec<Option<usize>> {
+    let mut pairs: Vec<(f64, usize, usize)> = Vec::new();
+    for (i, p) in previous.iter().enumerate() {
+        for (j, c) in candidates.iter().enumerate() {
+            pairs.push((mac(p, c), i, j));
+        }
+    }
+    pairs.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let mut out = vec![None; previous.len()];
+    let mut taken = vec![false; candidates.len()];
+    for (_, i, j) in pairs {
+        if out[i].is_none() && !taken[j] {
+            out[i] = Some(j);
+            taken[j] = true;
+        }
+    }
+    out
+}
+
+impl Campbell {
+    /// Crossings of every mode curve with ω = order·Ω for each order, linearly interpolated between
+    /// grid speeds; sorted by order, then speed.
+    pub fn critical_speeds(&self, orders: &[f64]) -> Vec<CriticalSpeed> {
+        let mut out = Vec::new();
+        for &order in orders {
+            for (mode, c) in self.curves.iter().enumerate() {
+                for k in 0..self.speeds.len().saturating_sub(1) {
+                    let (s0, s1) = (self.speeds[k], self.speeds[k + 1]);
+                    let g0 = c.frequency[k] - order * s0;
+                    let g1 = c.frequency[k + 1] - order * s1;
+                    if !(g0.is_finite() && g1.is_finite()) || g0 * g1 > 0.0 || g0 == g1 {
+                        continue;
+                    }
+                    if g1 == 0.0 && k + 2 < self.speeds.len() {
+                        continue; // counted at the next interval's start
+                    }
+                    let t = g0 / (g0 - g1);
+                    let speed = s0 + t * (s1 - s0);
+                    out.push(CriticalSpeed {
+                        order,
+                        mode,
+                        speed,
+                        frequency: order * speed,
+                        damping_ratio: c.damping_ratio[k]
+                            + t * (c.damping_ratio[k + 1] - c.damping_ratio[k]),
+                        whirl: if t < 0.5 { c.whirl[k] } else { c.whirl[k + 1] },
+                    });
+                }
+            }
+        }
+        out.sort_by(|a, b| {
+            a.order
+                .total_cmp(&b.order)
+                .then(a.speed.total_cmp(&b.speed))
+        });
+        out
+    }
+}

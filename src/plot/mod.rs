@@ -1,1 +1,3 @@
-//! Plots.
+//! Plots (SVG through `plotters`). Display-only code: engineering units are fine here.
+
+pub mod campbell;

@@ -1,0 +1,176 @@
+//! `gearbox_monitor campbell`: Campbell diagram, critical speeds and the comparison with the paper.
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+use anyhow::Context;
+use clap::Args;
+
+use super::args::SpeedRangeRpm;
+use crate::config::Config;
+use crate::model::campbell::{campbell, Campbell, CampbellOptions, CriticalSpeed};
+use crate::model::Rotor;
+use crate::plot::campbell::campbell_svg;
+use crate::units;
+
+/// The paper's critical speeds (Fig. 7) without the unexplained 525 r/min [r/min].
+pub const PAPER_CRITICAL_SPEEDS_RPM: [f64; 6] = [5709.0, 5929.0, 7603.0, 9217.0, 11619.0, 12135.0];
+
+/// Arguments of `campbell`.
+#[derive(Debug, Args)]
+pub struct CampbellArgs {
+    /// Configuration file (YAML); the built-in default (the paper's system) if omitted.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Pinion speed sweep START:STOP:COUNT [r/min].
+    #[arg(long, default_value = "500:15000:50")]
+    pub speed_range: SpeedRangeRpm,
+    /// Excitation orders (multiples of pinion speed), comma separated; the mesh order is z_p = 46.
+    #[arg(long, value_delimiter = ',', default_value = "1")]
+    pub orders: Vec<f64>,
+    /// Number of tracked modes.
+    #[arg(long, default_value_t = 12)]
+    pub modes: usize,
+    /// Output directory (created): campbell.csv, critical_speeds.csv, campbell.svg.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// Runs the subcommand.
+pub fn run(args: &CampbellArgs) -> anyhow::Result<()> {
+    for &o in &args.orders {
+        anyhow::ensure!(
+            o.is_finite() && o > 0.0,
+            "--orders: order {o} must be finite and > 0"
+        );
+    }
+    anyhow::ensure!(args.modes > 0, "--modes: must be ≥ 1, got 0");
+    let cfg = match &args.config {
+        Some(path) => {
+            let text = std::fs::read_to_string(path)
+                .with_context(|| format!("reading {}", path.display()))?;
+            Config::from_yaml_str(&text).with_context(|| format!("loading {}", path.display()))?
+        }
+        None => Config::default_builtin(),
+    };
+    let rotor = Rotor::from_config(&cfg.model)?;
+    let speeds = args.speed_range.speeds_rad_s();
+    let opts = CampbellOptions {
+        tracked_modes: args.modes,
+        ..CampbellOptions::default()
+    };
+    let diagram = campbell(&rotor, &speeds, &opts)?;
+    let criticals = diagram.critical_speeds(&args.orders);
+
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
+    let write = |name: &str, text: String| -> anyhow::Result<()> {
+        let p = args.out.join(name);
+        std::fs::write(&p, text).with_context(|| format!("writing {}", p.display()))
+    };
+    write("campbell.csv", campbell_csv(&diagram))?;
+    write("critical_speeds.csv", criticals_csv(&criticals))?;
+    write(
+        "campbell.svg",
+        campbell_svg(&diagram, &args.orders, &criticals)?,
+    )?;
+
+    println!(
+        "model: {} DOF ({} nodes), {} mesh(es), {} bearings; {} speeds {}–{} r/min",
+        rotor.ndof,
+        rotor.nodes.len(),
+        rotor.meshes.len(),
+        rotor.bearings.len(),
+        speeds.len(),
+        args.speed_range.start,
+        args.speed_range.stop
+    );
+    print!("{}", critical_table(&criticals));
+    println!(
+        "wrote campbell.csv, critical_speeds.csv, campbell.svg to {}",
+        args.out.display()
+    );
+    Ok(())
+}
+
+/// Long-format Campbell table: one row per (speed, mode).
+pub fn campbell_csv(c: &Campbell) -> String {
+    let mut s = String::from("speed_rpm,mode,frequency_hz,damping_ratio,log_decrement,whirl\n");
+    for (k, &speed) in c.speeds.iter().enumerate() {
+        for (m, curve) in c.curves.iter().enumerate() {
+            let (w, z) = (curve.frequency[k], curve.damping_ratio[k]);
+            let logdec = 2.0 * std::f64::consts::PI * z / (1.0 - z * z).sqrt();
+            let _ = writeln!(
+                s,
+                "{:.3},{m},{:.6},{:.6},{:.6},{}",
+                units::to_rpm(speed),
+                units::to_hz(w),
+                z,
+                logdec,
+                curve.whirl[k]
+            );
+        }
+    }
+    s
+}
+
+/// Critical speeds table.
+pub fn criticals_csv(cs: &[CriticalSpeed]) -> String {
+    let mut s = String::from("order,mode,speed_rpm,frequency_hz,damping_ratio,whirl\n");
+    for c in cs {
+        let _ = writeln!(
+            s,
+            "{},{},{:.3},{:.6},{:.6},{}",
+            c.order,
+            c.mode,
+            units::to_rpm(c.speed),
+            units::to_hz(c.frequency),
+            c.damping_ratio,
+            c.whirl
+        );
+    }
+    s
+}
+
+/// The critical speeds per order; for order 1 beside the paper's values, paired in increasing order.
+pub fn critical_table(cs: &[CriticalSpeed]) -> String {
+    let mut s = String::new();
+    let mut orders: Vec<f64> = cs.iter().map(|c| c.order).collect();
+    orders.dedup();
+    if cs.is_empty() {
+        s.push_str("no critical speeds in the range\n");
+    }
+    for order in orders {
+        let _ = writeln!(s, "\ncritical speeds, order {order}:");
+        let _ = writeln!(
+            s,
+            "{:>3} {:>11} {:>10} {:>7} {:>9}  {:>11} {:>9}",
+            "#", "n [r/min]", "f [Hz]", "zeta", "whirl", "paper", "diff"
+        );
+        for (i, c) in cs.iter().filter(|c| c.order == order).enumerate() {
+            let n = units::to_rpm(c.speed);
+            let paper = if order == 1.0 {
+                PAPER_CRITICAL_SPEEDS_RPM.get(i)
+            } else {
+                None
+            };
+            let (p, d) = match paper {
+                Some(&p) => (format!("{p:.0}"), format!("{:+.1} %", 100.0 * (n - p) / p)),
+                None => (String::new(), String::new()),
+            };
+            let _ = writeln!(
+                s,
+                "{:>3} {:>11.0} {:>10.2} {:>7.3} {:>9}  {:>11} {:>9}",
+                i + 1,
+                n,
+                units::to_hz(c.frequency),
+                c.damping_ratio,
+                c.whirl.to_string(),
+                p,
+                d
+            );
+        }
+    }
+    s.push_str("(paper's 525 r/min = 8.75 Hz is not a lateral mode of these masses and bearings; left out)\n");
+    s
+}
