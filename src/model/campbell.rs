@@ -199,3 +199,49 @@ impl Campbell {
         out
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A mode at constant 100 rad/s and one rising as 50 + 0.5·Ω meet the order-1 line at exactly
+    /// 100 and 100 rad/s, the order-2 line at 50 and 33.3 rad/s (linear curves: interpolation exact).
+    #[test]
+    fn crossings_of_linear_curves_are_exact() {
+        let speeds: Vec<f64> = (0..=20).map(|i| 10.0 * i as f64).collect();
+        let curve = |f: &dyn Fn(f64) -> f64| ModeCurve {
+            frequency: speeds.iter().map(|&s| f(s)).collect(),
+            damping_ratio: vec![0.1; speeds.len()],
+            whirl: vec![Whirl::Forward; speeds.len()],
+        };
+        let c = Campbell {
+            speeds: speeds.clone(),
+            curves: vec![curve(&|_| 100.0), curve(&|s| 50.0 + 0.5 * s)],
+        };
+        let cs = c.critical_speeds(&[1.0, 2.0]);
+        let got: Vec<(f64, usize, f64)> = cs.iter().map(|c| (c.order, c.mode, c.speed)).collect();
+        let want = [
+            (1.0, 0, 100.0),
+            (1.0, 1, 100.0),
+            (2.0, 1, 100.0 / 3.0),
+            (2.0, 0, 50.0),
+        ];
+        assert_eq!(got.len(), want.len(), "{got:?}");
+        for (g, w) in got.iter().zip(&want) {
+            assert!(
+                g.0 == w.0 && g.1 == w.1 && (g.2 - w.2).abs() < 1e-9,
+                "{got:?}"
+            );
+        }
+        assert!((cs[0].frequency - 100.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn mac_is_one_for_scaled_shapes_and_zero_for_orthogonal() {
+        let a = [c64::new(1.0, 0.0), c64::new(0.0, 2.0)];
+        let b = [c64::new(0.0, 3.0), c64::new(-6.0, 0.0)]; // 3i·a
+        assert!((mac(&a, &b) - 1.0).abs() < 1e-12);
+        let o = [c64::new(2.0, 0.0), c64::new(0.0, 1.0)];
+        assert!(mac(&a, &o).abs() < 1e-12);
+    }
+}

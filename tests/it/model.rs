@@ -316,3 +316,146 @@ fn default_line_of_action_is_mostly_along_x_and_helices_are_opposite() {
     assert_eq!(a.v[2], -b.v[2]);
     assert!((a.stiffness + b.stiffness - 2.28e10).abs() < 1.0);
 }
+
+// ---------------------------------------------------------------- modal analysis
+
+use gearbox_monitor::model::modal::{analyse, analyse_full, ModalOptions, Whirl};
+use gearbox_monitor::units;
+
+/// Two independent disk rotors (the mesh is a negligible spring), isotropic undamped bearings.
+fn disk_rotors_yaml() -> String {
+    let bearing = "constant: { k_n_per_mm: { xx: 1.0e5, xy: 0, yx: 0, yy: 1.0e5 }, c_ns_per_mm: { xx: 0, xy: 0, yx: 0, yy: 0 } }";
+    format!(
+        "model:
+  material: {{ youngs_modulus_gpa: 210, poisson_ratio: 0.3, density_kg_m3: 7850 }}
+  shaft_damping_gamma_s: 0.0
+  pinion: {{ teeth: 46, face_width_mm: 90, diameters_mm: [60, 400, 60, 400, 60], lengths_mm: [100, 40, 10, 40, 710], helix_segments: [2, 4] }}
+  gear: {{ teeth: 93, face_width_mm: 90, diameters_mm: [60, 300, 60, 300, 60], lengths_mm: [100, 40, 10, 40, 710], helix_segments: [2, 4] }}
+  gear_pair: {{ normal_module_mm: 7, normal_pressure_angle_deg: 25, helix_angle_deg: 23.38, centre_line_angle_deg: 90, pinion_rotation: ccw }}
+  mesh: {{ model: herringbone, stiffness_n_per_mm: 1.0e-9, damping: {{ ns_per_mm: 0.0 }} }}
+  bearings:
+    - {{ name: b1, shaft: pinion, z_mm: 20, coefficients: {{ {bearing} }} }}
+    - {{ name: b2, shaft: pinion, z_mm: 880, coefficients: {{ {bearing} }} }}
+    - {{ name: b3, shaft: gear, z_mm: 20, coefficients: {{ {bearing} }} }}
+    - {{ name: b4, shaft: gear, z_mm: 880, coefficients: {{ {bearing} }} }}
+  monitored: {{ label: disk, shaft: pinion, z_mm: 120 }}
+  max_element_length_mm: 50
+"
+    )
+}
+
+#[test]
+fn gyroscopics_split_forward_up_and_backward_down_on_both_shafts() {
+    let r = Rotor::from_config(&Config::from_yaml_str(&disk_rotors_yaml()).unwrap().model).unwrap();
+    let at_rest = analyse(&r, 0.0).unwrap();
+    let spinning = analyse(&r, units::rpm(12000.0)).unwrap();
+    for shaft in [ShaftId::Pinion, ShaftId::Gear] {
+        let on = |res: &gearbox_monitor::model::modal::ModalResult| -> Vec<(f64, Whirl)> {
+            res.modes
+                .iter()
+                .filter(|m| r.nodes[m.dominant_node].shaft == shaft)
+                .map(|m| (m.frequency(), m.whirl))
+                .take(4)
+                .collect()
+        };
+        let (rest, spin) = (on(&at_rest), on(&spinning));
+        // At rest the isotropic rotor has double roots.
+        assert!(
+            (rest[0].0 / rest[1].0 - 1.0).abs() < 1e-4,
+            "{shaft:?} at rest: {rest:?}"
+        );
+        // Spinning: the lowest pair splits, backward below, forward above the rest frequency.
+        let f0 = rest[0].0;
+        let bw = spin
+            .iter()
+            .find(|m| m.1 == Whirl::Backward)
+            .expect("a backward mode");
+        let fw = spin
+            .iter()
+            .find(|m| m.1 == Whirl::Forward)
+            .expect("a forward mode");
+        assert!(
+            bw.0 < f0 * (1.0 - 1e-3),
+            "{shaft:?}: backward {} vs rest {f0}",
+            bw.0
+        );
+        assert!(
+            fw.0 > f0 * (1.0 + 1e-3),
+            "{shaft:?}: forward {} vs rest {f0}",
+            fw.0
+        );
+        assert!(
+            spin[0].1 == Whirl::Backward && spin[1].1 == Whirl::Forward,
+            "{shaft:?}: {spin:?}"
+        );
+    }
+}
+
+#[test]
+fn reduced_basis_matches_full_eigenproblem() {
+    let r = default_rotor();
+    for rpm in [1000.0, 6000.0, 12000.0] {
+        let speed = units::rpm(rpm);
+        let reduced = analyse(&r, speed).unwrap();
+        let full = analyse_full(&r, speed, &ModalOptions::default()).unwrap();
+        // The first 8 damped modes: eigenvalue to 0.2 % of |λ|, damping ratio to 0.005 — well inside
+        // the bearing-coefficient uncertainty (±5–15 %) the model is used for. |Δλ|/|λ|, not Im λ:
+        // Table 2's damping makes some modes nearly critical (ζ ≈ 0.98), where Im λ = |λ|√(1−ζ²)
+        // amplifies any error in ζ and means little physically.
+        assert!(reduced.modes.len() >= 8 && full.modes.len() >= 8);
+        for (a, b) in reduced.modes.iter().zip(&full.modes).take(8) {
+            let df = (a.eigenvalue - b.eigenvalue).norm() / b.eigenvalue.norm();
+            let dz = (a.damping_ratio() - b.damping_ratio()).abs();
+            assert!(
+                df < 2e-3 && dz < 5e-3,
+                "{rpm} r/min: reduced {} Hz ζ {} vs full {} Hz ζ {}",
+                a.frequency_hz(),
+                a.damping_ratio(),
+                b.frequency_hz(),
+                b.damping_ratio()
+            );
+        }
+    }
+}
+
+#[test]
+fn default_mesh_is_converged_for_the_first_eight_frequencies() {
+    let cfg = Config::default_builtin().model;
+    let mut fine = cfg.clone();
+    fine.max_element_length_mm = cfg.max_element_length_mm / 2.0;
+    let (a, b) = (
+        Rotor::from_config(&cfg).unwrap(),
+        Rotor::from_config(&fine).unwrap(),
+    );
+    assert!(b.ndof > a.ndof);
+    for rpm in [0.0, 6000.0] {
+        let fa = analyse(&a, units::rpm(rpm)).unwrap().frequencies();
+        let fb = analyse(&b, units::rpm(rpm)).unwrap().frequencies();
+        for i in 0..8 {
+            let rel = (fa[i] / fb[i] - 1.0).abs();
+            assert!(
+                rel < 5e-3,
+                "{rpm} r/min mode {i}: {} vs {} ({rel:e})",
+                fa[i],
+                fb[i]
+            );
+        }
+    }
+}
+
+#[test]
+fn monitored_point_stays_at_its_physical_position_under_refinement() {
+    let cfg = Config::default_builtin().model;
+    for max in [200.0, 100.0, 37.0] {
+        let mut c = cfg.clone();
+        c.max_element_length_mm = max;
+        let r = Rotor::from_config(&c).unwrap();
+        let n = r.nodes[r.monitored.node];
+        assert_eq!(n.shaft, ShaftId::Pinion);
+        assert!((n.z - 1.060).abs() < 1e-12, "{max}: {}", n.z);
+        for b in &r.bearings {
+            assert_eq!(r.dof(b.node, Dof::X), b.dofs[0]);
+        }
+        assert!(r.shaft_elements().all(|e| e.length <= max * 1e-3 + 1e-12));
+    }
+}
