@@ -241,7 +241,7 @@ mod tests {
         let a = [c64::new(1.0, 0.0), c64::new(0.0, 2.0)];
         let b = [c64::new(0.0, 3.0), c64::new(-6.0, 0.0)]; // 3i·a
         assert!((mac(&a, &b) - 1.0).abs() < 1e-12);
-        let o = [c64::new(2.0, 0.0), c64::new(0.0, 1.0)];
+        let o = [c64::new(2.0, 0.0), c64::new(0.0, -1.0)];
         assert!(mac(&a, &o).abs() < 1e-12);
     }
 }
