@@ -46,12 +46,16 @@ model:
       damping_ratio: 0.05
 
   # Table 2 (DyRoBeS), constant over speed. Assumption: c_xy := c_yx (the printed ×10⁵ is a typo for ×10²).
-  # Assumption on positions (not in the paper): journals at the centres of the long plain segments that
-  # flank the herringbone members — pinion Ø200 segments 6 and 12, gear Ø250 segments 2 and 7.
+  # Assumption on positions (not in the paper): journals at the centres of plain Ø200 (pinion) and Ø250
+  # (gear) segments, one each side of the herringbone member. Of the candidates (pinion 2, 4, 6 | 12;
+  # gear 2 | 7, 10, 12) the outer pair — pinion 2 and 12, gear 2 and 12 — reproduces the paper's
+  # critical speeds best (5804/5924/6832/9352/11228/13520 vs 5709/5929/7603/9217/11619/12135 r/min) and
+  # leaves no bearing-less 1 t overhang (gear segment 13, Ø548×548) — the inner gear journal 7 puts a
+  # ~50 Hz mode under it. Move them here to compare.
   bearings:
     - name: bearing 1
       shaft: pinion
-      z_mm: 416.5                  # centre of pinion segment 6 (298–535 mm)
+      z_mm: 161.5                  # centre of pinion segment 2 (105–218 mm)
       coefficients: &pinion_bearing
         constant:
           k_n_per_mm: { xx: 5.859e5, xy: 1.194e5, yx: -1.093e5, yy: 8.763e5 }
@@ -69,7 +73,7 @@ model:
           c_ns_per_mm: { xx: 1.849e3, xy: -1.714e2, yx: -1.714e2, yy: 3.241e3 }
     - name: bearing 4
       shaft: gear
-      z_mm: 977.0                  # centre of gear segment 7 (877–1077 mm)
+      z_mm: 1299.0                 # centre of gear segment 12 (1174–1424 mm)
       coefficients: *gear_bearing
 
   # Assumption: the paper's "node 11" is the 11th segment-boundary node of the pinion from the left,

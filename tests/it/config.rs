@@ -126,12 +126,12 @@ fn rejects_non_finite_coefficients() {
 #[test]
 fn rejects_positions_that_do_not_exist() {
     rejects(
-        &with("z_mm: 416.5", "z_mm: 1500.0"),
+        &with("z_mm: 161.5", "z_mm: 1500.0"),
         "model.bearings[0].z_mm",
         "1500",
     );
     rejects(
-        &with("z_mm: 977.0", "z_mm: -3"),
+        &with("z_mm: 1299.0", "z_mm: -3"),
         "model.bearings[3].z_mm",
         "-3",
     );
