@@ -2,6 +2,7 @@
 
 pub mod args;
 pub mod bench;
+pub mod campbell;
 pub mod common;
 pub mod response;
 
@@ -21,6 +22,8 @@ pub enum Command {
     Response(response::ResponseArgs),
     /// Timing figures as JSON (medians over repeats).
     Bench(bench::BenchArgs),
+    /// Campbell diagram and critical speeds of the model, compared with the paper.
+    Campbell(campbell::CampbellArgs),
 }
 
 pub fn main() -> anyhow::Result<()> {
@@ -28,5 +31,6 @@ pub fn main() -> anyhow::Result<()> {
     match cli.command {
         Command::Response(a) => response::run(a),
         Command::Bench(a) => bench::run(a),
+        Command::Campbell(a) => campbell::run(&a),
     }
 }

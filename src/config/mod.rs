@@ -21,7 +21,9 @@ pub const DEFAULT_YAML: &str = include_str!("../../config/default.yaml");
 pub struct Config {
     /// The rotordynamic model: shafts, gears, mesh, bearings, monitored point.
     pub model: ModelConfig,
-    /// The forced response: load case, output direction, speed ranges.
+    /// The forced response: load case, output direction, speed ranges. Optional: the built-in
+    /// defaults apply when a file leaves it out.
+    #[serde(default = "builtin_response")]
     pub response: ResponseConfig,
 }
 
@@ -56,6 +58,11 @@ impl ConfigError {
             reason: reason.into(),
         }
     }
+}
+
+fn builtin_response() -> ResponseConfig {
+    // The built-in file has every section, so this does not recurse.
+    Config::default_builtin().response
 }
 
 impl Config {

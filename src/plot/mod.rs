@@ -1,2 +1,4 @@
-//! Plots.
+//! Plots (SVG through `plotters`). Display-only code: engineering units are fine here.
+
 pub mod amplitude;
+pub mod campbell;
