@@ -13,5 +13,6 @@ pub mod node;
 pub mod plot;
 pub mod response;
 pub mod ros_args;
+pub mod surrogate;
 pub mod units;
 pub mod uq;

@@ -7,3 +7,4 @@ mod msgs_cdr;
 mod node;
 mod pce;
 mod response;
+mod surrogate;
