@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # Every test of gearbox_monitor, exactly as CI runs it. Safe on a fresh machine: it installs what is
-# missing first. Anything that starts DDS runs inside a private network namespace whose only
-# interface is loopback (DESIGN §5), so no discovery traffic leaves the machine.
+# missing first (Rust components; the Python peers of the interop tests, from PyPI). Anything that
+# starts DDS runs inside a private network namespace whose only interface is loopback (DESIGN §5),
+# so no discovery traffic leaves the machine.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-export RUST_LOG="${RUST_LOG:-error}"   # RustDDS is very noisy at warn level
+export RUST_LOG="${RUST_LOG:-error}" # RustDDS is very noisy at warn level
 
 step() { printf '\n==> %s\n' "$*"; }
 
@@ -19,12 +20,15 @@ cargo clippy --release --no-default-features --all-targets -- -D warnings
 step "numerical core without the ROS feature"
 cargo test --release --no-default-features
 
-step "everything, with the ROS feature, inside a loopback-only network namespace"
-cargo build --release --all-targets
+step "with the ROS feature, inside a loopback-only network namespace"
 cargo test --release --no-run
 unshare --net sh -c 'ip link set lo up; exec cargo test --release --offline'
 
-if [ -x tests/interop/run.sh ]; then
-  step "interop with real ROS 2 peers and CDR checks"
-  bash tests/interop/run.sh
-fi
+step "interop peers (rosbags; rclpy on FastDDS from PyPI)"
+bash tests/interop/setup.sh
+
+step "CDR bytes against rosbags"
+bash tests/interop/cdr.sh
+
+step "the node over DDS, with rclpy, inside a loopback-only network namespace"
+bash tests/interop/node.sh
