@@ -27,7 +27,7 @@ pub struct ResponseArgs {
     #[arg(long)]
     pub speed_range: Option<SpeedRangeRpm>,
     /// Excitation order of the transmission error (ω = order·Ω); overrides the config.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub order: Option<f64>,
     /// DOFs to report: `monitored:x` (the config's monitored point), or `NODE:DIR` with a global
     /// node index; DIR is x, y, z, tx, ty or tz. Comma-separated.
@@ -78,8 +78,20 @@ impl FromStr for DofSpec {
 }
 
 impl DofSpec {
+    /// The direction as written on the command line.
+    fn dir(&self) -> &'static str {
+        match self.dof {
+            Dof::X => "x",
+            Dof::Y => "y",
+            Dof::Z => "z",
+            Dof::ThetaX => "tx",
+            Dof::ThetaY => "ty",
+            Dof::ThetaZ => "tz",
+        }
+    }
+
     fn label(&self, rotor: &Rotor) -> String {
-        let dir = format!("{:?}", self.dof).to_lowercase();
+        let dir = self.dir();
         match self.node {
             None => format!("{} {dir}", rotor.monitored.label),
             Some(n) => format!("node {n} {dir}"),
@@ -122,14 +134,17 @@ pub fn run(args: ResponseArgs) -> anyhow::Result<()> {
         let node = s.node.unwrap_or(rotor.monitored.node);
         if node >= rotor.nodes.len() {
             bail!(
-                "--dof {}: node {node} does not exist (the model has {} nodes, 0–{})",
-                s.label(&rotor),
+                "--dof {node}:{}: node {node} does not exist (the model has {} nodes, 0–{})",
+                s.dir(),
                 rotor.nodes.len(),
                 rotor.nodes.len() - 1
             );
         }
         outputs.push(rotor.dof(node, s.dof));
     }
+    excitation
+        .validate(&sys)
+        .context("--order / response.excitation")?;
     let runs: Vec<(&str, SpeedRangeRpm)> = match args.speed_range {
         Some(r) => vec![("response", r)],
         None => vec![
