@@ -100,3 +100,36 @@ response:
   paper_range_rpm: { start: 5600, stop: 6100, count: 501 }
   # The whole operating range, through all the paper's critical speeds up to 12135 r/min.
   operating_range_rpm: { start: 500, stop: 15000, count: 1451 }
+
+# The speed-indexed surrogate the node serves (DESIGN §4): one PCE of the monitored amplitude per
+# grid speed, interpolated between speeds (monotone cubic in log-amplitude); the grid is bisected
+# where interpolation would err, which puts the extra speeds around the resonances.
+surrogate:
+  speed_range_rpm: { start: 500, stop: 15000 }   # a query outside is flagged, never extrapolated
+  initial_count: 60
+  tolerance: 0.005     # relative error allowed at an interval's midpoint (mean, lower, upper)
+  max_count: 400
+  degree: 6            # the paper's order
+  oversampling: 3.0    # samples = 3 × terms (DESIGN §3: 2× misses bounds near resonance)
+  fit: amplitude       # or reciprocal_square (fit 1/|X|², nearly polynomial near a resonance)
+  bounds: interval     # or { quantile: { lo: 0.025, hi: 0.975, draws: 4000 } }
+  seed: 20240601
+
+# The monitoring node (SI units, as on the wire). Every key is optional; `gearbox_monitor run`
+# takes these, then `--params-file`s, then `-p` overrides (as ROS 2 does). The monitored node and
+# direction in the predictions are the model's (`model.monitored`, `response.output_direction`).
+node:
+  node_name: gearbox_monitor
+  namespace: /
+  hardware_id: gearbox
+  speed_unit: rad_per_s  # REP 103; `rpm` for plants that publish r/min
+  measurement_type: float64
+  max_speed: 3141.59     # speeds above are refused as absurd [rad/s] (30 000 r/min)
+  stale_timeout: 2.0     # [s]
+  diagnostics_period: 1.0  # [s]
+  alarm: { margin: 0.1, on_delay: 0.5, off_delay: 2.0, hysteresis: 0.05, latching: false }
+  # The uncertain parameters: interval [s(1 − ξ), s(1 + ξ)] × the configured nominal.
+  uncertain:
+    mesh_stiffness: { scale: 1.0, deviation: 0.1 }
+    bearing_stiffness: { scale: 1.0, deviation: 0.1 }
+    bearing_damping: { scale: 1.0, deviation: 0.1 }

@@ -6,11 +6,15 @@
 
 pub mod model;
 pub mod response;
+pub mod surrogate;
 
 use serde::Deserialize;
 
 pub use model::ModelConfig;
 pub use response::ResponseConfig;
+pub use surrogate::SurrogateConfig;
+
+use crate::node::settings::{NodeSettings, SettingsError};
 
 /// The built-in default configuration (the paper's system), `config/default.yaml`.
 pub const DEFAULT_YAML: &str = include_str!("../../config/default.yaml");
@@ -25,6 +29,13 @@ pub struct Config {
     /// defaults apply when a file leaves it out.
     #[serde(default = "builtin_response")]
     pub response: ResponseConfig,
+    /// The speed-indexed surrogate the node serves: speed range, grid refinement, PCE. Optional.
+    #[serde(default = "builtin_surrogate")]
+    pub surrogate: SurrogateConfig,
+    /// The monitoring node: names, inputs, alarm, uncertain parameters (SI units, as on the wire).
+    /// Optional; keys left out take the built-in values.
+    #[serde(default = "builtin_node")]
+    pub node: NodeSettings,
 }
 
 /// A configuration that cannot be used, with the field and the value that broke it.
@@ -65,6 +76,14 @@ fn builtin_response() -> ResponseConfig {
     Config::default_builtin().response
 }
 
+fn builtin_surrogate() -> SurrogateConfig {
+    Config::default_builtin().surrogate
+}
+
+fn builtin_node() -> NodeSettings {
+    Config::default_builtin().node
+}
+
 impl Config {
     /// Parses and validates a configuration.
     pub fn from_yaml_str(text: &str) -> Result<Self, ConfigError> {
@@ -84,6 +103,15 @@ impl Config {
     /// Checks every section.
     pub fn validate(&self) -> Result<(), ConfigError> {
         self.model.validate()?;
-        self.response.validate()
+        self.response.validate()?;
+        self.surrogate.validate()?;
+        self.node.validate().map_err(|e| match e {
+            SettingsError::Invalid {
+                name,
+                value,
+                reason,
+            } => ConfigError::invalid(format!("node.{name}"), value, reason),
+            other => ConfigError::invalid("node", "", other.to_string()),
+        })
     }
 }

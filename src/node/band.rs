@@ -5,15 +5,9 @@
 use std::sync::{Arc, Condvar, Mutex, RwLock};
 use std::time::{Duration, Instant};
 
-/// How a band's bounds were obtained (the `bounds_kind` of `Prediction.msg`, same numbering).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-#[repr(u8)]
-pub enum BoundKind {
-    /// Min/max over the uncertain-parameter box (the paper's interval bounds).
-    Interval = 0,
-    /// Quantiles of the output distribution.
-    Quantile = 1,
-}
+pub use crate::surrogate::UncertainParameter;
+/// How a band's bounds were obtained (interval or quantile); `Prediction.bounds_kind` numbers them.
+pub use crate::uq::BoundKind;
 
 /// The predicted band of vibration amplitude at one speed.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -50,7 +44,7 @@ pub struct ParamSetting {
 
 impl ParamSetting {
     /// Checks the domain; the error names the parameter, the field and the value.
-    pub fn validate(&self, which: UncertainKind) -> Result<(), ParamError> {
+    pub fn validate(&self, which: UncertainParameter) -> Result<(), ParamError> {
         let bad = |field: &'static str, value: f64, reason: &'static str| ParamError {
             which,
             field,
@@ -67,36 +61,11 @@ impl ParamSetting {
     }
 }
 
-/// Which of the three uncertain parameters.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum UncertainKind {
-    MeshStiffness,
-    BearingStiffness,
-    BearingDamping,
-}
-
-impl UncertainKind {
-    pub const ALL: [UncertainKind; 3] = [
-        UncertainKind::MeshStiffness,
-        UncertainKind::BearingStiffness,
-        UncertainKind::BearingDamping,
-    ];
-
-    /// The name used for ROS parameters (`<name>.scale`) and topics (`uncertain/<name>`).
-    pub fn name(self) -> &'static str {
-        match self {
-            UncertainKind::MeshStiffness => "mesh_stiffness",
-            UncertainKind::BearingStiffness => "bearing_stiffness",
-            UncertainKind::BearingDamping => "bearing_damping",
-        }
-    }
-}
-
 /// An uncertain-parameter setting out of its domain.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("{}.{field} = {value}: {reason}", which.name())]
 pub struct ParamError {
-    pub which: UncertainKind,
+    pub which: UncertainParameter,
     pub field: &'static str,
     pub value: f64,
     pub reason: &'static str,
@@ -111,24 +80,24 @@ pub struct UncertainParams {
 }
 
 impl UncertainParams {
-    pub fn get(&self, k: UncertainKind) -> ParamSetting {
+    pub fn get(&self, k: UncertainParameter) -> ParamSetting {
         match k {
-            UncertainKind::MeshStiffness => self.mesh_stiffness,
-            UncertainKind::BearingStiffness => self.bearing_stiffness,
-            UncertainKind::BearingDamping => self.bearing_damping,
+            UncertainParameter::MeshStiffness => self.mesh_stiffness,
+            UncertainParameter::BearingStiffness => self.bearing_stiffness,
+            UncertainParameter::BearingDamping => self.bearing_damping,
         }
     }
 
-    pub fn get_mut(&mut self, k: UncertainKind) -> &mut ParamSetting {
+    pub fn get_mut(&mut self, k: UncertainParameter) -> &mut ParamSetting {
         match k {
-            UncertainKind::MeshStiffness => &mut self.mesh_stiffness,
-            UncertainKind::BearingStiffness => &mut self.bearing_stiffness,
-            UncertainKind::BearingDamping => &mut self.bearing_damping,
+            UncertainParameter::MeshStiffness => &mut self.mesh_stiffness,
+            UncertainParameter::BearingStiffness => &mut self.bearing_stiffness,
+            UncertainParameter::BearingDamping => &mut self.bearing_damping,
         }
     }
 
     pub fn validate(&self) -> Result<(), ParamError> {
-        UncertainKind::ALL
+        UncertainParameter::ALL
             .iter()
             .try_for_each(|&k| self.get(k).validate(k))
     }

@@ -6,12 +6,13 @@
 pub mod band;
 pub mod launch;
 pub mod monitor;
+pub mod rotor;
 pub mod settings;
 
 #[cfg(feature = "ros")]
 pub mod ros;
 
 pub use band::{
-    Band, BandModel, BandModelBuilder, BoundKind, ParamSetting, UncertainKind, UncertainParams,
+    Band, BandModel, BandModelBuilder, BoundKind, ParamSetting, UncertainParameter, UncertainParams,
 };
 pub use settings::NodeSettings;

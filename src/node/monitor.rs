@@ -3,7 +3,9 @@
 
 use crate::alarm::{Alarm, BandInput, Decision, Freshness, State, Verdict};
 use crate::msgs::{AlarmState, DiagnosticArray, DiagnosticStatus, Header, KeyValue, Prediction};
-use crate::node::band::{Band, BandModel, BoundKind, ParamSetting, RebuildStatus, UncertainKind};
+use crate::node::band::{
+    Band, BandModel, BoundKind, ParamSetting, RebuildStatus, UncertainParameter,
+};
 use crate::node::settings::{Direction, Effect, NodeSettings, SettingsError};
 use crate::ros_args::ParamValue;
 
@@ -139,7 +141,7 @@ impl Monitor {
             },
             bounds_kind: match band.kind {
                 BoundKind::Interval => Prediction::BOUNDS_INTERVAL,
-                BoundKind::Quantile => Prediction::BOUNDS_QUANTILE,
+                BoundKind::Quantile { .. } => Prediction::BOUNDS_QUANTILE,
             },
             in_range: band.in_range && v.decision != Decision::OutOfRange,
             surrogate_id: id,
@@ -202,7 +204,7 @@ impl Monitor {
     /// A parameter-topic update. On success, the surrogate parameters to rebuild for.
     pub fn on_uncertain(
         &mut self,
-        k: UncertainKind,
+        k: UncertainParameter,
         scale: f64,
         deviation: f64,
     ) -> Result<crate::node::band::UncertainParams, Rejected> {
@@ -347,7 +349,7 @@ impl Monitor {
             ),
         ];
         if let Some(p) = rebuild.params {
-            for k in UncertainKind::ALL {
+            for k in UncertainParameter::ALL {
                 let s = p.get(k);
                 values.push(kv(&format!("{}.scale", k.name()), s.scale.to_string()));
                 values.push(kv(
@@ -445,9 +447,9 @@ mod tests {
         for a in [f64::NAN, -1e-6] {
             m.on_measurement(0.1, a).unwrap_err();
         }
-        m.on_uncertain(UncertainKind::BearingDamping, 1.0, 1.0)
+        m.on_uncertain(UncertainParameter::BearingDamping, 1.0, 1.0)
             .unwrap_err();
-        m.on_uncertain(UncertainKind::MeshStiffness, -1.0, 0.1)
+        m.on_uncertain(UncertainParameter::MeshStiffness, -1.0, 0.1)
             .unwrap_err();
         let c = m.counters();
         assert_eq!((c.bad_speed, c.bad_measurement, c.bad_parameter), (4, 2, 2));

@@ -31,13 +31,14 @@ use tokio::sync::mpsc;
 
 use crate::msgs::{
     AlarmState, DiagnosticArray, Empty, Float64, Header, Measurement, Prediction, Time,
-    UncertainParameter,
+    UncertainParameter as UncertainParameterMsg,
 };
-use crate::node::band::{BandModelBuilder, Rebuilder, UncertainKind, UncertainParams};
+use crate::node::band::{BandModelBuilder, Rebuilder, UncertainParams};
 use crate::node::launch::Launch;
 use crate::node::monitor::Monitor;
 use crate::node::settings::MeasurementType;
 use crate::ros_args::{ParamValue, RosEnv};
+use crate::surrogate::UncertainParameter;
 
 /// Why the node could not start or had to stop.
 #[derive(Debug, thiserror::Error)]
@@ -147,7 +148,7 @@ pub fn stamp_now() -> Time {
 enum Event {
     Speed(f64),
     Measured(f64),
-    Uncertain(UncertainKind, UncertainParameter),
+    Uncertain(UncertainParameter, UncertainParameterMsg),
     Acknowledge,
     Param(String, ParamValue),
     /// A sample that did not deserialize, on this topic.
@@ -325,9 +326,9 @@ async fn run_local(
             });
         }
     }
-    for k in UncertainKind::ALL {
+    for k in UncertainParameter::ALL {
         let name = names.resolve(&format!("uncertain/{}", k.name()));
-        let s: Subscription<UncertainParameter> = sub(
+        let s: Subscription<UncertainParameterMsg> = sub(
             &mut node,
             &name,
             types::ours("UncertainParameter"),

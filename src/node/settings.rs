@@ -5,7 +5,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::alarm::AlarmConfig;
-use crate::node::band::{ParamSetting, UncertainKind, UncertainParams};
+use crate::node::band::{ParamSetting, UncertainParameter, UncertainParams};
 use crate::ros_args::ParamValue;
 
 /// Unit of the incoming `shaft_speed` (REP 103 says rad/s; some plants publish r/min).
@@ -209,18 +209,18 @@ impl NodeSettings {
         }
     }
 
-    fn uncertain_mut(&mut self, k: UncertainKind) -> &mut UncertainSetting {
+    fn uncertain_mut(&mut self, k: UncertainParameter) -> &mut UncertainSetting {
         match k {
-            UncertainKind::MeshStiffness => &mut self.uncertain.mesh_stiffness,
-            UncertainKind::BearingStiffness => &mut self.uncertain.bearing_stiffness,
-            UncertainKind::BearingDamping => &mut self.uncertain.bearing_damping,
+            UncertainParameter::MeshStiffness => &mut self.uncertain.mesh_stiffness,
+            UncertainParameter::BearingStiffness => &mut self.uncertain.bearing_stiffness,
+            UncertainParameter::BearingDamping => &mut self.uncertain.bearing_damping,
         }
     }
 
     /// Sets an uncertain parameter (from a parameter topic or a parameter), validated.
     pub fn set_uncertain(
         &mut self,
-        k: UncertainKind,
+        k: UncertainParameter,
         s: ParamSetting,
     ) -> Result<(), SettingsError> {
         s.validate(k).map_err(|e| SettingsError::Invalid {
@@ -320,7 +320,7 @@ impl NodeSettings {
             ),
         ];
         let p = self.uncertain_params();
-        for k in UncertainKind::ALL {
+        for k in UncertainParameter::ALL {
             let s = p.get(k);
             v.push((format!("{}.scale", k.name()), ParamValue::Double(s.scale)));
             v.push((
@@ -391,7 +391,12 @@ impl NodeSettings {
                 let (k, field) = name
                     .split_once('.')
                     .and_then(|(p, f)| {
-                        Some((UncertainKind::ALL.into_iter().find(|k| k.name() == p)?, f))
+                        Some((
+                            UncertainParameter::ALL
+                                .into_iter()
+                                .find(|k| k.name() == p)?,
+                            f,
+                        ))
                     })
                     .ok_or_else(|| SettingsError::Unknown {
                         name: name.into(),

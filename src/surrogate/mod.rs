@@ -1,6 +1,19 @@
 //! Surrogates of the rotor response under uncertain parameters: the adapter that shows the rotor to
 //! the uncertainty engine, and the speed-indexed band model the node serves.
+//!
+//! - [`rotor_model`]: the rotor's amplitude over a sweep as a model of the PCE engine;
+//! - [`table`]: the band at sorted speeds, interpolated (monotone cubic in log-amplitude);
+//! - [`grid`]: adaptive bisection of the speed grid where interpolation would err;
+//! - [`builder`]: [`RotorBandBuilder`], per-speed PCE bands of the configured rotor.
 
+pub mod builder;
+pub mod grid;
 pub mod rotor_model;
+pub mod table;
 
+pub use builder::{
+    intervals, BandBounds, RotorBandBuilder, SpeedSurrogate, SurrogateError, SurrogateOptions,
+};
+pub use grid::{RefineOptions, Refined};
 pub use rotor_model::{ParameterInterval, RotorResponseModel, UncertainParameter};
+pub use table::{BandPoint, BandTable};

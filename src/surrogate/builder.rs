@@ -1,0 +1,416 @@
+//! The speed-indexed surrogate of the rotor: per-speed PCE bands of the monitored amplitude over a
+//! refined speed grid (DESIGN §4), and the builder that makes them from a configuration.
+//!
+//! The expensive, parameter-free part — rotor, sparse pattern, one factorization of the nominal
+//! system per grid speed — is done once by [`RotorBandBuilder::from_config`] and cached; a build
+//! for new parameter intervals is PCE fits (one shared design, every speed a right-hand side)
+//! plus the factorization of the few new midpoints the refinement asks for.
+//!
+//! Determinism: every batch draws its design from a fresh `StdRng` seeded with the configured
+//! seed, so the band at a speed does not depend on which batch it was computed in — it equals
+//! `build_pce` on that speed alone.
+
+use std::collections::BTreeMap;
+use std::sync::{Arc, Mutex};
+
+use faer::{Mat, MatRef};
+use rand::rngs::StdRng;
+use rand::SeedableRng;
+use rayon::prelude::*;
+
+use super::grid::{linspace, refine, RefineError, RefineOptions};
+use super::rotor_model::{ParameterInterval, UncertainParameter};
+use super::table::{BandPoint, BandTable, TableError};
+use crate::config::surrogate::{BoundsConfig, FitConfig, SurrogateConfig};
+use crate::config::Config;
+use crate::model::assembly::Rotor;
+use crate::model::ModelError as RotorModelError;
+use crate::response::rotor::excitation_from_config;
+use crate::response::sparse::SparseAssembly;
+use crate::response::{Excitation, LowRankPoint, ParametricSystem, ResponseError, Scales};
+use crate::units;
+use crate::uq::{
+    build_pce, BoundKind, DegreeChoice, IntervalShape, Model, ModelError, OutputTransform,
+    PceOptions, UqError,
+};
+
+/// Which bounds a band carries.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum BandBounds {
+    /// Min/max of the PCE over the parameter box.
+    Interval,
+    /// Quantiles `lo`, `hi` of the PCE over `draws` Latin-hypercube draws.
+    Quantile { lo: f64, hi: f64, draws: usize },
+}
+
+/// How a surrogate is built (SI units).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SurrogateOptions {
+    /// Lowest and highest speed covered [rad/s].
+    pub speed_range: (f64, f64),
+    /// Evenly spaced speeds the first grid has.
+    pub initial_count: usize,
+    /// Grid refinement.
+    pub refine: RefineOptions,
+    /// The per-speed PCE.
+    pub pce: PceOptions,
+    /// Which bounds.
+    pub bounds: BandBounds,
+    /// Seed of every design.
+    pub seed: u64,
+}
+
+impl SurrogateOptions {
+    /// The options of a (validated) `surrogate` config section.
+    pub fn from_config(c: &SurrogateConfig) -> Self {
+        Self {
+            speed_range: (
+                units::rpm(c.speed_range_rpm.start),
+                units::rpm(c.speed_range_rpm.stop),
+            ),
+            initial_count: c.initial_count,
+            refine: RefineOptions {
+                tolerance: c.tolerance,
+                max_count: c.max_count,
+            },
+            pce: PceOptions {
+                degree: DegreeChoice::Fixed(c.degree),
+                oversampling: c.oversampling,
+                transform: match c.fit {
+                    FitConfig::Amplitude => OutputTransform::Identity,
+                    FitConfig::ReciprocalSquare => OutputTransform::ReciprocalSquare,
+                },
+                ..PceOptions::default()
+            },
+            bounds: match c.bounds {
+                BoundsConfig::Interval => BandBounds::Interval,
+                BoundsConfig::Quantile { lo, hi, draws } => BandBounds::Quantile { lo, hi, draws },
+            },
+            seed: c.seed,
+        }
+    }
+
+    fn kind(&self) -> BoundKind {
+        match self.bounds {
+            BandBounds::Interval => BoundKind::Interval,
+            BandBounds::Quantile { lo, hi, .. } => BoundKind::Quantile { lo, hi },
+        }
+    }
+}
+
+/// Why a surrogate could not be built; each names what failed and with which value.
+#[derive(Debug, thiserror::Error)]
+pub enum SurrogateError {
+    #[error("rotor model: {0}")]
+    Model(#[from] RotorModelError),
+    #[error("forced response: {0}")]
+    Response(#[from] ResponseError),
+    #[error("PCE: {0}")]
+    Pce(#[from] UqError),
+    #[error("band table: {0}")]
+    Table(#[from] TableError),
+    #[error("the surrogate needs all three uncertain parameters once each, got {0:?}")]
+    Parameters(Vec<UncertainParameter>),
+}
+
+impl From<RefineError<SurrogateError>> for SurrogateError {
+    fn from(e: RefineError<SurrogateError>) -> Self {
+        match e {
+            RefineError::Bands(e) => e,
+            RefineError::Table(e) => e.into(),
+        }
+    }
+}
+
+/// A built surrogate: the band table and how it was made. Immutable; queries allocate nothing.
+#[derive(Debug, Clone)]
+pub struct SpeedSurrogate {
+    /// The band at the grid speeds, interpolated between them.
+    pub table: BandTable,
+    /// The parameter intervals it was built for (mesh stiffness, bearing stiffness, damping).
+    pub parameters: [ParameterInterval; 3],
+    /// Every interval's midpoint met the tolerance (false: the size cap stopped refinement).
+    pub converged: bool,
+    /// The largest relative midpoint error left [-].
+    pub worst_error: f64,
+    /// Speeds whose PCE was fitted during the build.
+    pub evaluations: usize,
+}
+
+impl SpeedSurrogate {
+    /// The band at `speed` [rad/s]; `None` outside the grid.
+    #[inline]
+    pub fn query(&self, speed: f64) -> Option<BandPoint> {
+        self.table.query(speed)
+    }
+
+    /// The kind of the bounds.
+    pub fn kind(&self) -> BoundKind {
+        self.table.kind()
+    }
+}
+
+/// Amplitudes |X| [m] of the monitored DOF at factorized speeds, as a [`Model`] of the three scale
+/// factors (mesh stiffness, bearing stiffness, bearing damping — in that order).
+pub struct PointsModel<'a> {
+    points: &'a [Arc<LowRankPoint>],
+    bearings: usize,
+}
+
+impl<'a> PointsModel<'a> {
+    /// The model over `points` (output 0 of each) of a system with `bearings` bearings.
+    pub fn new(points: &'a [Arc<LowRankPoint>], bearings: usize) -> Self {
+        Self { points, bearings }
+    }
+}
+
+impl Model for PointsModel<'_> {
+    fn n_inputs(&self) -> usize {
+        3
+    }
+
+    fn n_outputs(&self) -> usize {
+        self.points.len()
+    }
+
+    fn evaluate(&self, inputs: MatRef<'_, f64>) -> Result<Mat<f64>, ModelError> {
+        let samples: Vec<Scales> = (0..inputs.nrows())
+            .map(|i| {
+                Scales::uniform(
+                    inputs[(i, 0)],
+                    inputs[(i, 1)],
+                    inputs[(i, 2)],
+                    self.bearings,
+                )
+            })
+            .collect();
+        for s in &samples {
+            s.validate(self.bearings).map_err(ModelError::new)?;
+        }
+        let columns: Vec<Vec<f64>> = self
+            .points
+            .par_iter()
+            .map(|p| {
+                let mut out = vec![faer::c64::ZERO; p.n_outputs()];
+                samples
+                    .iter()
+                    .map(|s| {
+                        p.solve_into(s, &mut out);
+                        out[0].norm()
+                    })
+                    .collect()
+            })
+            .collect();
+        Ok(Mat::from_fn(samples.len(), self.points.len(), |i, j| {
+            columns[j][i]
+        }))
+    }
+}
+
+/// The PCE band at every one of `points` for `parameters` (one PCE build, all speeds at once).
+pub fn bands_at(
+    points: &[Arc<LowRankPoint>],
+    bearings: usize,
+    parameters: &[ParameterInterval; 3],
+    opts: &SurrogateOptions,
+) -> Result<Vec<BandPoint>, SurrogateError> {
+    let inputs = parameters
+        .iter()
+        .map(|p| p.input(IntervalShape::Uniform))
+        .collect::<Result<Vec<_>, _>>()?;
+    let model = PointsModel::new(points, bearings);
+    let mut rng = StdRng::seed_from_u64(opts.seed);
+    let pce = build_pce(&model, &inputs, &opts.pce, &mut rng)?;
+    let bounds = match opts.bounds {
+        BandBounds::Interval => pce.interval_bounds(),
+        BandBounds::Quantile { lo, hi, draws } => pce.quantile_bounds(lo, hi, draws, &mut rng)?,
+    };
+    let std = pce.std();
+    Ok((0..points.len())
+        .map(|k| BandPoint {
+            mean: pce.mean()[k],
+            std: std[k],
+            lower: bounds.lower[k],
+            upper: bounds.upper[k],
+        })
+        .collect())
+}
+
+/// Builds [`SpeedSurrogate`]s of the configured rotor for any parameter intervals.
+pub struct RotorBandBuilder {
+    sys: ParametricSystem,
+    excitation: Excitation,
+    assembly: SparseAssembly,
+    output_dof: usize,
+    monitored_node: usize,
+    options: SurrogateOptions,
+    /// The grid refined for the configured parameters: where every build starts.
+    base_grid: Vec<f64>,
+    /// Factorized points by speed (f64 bits of a positive speed sort like the speed).
+    points: Mutex<BTreeMap<u64, Arc<LowRankPoint>>>,
+    /// The configured intervals (the node's `uncertain` section).
+    configured: [ParameterInterval; 3],
+}
+
+impl std::fmt::Debug for RotorBandBuilder {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("RotorBandBuilder")
+            .field("ndof", &self.sys.ndof())
+            .field("output_dof", &self.output_dof)
+            .field("options", &self.options)
+            .field("base_grid", &self.base_grid.len())
+            .finish_non_exhaustive()
+    }
+}
+
+/// The three intervals in the surrogate's order, from (scale, deviation) of each parameter.
+pub fn intervals(
+    mesh_stiffness: (f64, f64),
+    bearing_stiffness: (f64, f64),
+    bearing_damping: (f64, f64),
+) -> [ParameterInterval; 3] {
+    let iv = |parameter, (nominal, deviation): (f64, f64)| ParameterInterval {
+        parameter,
+        nominal,
+        deviation,
+    };
+    [
+        iv(UncertainParameter::MeshStiffness, mesh_stiffness),
+        iv(UncertainParameter::BearingStiffness, bearing_stiffness),
+        iv(UncertainParameter::BearingDamping, bearing_damping),
+    ]
+}
+
+impl RotorBandBuilder {
+    /// The rotor, load and monitored DOF of `cfg`, factorized over the initial grid of
+    /// `cfg.surrogate`, with the grid refined for the intervals of `cfg.node.uncertain`.
+    pub fn from_config(cfg: &Config) -> Result<Self, SurrogateError> {
+        let rotor = Rotor::from_config(&cfg.model)?;
+        let sys = ParametricSystem::from_rotor(&rotor, (&cfg.model.mesh.damping).into());
+        let excitation = excitation_from_config(&cfg.response.excitation, &rotor);
+        let output_dof = rotor.dof(rotor.monitored.node, cfg.response.output_direction.into());
+        let u = &cfg.node.uncertain;
+        let configured = intervals(
+            (u.mesh_stiffness.scale, u.mesh_stiffness.deviation),
+            (u.bearing_stiffness.scale, u.bearing_stiffness.deviation),
+            (u.bearing_damping.scale, u.bearing_damping.deviation),
+        );
+        let options = SurrogateOptions::from_config(&cfg.surrogate);
+        let mut b = Self {
+            assembly: SparseAssembly::new(&sys),
+            sys,
+            excitation,
+            output_dof,
+            monitored_node: rotor.monitored.node,
+            options,
+            base_grid: linspace(
+                options.speed_range.0,
+                options.speed_range.1,
+                options.initial_count,
+            ),
+            points: Mutex::new(BTreeMap::new()),
+            configured,
+        };
+        let first = b.build(&configured)?;
+        b.base_grid = first.table.speeds().to_vec();
+        Ok(b)
+    }
+
+    /// The options in force.
+    pub fn options(&self) -> &SurrogateOptions {
+        &self.options
+    }
+
+    /// The intervals of the configuration.
+    pub fn configured(&self) -> [ParameterInterval; 3] {
+        self.configured
+    }
+
+    /// Global index of the monitored node.
+    pub fn monitored_node(&self) -> usize {
+        self.monitored_node
+    }
+
+    /// The monitored DOF.
+    pub fn output_dof(&self) -> usize {
+        self.output_dof
+    }
+
+    /// The parametric system (for checks against the direct solver).
+    pub fn system(&self) -> &ParametricSystem {
+        &self.sys
+    }
+
+    /// The load case.
+    pub fn excitation(&self) -> &Excitation {
+        &self.excitation
+    }
+
+    /// The grid every build starts from [rad/s].
+    pub fn base_grid(&self) -> &[f64] {
+        &self.base_grid
+    }
+
+    /// Factorized points at `speeds` [rad/s], from the cache or factorized now (in parallel).
+    pub fn points_at(&self, speeds: &[f64]) -> Result<Vec<Arc<LowRankPoint>>, SurrogateError> {
+        let missing: Vec<f64> = {
+            let cache = self.points.lock().unwrap_or_else(|e| e.into_inner());
+            speeds
+                .iter()
+                .copied()
+                .filter(|s| !cache.contains_key(&s.to_bits()))
+                .collect()
+        };
+        let new = missing
+            .par_iter()
+            .map(|&s| {
+                LowRankPoint::with_assembly(
+                    &self.sys,
+                    &self.assembly,
+                    &self.excitation,
+                    s,
+                    &[self.output_dof],
+                )
+                .map(|p| (s.to_bits(), Arc::new(p)))
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        let mut cache = self.points.lock().unwrap_or_else(|e| e.into_inner());
+        cache.extend(new);
+        Ok(speeds.iter().map(|s| cache[&s.to_bits()].clone()).collect())
+    }
+
+    /// The PCE band at `speeds` [rad/s] for `parameters`, without interpolation.
+    pub fn bands_at(
+        &self,
+        speeds: &[f64],
+        parameters: &[ParameterInterval; 3],
+    ) -> Result<Vec<BandPoint>, SurrogateError> {
+        let points = self.points_at(speeds)?;
+        bands_at(&points, self.sys.supports.len(), parameters, &self.options)
+    }
+
+    /// A surrogate for `parameters` (mesh stiffness, bearing stiffness, bearing damping, in that
+    /// order; `nominal` is the scale on the configured coefficients).
+    pub fn build(
+        &self,
+        parameters: &[ParameterInterval; 3],
+    ) -> Result<SpeedSurrogate, SurrogateError> {
+        let order: Vec<UncertainParameter> = parameters.iter().map(|p| p.parameter).collect();
+        if order != UncertainParameter::ALL {
+            return Err(SurrogateError::Parameters(order));
+        }
+        let r = refine(
+            &self.base_grid,
+            self.options.kind(),
+            self.options.refine,
+            |speeds| self.bands_at(speeds, parameters),
+        )?;
+        Ok(SpeedSurrogate {
+            table: r.table,
+            parameters: *parameters,
+            converged: r.converged,
+            worst_error: r.worst_error,
+            evaluations: r.evaluations,
+        })
+    }
+}
