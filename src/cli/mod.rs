@@ -5,6 +5,8 @@ pub mod bench;
 pub mod campbell;
 pub mod common;
 pub mod response;
+#[cfg(feature = "ros")]
+pub mod run;
 
 use clap::{Parser, Subcommand};
 
@@ -24,13 +26,28 @@ pub enum Command {
     Bench(bench::BenchArgs),
     /// Campbell diagram and critical speeds of the model, compared with the paper.
     Campbell(campbell::CampbellArgs),
+    /// The condition-monitoring ROS 2 node: `run [--config F] [--ros-args ...]`.
+    #[cfg(feature = "ros")]
+    Run(run::RunArgs),
 }
 
 pub fn main() -> anyhow::Result<()> {
-    let cli = Cli::parse();
+    // `--ros-args … [--]` blocks are ROS's, not clap's.
+    let argv: Vec<String> = std::env::args().collect();
+    let (app, ros) = crate::ros_args::split_ros_args(&argv);
+    let cli = Cli::parse_from(app);
+    #[cfg(feature = "ros")]
+    let is_run = matches!(cli.command, Command::Run(_));
+    #[cfg(not(feature = "ros"))]
+    let is_run = false;
+    if !ros.is_empty() && !is_run {
+        anyhow::bail!("--ros-args is only understood by `run`");
+    }
     match cli.command {
         Command::Response(a) => response::run(a),
         Command::Bench(a) => bench::run(a),
         Command::Campbell(a) => campbell::run(&a),
+        #[cfg(feature = "ros")]
+        Command::Run(a) => run::run(a, &ros),
     }
 }

@@ -38,4 +38,3 @@ fn rotor_model_rows_are_direct_solves_of_their_scales() {
         }
     }
 }
-
