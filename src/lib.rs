@@ -13,6 +13,7 @@ pub mod node;
 pub mod plot;
 pub mod response;
 pub mod ros_args;
+pub mod study;
 pub mod surrogate;
 pub mod units;
 pub mod uq;

@@ -5,6 +5,7 @@ pub mod bench;
 pub mod campbell;
 pub mod common;
 pub mod response;
+pub mod uq;
 
 use clap::{Parser, Subcommand};
 
@@ -24,6 +25,8 @@ pub enum Command {
     Bench(bench::BenchArgs),
     /// Campbell diagram and critical speeds of the model, compared with the paper.
     Campbell(campbell::CampbellArgs),
+    /// Uncertainty study (paper Figs. 10–16): PCE against Monte Carlo, CSV, SVG and a summary.
+    Uq(uq::UqArgs),
 }
 
 pub fn main() -> anyhow::Result<()> {
@@ -32,5 +35,6 @@ pub fn main() -> anyhow::Result<()> {
         Command::Response(a) => response::run(a),
         Command::Bench(a) => bench::run(a),
         Command::Campbell(a) => campbell::run(&a),
+        Command::Uq(a) => uq::run(a),
     }
 }
