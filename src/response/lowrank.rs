@@ -68,6 +68,103 @@ pub struct LowRankPoint {
     w_out: DMatrix<c64>,
     load: PointLoad,
     scaling: MeshDampingScaling,
+    uniform: UniformParts,
+}
+
+/// Precomputed for samples whose factors are the same for every bearing (the paper's study): the
+/// rows of ΔD·S split into the part that scales with stiffness and the part that scales with damping,
+/// so that a sample only forms I + a·(D_K S) + b·(D_C S) on its changed rows and eliminates.
+#[derive(Debug, Clone)]
+struct UniformParts {
+    /// Number of mesh rows (they come first in the reduced space).
+    meshes: usize,
+    /// D_K·S, row-major r × r, D_K = blockdiag(mesh k, bearing K) (dimensionless).
+    ks: Vec<c64>,
+    /// D_C·S, row-major r × r, D_C = blockdiag(mesh c, bearing C) [s].
+    cs: Vec<c64>,
+    /// For a fixed load: D_K·y [N] and D_C·y [N·s] (empty otherwise).
+    ky: Vec<c64>,
+    cy: Vec<c64>,
+}
+
+impl UniformParts {
+    fn new(nominal: &NominalCoefficients, s: &DMatrix<c64>, y: Option<&DVector<c64>>) -> Self {
+        let r = s.nrows();
+        let nm = nominal.mesh.len();
+        // Row `row` of blockdiag(D)·v for a vector v given by its entries.
+        let apply = |row: usize, v: &dyn Fn(usize) -> c64, stiffness: bool| -> c64 {
+            if row < nm {
+                let (k, c) = nominal.mesh[row];
+                v(row) * if stiffness { k } else { c }
+            } else {
+                let b = (row - nm) / 2;
+                let p = (row - nm) % 2;
+                let (k, c) = &nominal.supports[b];
+                let d = if stiffness { k } else { c };
+                (0..2).map(|q| v(nm + 2 * b + q) * d[(p, q)]).sum()
+            }
+        };
+        let mut ks = vec![c64::ZERO; r * r];
+        let mut cs = vec![c64::ZERO; r * r];
+        for row in 0..r {
+            for col in 0..r {
+                ks[row * r + col] = apply(row, &|i| s[(i, col)], true);
+                cs[row * r + col] = apply(row, &|i| s[(i, col)], false);
+            }
+        }
+        let (ky, cy) = match y {
+            Some(y) => (0..r)
+                .map(|row| (apply(row, &|i| y[i], true), apply(row, &|i| y[i], false)))
+                .unzip(),
+            None => (Vec::new(), Vec::new()),
+        };
+        Self {
+            meshes: nm,
+            ks,
+            cs,
+            ky,
+            cy,
+        }
+    }
+}
+
+/// Solves m·x = b in place (Gaussian elimination with partial pivoting, size known at compile
+/// time so that the loops unroll); a singular system leaves NaN in `b`.
+fn gauss_solve<const N: usize>(m: &mut [[c64; N]; N], b: &mut [c64; N]) {
+    for k in 0..N {
+        let (mut p, mut best) = (k, m[k][k].norm_sqr());
+        for (i, row) in m.iter().enumerate().skip(k + 1) {
+            let v = row[k].norm_sqr();
+            if v > best {
+                (p, best) = (i, v);
+            }
+        }
+        if best == 0.0 || !best.is_finite() {
+            b.fill(c64::new(f64::NAN, f64::NAN));
+            return;
+        }
+        if p != k {
+            m.swap(k, p);
+            b.swap(k, p);
+        }
+        let inv = m[k][k].inv();
+        let (top, rest) = m.split_at_mut(k + 1);
+        let pivot = &top[k];
+        for (off, row) in rest.iter_mut().enumerate() {
+            let f = row[k] * inv;
+            for j in k + 1..N {
+                row[j] -= f * pivot[j];
+            }
+            b[k + 1 + off] -= f * b[k];
+        }
+    }
+    for k in (0..N).rev() {
+        let mut acc = b[k];
+        for j in k + 1..N {
+            acc -= m[k][j] * b[j];
+        }
+        b[k] = acc / m[k][k];
+    }
 }
 
 impl LowRankPoint {
@@ -143,6 +240,14 @@ impl LowRankPoint {
                 y: ut_times(r),
             },
         };
+        let uniform = UniformParts::new(
+            &nominal,
+            &s,
+            match &load {
+                PointLoad::Fixed { y, .. } => Some(y),
+                PointLoad::InSpan { .. } => None,
+            },
+        );
         let point = Self {
             speed,
             omega,
@@ -152,6 +257,7 @@ impl LowRankPoint {
             w_out,
             load,
             scaling: sys.mesh_damping_scaling,
+            uniform,
         };
         if point
             .s
@@ -327,6 +433,97 @@ impl LowRankPoint {
         mesh.chain(supports).collect()
     }
 
+    /// Complex response at output `output` for factors that are the same for every bearing: mesh
+    /// stiffness `sm`, bearing stiffness `sk`, bearing damping `sc` (dimensionless) [m, rad]. The
+    /// same number as [`Self::solve_into`] with [`Scales::uniform`], by a leaner path: the changed
+    /// rows of I + ΔD S are formed from precomputed products and eliminated on the stack.
+    pub fn solve_uniform(&self, sm: f64, sk: f64, sc: f64, output: usize) -> c64 {
+        let u = &self.uniform;
+        let r = self.s.nrows();
+        let nm = u.meshes;
+        let g = self.scaling.factor(sm);
+        // Row factors: ΔD row = a·(D_K row) + b·(D_C row).
+        let mesh = (c64::from(sm - 1.0), c64::new(0.0, self.omega * (g - 1.0)));
+        let bearing = (c64::from(sk - 1.0), c64::new(0.0, self.omega * (sc - 1.0)));
+        let factors = |row: usize| if row < nm { mesh } else { bearing };
+        let mut x = [c64::ZERO; MAX_RANK];
+        match &self.load {
+            PointLoad::InSpan { amplitude } => {
+                for (j, (d0, &(k, c))) in self.base.mesh.iter().zip(&self.nominal.mesh).enumerate()
+                {
+                    x[j] = (d0 + mesh.0 * k + mesh.1 * c) * *amplitude;
+                }
+            }
+            PointLoad::Fixed { .. } => {
+                for (row, xr) in x.iter_mut().enumerate().take(r) {
+                    let (a, b) = factors(row);
+                    *xr = a * u.ky[row] + b * u.cy[row];
+                }
+            }
+        }
+        let zero = |(a, b): (c64, c64)| a == c64::ZERO && b == c64::ZERO;
+        // The changed rows form one contiguous range: meshes first, then bearings.
+        let lo = if zero(mesh) { nm } else { 0 };
+        let hi = if zero(bearing) { nm } else { r };
+        // Sizes of the paper's cases get their own unrolled solve; others are padded with identity.
+        match hi - lo {
+            0 => {}
+            1 => self.changed_rows::<1>(lo, hi, mesh, bearing, &mut x),
+            2 => self.changed_rows::<2>(lo, hi, mesh, bearing, &mut x),
+            n if n <= 4 => self.changed_rows::<4>(lo, hi, mesh, bearing, &mut x),
+            n if n <= 8 => self.changed_rows::<8>(lo, hi, mesh, bearing, &mut x),
+            n if n <= 10 => self.changed_rows::<10>(lo, hi, mesh, bearing, &mut x),
+            _ => self.changed_rows::<MAX_RANK>(lo, hi, mesh, bearing, &mut x),
+        }
+        let wx: c64 = (0..r).map(|j| self.w_out[(output, j)] * x[j]).sum();
+        match &self.load {
+            PointLoad::InSpan { .. } => wx,
+            PointLoad::Fixed { z_out, .. } => z_out[output] - wx,
+        }
+    }
+
+    /// Solves the changed rows lo..hi of (I + ΔD S) x = rhs (N ≥ hi − lo; extra rows are identity),
+    /// where `x` holds the right-hand side on those rows and the known unknowns elsewhere. The row
+    /// factors are (a, b) = (real, imaginary): ΔD row = a·(D_K row) + b·(D_C row).
+    fn changed_rows<const N: usize>(
+        &self,
+        lo: usize,
+        hi: usize,
+        mesh: (c64, c64),
+        bearing: (c64, c64),
+        x: &mut [c64; MAX_RANK],
+    ) {
+        let u = &self.uniform;
+        let r = self.s.nrows();
+        let mut m = [[c64::ZERO; N]; N];
+        let mut rhs = [c64::ZERO; N];
+        for (ia, mrow) in m.iter_mut().enumerate() {
+            let row = lo + ia;
+            if row >= hi {
+                mrow[ia] = c64::ONE;
+                continue;
+            }
+            let (a, b) = if row < u.meshes { mesh } else { bearing };
+            // a is real, b imaginary: a·z + b·w in four real products.
+            let (a, b) = (a.re, b.im);
+            let ks = &u.ks[row * r..(row + 1) * r];
+            let cs = &u.cs[row * r..(row + 1) * r];
+            let mut known = c64::ZERO;
+            for col in 0..r {
+                let v = c64::new(a * ks[col].re - b * cs[col].im, a * ks[col].im + b * cs[col].re);
+                if (lo..hi).contains(&col) {
+                    mrow[col - lo] = v;
+                } else {
+                    known += v * x[col];
+                }
+            }
+            mrow[ia] += c64::ONE;
+            rhs[ia] = x[row] - known;
+        }
+        gauss_solve(&mut m, &mut rhs);
+        x[lo..hi].copy_from_slice(&rhs[..hi - lo]);
+    }
+
     /// Complex responses at the outputs for one sample [m, rad].
     pub fn solve(&self, scales: &Scales) -> Vec<c64> {
         let mut out = vec![c64::ZERO; self.n_outputs()];
@@ -392,18 +589,38 @@ impl LowRankSweep {
         for s in samples {
             s.validate(self.bearings)?;
         }
+        // Factors shared by every bearing (the paper's study) take the lean path.
+        let uniform: Option<Vec<[f64; 3]>> = samples
+            .iter()
+            .map(|s| {
+                let same = |v: &[f64]| v.iter().all(|&x| x == v[0]);
+                (same(&s.bearing_stiffness) && same(&s.bearing_damping)).then(|| {
+                    [
+                        s.mesh_stiffness,
+                        s.bearing_stiffness.first().copied().unwrap_or(1.0),
+                        s.bearing_damping.first().copied().unwrap_or(1.0),
+                    ]
+                })
+            })
+            .collect();
         let columns: Vec<Vec<f64>> = self
             .points
             .par_iter()
-            .map(|p| {
-                let mut out = vec![c64::ZERO; p.n_outputs()];
-                samples
+            .map(|p| match &uniform {
+                Some(u) => u
                     .iter()
-                    .map(|s| {
-                        p.solve_into(s, &mut out);
-                        out[output].norm()
-                    })
-                    .collect()
+                    .map(|&[sm, sk, sc]| p.solve_uniform(sm, sk, sc, output).norm())
+                    .collect(),
+                None => {
+                    let mut out = vec![c64::ZERO; p.n_outputs()];
+                    samples
+                        .iter()
+                        .map(|s| {
+                            p.solve_into(s, &mut out);
+                            out[output].norm()
+                        })
+                        .collect()
+                }
             })
             .collect();
         let mat = Mat::from_fn(samples.len(), self.points.len(), |i, j| columns[j][i]);
