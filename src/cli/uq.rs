@@ -76,8 +76,12 @@ pub struct UqArgs {
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// Uncertain parameters, comma-separated.
-    #[arg(long, value_enum, value_delimiter = ',',
-          default_value = "mesh-stiffness,bearing-stiffness,bearing-damping")]
+    #[arg(
+        long,
+        value_enum,
+        value_delimiter = ',',
+        default_value = "mesh-stiffness,bearing-stiffness,bearing-damping"
+    )]
     pub params: Vec<ParamArg>,
     /// Deviation coefficients ξ, comma-separated (each parameter lies in [k(1 − ξ), k(1 + ξ)]).
     #[arg(long, value_delimiter = ',', default_value = "0.05,0.1,0.15")]
@@ -251,7 +255,8 @@ pub fn run(args: UqArgs) -> anyhow::Result<()> {
     let rpm: Vec<f64> = speeds.iter().map(|&w| units::to_rpm(w)).collect();
     let mut runs = Vec::new();
     for (i, case) in cases.iter().enumerate() {
-        let mut rng_pce = StdRng::seed_from_u64(args.seed.wrapping_mul(1000).wrapping_add(i as u64));
+        let mut rng_pce =
+            StdRng::seed_from_u64(args.seed.wrapping_mul(1000).wrapping_add(i as u64));
         let mut rng_mc =
             StdRng::seed_from_u64(args.seed.wrapping_mul(1000).wrapping_add(500 + i as u64));
         let t = Instant::now();
@@ -290,15 +295,17 @@ pub fn run(args: UqArgs) -> anyhow::Result<()> {
         "total_s": total_s,
         "cases": runs.iter().map(|r| case_json(r, &args, &rpm)).collect::<Vec<_>>(),
     });
-    let p = write_file(&dir, "summary.json", &serde_json::to_string_pretty(&summary)?)?;
+    let p = write_file(
+        &dir,
+        "summary.json",
+        &serde_json::to_string_pretty(&summary)?,
+    )?;
     println!("whole study: {total_s:.1} s; wrote {}", p.display());
     Ok(())
 }
 
 fn comparison_json(c: &Comparison, rpm: &[f64], noise: &NoiseLevels) -> Value {
-    let one = |d: crate::study::MaxRelativeDifference| {
-        json!({ "max_relative_difference": d.value, "at_rpm": rpm[d.speed_index] })
-    };
+    let one = |d: crate::study::MaxRelativeDifference| json!({ "max_relative_difference": d.value, "at_rpm": rpm[d.speed_index] });
     json!({
         "mean": one(c.mean), "std": one(c.std), "lower": one(c.lower), "upper": one(c.upper),
         "within_noise": c.within(noise),
@@ -353,7 +360,11 @@ fn print_case(r: &CaseRun, args: &UqArgs) {
             100.0 * c.std.value,
             100.0 * c.lower.value,
             100.0 * c.upper.value,
-            if c.within(&noise) { " (within MC noise)" } else { "" }
+            if c.within(&noise) {
+                " (within MC noise)"
+            } else {
+                ""
+            }
         )
     };
     println!(
@@ -376,7 +387,12 @@ fn write_case(
     dof_label: &str,
 ) -> anyhow::Result<()> {
     let best = r.remedied.as_ref().unwrap_or(&r.baseline);
-    let names: Vec<&str> = r.case.intervals.iter().map(|i| i.parameter.name()).collect();
+    let names: Vec<&str> = r
+        .case
+        .intervals
+        .iter()
+        .map(|i| i.parameter.name())
+        .collect();
     let mut csv = String::from(
         "speed_rpm,deterministic_m,pce_mean_m,pce_std_m,pce_lower_m,pce_upper_m,pce_corrected_loo,pce_degree",
     );
@@ -391,7 +407,9 @@ fn write_case(
         write!(csv, ",mc_q{l}_m").unwrap();
     }
     if r.remedied.is_some() {
-        csv.push_str(",paper_fit_mean_m,paper_fit_lower_m,paper_fit_upper_m,paper_fit_corrected_loo");
+        csv.push_str(
+            ",paper_fit_mean_m,paper_fit_lower_m,paper_fit_upper_m,paper_fit_corrected_loo",
+        );
     }
     csv.push('\n');
     for k in 0..rpm.len() {

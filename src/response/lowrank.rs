@@ -510,7 +510,10 @@ impl LowRankPoint {
             let cs = &u.cs[row * r..(row + 1) * r];
             let mut known = c64::ZERO;
             for col in 0..r {
-                let v = c64::new(a * ks[col].re - b * cs[col].im, a * ks[col].im + b * cs[col].re);
+                let v = c64::new(
+                    a * ks[col].re - b * cs[col].im,
+                    a * ks[col].im + b * cs[col].re,
+                );
                 if (lo..hi).contains(&col) {
                     mrow[col - lo] = v;
                 } else {

@@ -7,4 +7,5 @@ mod msgs_cdr;
 mod node;
 mod pce;
 mod response;
+mod study;
 mod surrogate;
