@@ -65,7 +65,7 @@ pub enum RemedyArg {
     HigherDegree,
     /// --remedy-oversampling × terms design points.
     Oversampling,
-    /// Fit 1/|X|² with ≥ 3× oversampling.
+    /// Fit 1/|X|² with ≥ 3× oversampling, degree chosen by corrected LOO up to --remedy-degree.
     ReciprocalSquare,
 }
 
@@ -113,8 +113,8 @@ pub struct UqArgs {
     /// Remedy when the corrected LOO error exceeds --loo-tol.
     #[arg(long, value_enum, default_value = "reciprocal-square")]
     pub remedy: RemedyArg,
-    /// Highest degree tried by `--remedy higher-degree`.
-    #[arg(long, default_value_t = 10)]
+    /// Highest degree tried by `--remedy higher-degree` and `--remedy reciprocal-square`.
+    #[arg(long, default_value_t = 12)]
     pub remedy_degree: usize,
     /// Oversampling of `--remedy oversampling`.
     #[arg(long, default_value_t = 4.0)]
@@ -152,6 +152,9 @@ impl UqArgs {
         }
         let remedy = match self.remedy {
             RemedyArg::None => Remedy::None,
+            RemedyArg::HigherDegree | RemedyArg::ReciprocalSquare if self.remedy_degree == 0 => {
+                bail!("--remedy-degree 0: the remedy needs degree ≥ 1")
+            }
             RemedyArg::HigherDegree if self.remedy_degree <= self.degree => bail!(
                 "--remedy-degree {} must exceed --degree {}",
                 self.remedy_degree,
@@ -163,7 +166,9 @@ impl UqArgs {
             RemedyArg::Oversampling => Remedy::Oversampling {
                 factor: self.remedy_oversampling,
             },
-            RemedyArg::ReciprocalSquare => Remedy::ReciprocalSquare,
+            RemedyArg::ReciprocalSquare => Remedy::ReciprocalSquare {
+                max_degree: self.remedy_degree,
+            },
         };
         let opts = StudyOptions {
             fit: PceOptions {

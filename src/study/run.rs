@@ -20,8 +20,9 @@ pub enum Remedy {
     HigherDegree { max: usize },
     /// More design points: `factor` × the number of terms.
     Oversampling { factor: f64 },
-    /// Fit 1/|X|², nearly polynomial near a resonance (DESIGN §3), with ≥ 3× oversampling.
-    ReciprocalSquare,
+    /// Fit 1/|X|², nearly polynomial near a resonance (DESIGN §3), with ≥ 3× oversampling and the
+    /// degree chosen per speed by corrected LOO up to `max_degree`.
+    ReciprocalSquare { max_degree: usize },
 }
 
 impl Remedy {
@@ -37,9 +38,10 @@ impl Remedy {
                 oversampling: factor,
                 ..*base
             }),
-            Self::ReciprocalSquare => Some(PceOptions {
+            Self::ReciprocalSquare { max_degree } => Some(PceOptions {
                 transform: OutputTransform::ReciprocalSquare,
                 oversampling: base.oversampling.max(3.0),
+                degree: DegreeChoice::ByCorrectedLoo { max: max_degree },
                 ..*base
             }),
         }
@@ -65,7 +67,7 @@ pub struct StudyOptions {
 
 impl Default for StudyOptions {
     /// The paper's setting: degree 6 on uniform intervals, 20,000 Monte Carlo samples; the
-    /// reciprocal-square fit when the corrected LOO exceeds 1e-4.
+    /// reciprocal-square fit with LOO-chosen degree ≤ 12 when the corrected LOO exceeds 1e-4.
     fn default() -> Self {
         Self {
             fit: PceOptions {
@@ -73,7 +75,7 @@ impl Default for StudyOptions {
                 oversampling: 2.0,
                 ..PceOptions::default()
             },
-            remedy: Remedy::ReciprocalSquare,
+            remedy: Remedy::ReciprocalSquare { max_degree: 12 },
             loo_tolerance: 1e-4,
             shape: IntervalShape::Uniform,
             mc_samples: 20_000,
