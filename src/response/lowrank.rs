@@ -69,6 +69,31 @@ pub struct LowRankPoint {
     load: PointLoad,
     scaling: MeshDampingScaling,
     uniform: UniformParts,
+    /// Per output: the bearing-stiffness-only and bearing-damping-only responses in pole–residue
+    /// form (`None` where the eigenbasis was too ill-conditioned to reproduce the elimination).
+    one_parameter: Vec<[Option<PoleResidue>; 2]>,
+}
+
+/// A response that depends on one complex factor t only (one kind of bearing coefficient scaled on
+/// every bearing): with (I + tB) = V (I + tΛ) V⁻¹ the reduced solve becomes
+/// wx(t) = c₀ + Σ_j q_j·t / (1 + t·λ_j), a few complex divisions per sample.
+#[derive(Debug, Clone)]
+struct PoleResidue {
+    c0: c64,
+    lambda: Vec<c64>,
+    q: Vec<c64>,
+}
+
+impl PoleResidue {
+    fn eval(&self, t: c64) -> c64 {
+        self.c0
+            + self
+                .lambda
+                .iter()
+                .zip(&self.q)
+                .map(|(&l, &q)| q * t / (c64::ONE + t * l))
+                .sum::<c64>()
+    }
 }
 
 /// Precomputed for samples whose factors are the same for every bearing (the paper's study): the
@@ -258,7 +283,12 @@ impl LowRankPoint {
             load,
             scaling: sys.mesh_damping_scaling,
             uniform,
+            one_parameter: Vec::new(),
         };
+        let mut point = point;
+        point.one_parameter = (0..point.n_outputs())
+            .map(|o| [point.pole_residue(o, true), point.pole_residue(o, false)])
+            .collect();
         if point
             .s
             .iter()
@@ -438,6 +468,23 @@ impl LowRankPoint {
     /// same number as [`Self::solve_into`] with [`Scales::uniform`], by a leaner path: the changed
     /// rows of I + ΔD S are formed from precomputed products and eliminated on the stack.
     pub fn solve_uniform(&self, sm: f64, sk: f64, sc: f64, output: usize) -> c64 {
+        // One kind of bearing coefficient alone: the pole–residue form.
+        if sm == 1.0 && (sk == 1.0) != (sc == 1.0) {
+            let stiffness = sk != 1.0;
+            if let Some(pr) = &self.one_parameter[output][usize::from(!stiffness)] {
+                let t = if stiffness {
+                    c64::from(sk - 1.0)
+                } else {
+                    c64::new(0.0, self.omega * (sc - 1.0))
+                };
+                return self.finish(pr.eval(t), output);
+            }
+        }
+        self.eliminate_uniform(sm, sk, sc, output)
+    }
+
+    /// [`Self::solve_uniform`] by elimination of the changed rows.
+    fn eliminate_uniform(&self, sm: f64, sk: f64, sc: f64, output: usize) -> c64 {
         let u = &self.uniform;
         let r = self.s.nrows();
         let nm = u.meshes;
@@ -476,6 +523,71 @@ impl LowRankPoint {
             _ => self.changed_rows::<MAX_RANK>(lo, hi, mesh, bearing, &mut x),
         }
         let wx: c64 = (0..r).map(|j| self.w_out[(output, j)] * x[j]).sum();
+        match &self.load {
+            PointLoad::InSpan { .. } => wx,
+            PointLoad::Fixed { z_out, .. } => z_out[output] - wx,
+        }
+    }
+
+    /// The pole–residue form of output `output` when only the bearing stiffness (`stiffness`) or
+    /// only the bearing damping changes; checked against the elimination at two factors.
+    fn pole_residue(&self, output: usize, stiffness: bool) -> Option<PoleResidue> {
+        use faer::linalg::solvers::Solve;
+        let u = &self.uniform;
+        let (r, nm) = (self.s.nrows(), u.meshes);
+        let n = r - nm;
+        if n == 0 {
+            return None;
+        }
+        let full = if stiffness { &u.ks } else { &u.cs };
+        // The unchanged mesh rows: their unknowns are their right-hand side.
+        let mut x_mesh = vec![c64::ZERO; nm];
+        if let PointLoad::InSpan { amplitude } = &self.load {
+            for (j, d0) in self.base.mesh.iter().enumerate() {
+                x_mesh[j] = d0 * *amplitude;
+            }
+        }
+        let b = Mat::<c64>::from_fn(n, n, |i, j| full[(nm + i) * r + nm + j]);
+        let h = Mat::<c64>::from_fn(n, 1, |i, _| {
+            let row = nm + i;
+            let load = match &self.load {
+                PointLoad::Fixed { .. } if stiffness => u.ky[row],
+                PointLoad::Fixed { .. } => u.cy[row],
+                PointLoad::InSpan { .. } => c64::ZERO,
+            };
+            load - (0..nm).map(|c| full[row * r + c] * x_mesh[c]).sum::<c64>()
+        });
+        let evd = b.eigen().ok()?;
+        let v = evd.U();
+        let z = v.partial_piv_lu().solve(&h);
+        let lambda: Vec<c64> = (0..n).map(|j| evd.S()[j]).collect();
+        let q: Vec<c64> = (0..n)
+            .map(|j| {
+                let wv: c64 = (0..n)
+                    .map(|i| self.w_out[(output, nm + i)] * v[(i, j)])
+                    .sum();
+                wv * z[(j, 0)]
+            })
+            .collect();
+        let c0: c64 = (0..nm).map(|j| self.w_out[(output, j)] * x_mesh[j]).sum();
+        let pr = PoleResidue { c0, lambda, q };
+        // Accept it only if it reproduces the elimination where the study samples.
+        let ok = [0.5, 1.5].iter().all(|&f| {
+            let (sk, sc) = if stiffness { (f, 1.0) } else { (1.0, f) };
+            let t = if stiffness {
+                c64::from(f - 1.0)
+            } else {
+                c64::new(0.0, self.omega * (f - 1.0))
+            };
+            let exact = self.eliminate_uniform(1.0, sk, sc, output);
+            let fast = self.finish(pr.eval(t), output);
+            (fast - exact).norm() <= 1e-12 * exact.norm()
+        });
+        ok.then_some(pr)
+    }
+
+    /// The response from w·x for the load kind of this point.
+    fn finish(&self, wx: c64, output: usize) -> c64 {
         match &self.load {
             PointLoad::InSpan { .. } => wx,
             PointLoad::Fixed { z_out, .. } => z_out[output] - wx,
