@@ -521,6 +521,22 @@ fn write_family_plots(
             None => families.push((key, vec![r])),
         }
     }
+    // The hybrid case with every parameter at the base ξ belongs to each hybrid family (Fig. 16
+    // a–c all start from it) but is run once, under the first family: add it to the others.
+    let all_base = runs.iter().find(|r| {
+        matches!(r.case.family, crate::study::CaseFamily::Hybrid { .. })
+            && r.case
+                .intervals
+                .iter()
+                .all(|i| i.deviation == r.case.intervals[0].deviation)
+    });
+    if let Some(base) = all_base {
+        for (key, members) in families.iter_mut() {
+            if key.starts_with("hybrid_") && !members.iter().any(|m| std::ptr::eq(*m, base)) {
+                members.push(base);
+            }
+        }
+    }
     let um = |v: &[f64]| v.iter().map(|&a| units::to_um(a)).collect::<Vec<_>>();
     for (key, members) in families {
         // Widest band first so that the narrower ones stay visible on top.
@@ -534,8 +550,19 @@ fn write_family_plots(
                 .iter()
                 .map(|r| {
                     let best = r.remedied.as_ref().unwrap_or(&r.baseline);
+                    // Every ξ spelled out: the shared all-base case belongs to several families.
+                    let label = match r.case.family {
+                        crate::study::CaseFamily::Single { .. } => r.case.label(),
+                        crate::study::CaseFamily::Hybrid { .. } => r
+                            .case
+                            .intervals
+                            .iter()
+                            .map(|i| format!("{} = {:.2}", i.parameter.xi_symbol(), i.deviation))
+                            .collect::<Vec<_>>()
+                            .join(", "),
+                    };
                     Band {
-                        label: r.case.label(),
+                        label,
                         x: rpm.to_vec(),
                         lower: um(&best.lower),
                         upper: um(&best.upper),

@@ -56,6 +56,17 @@ const PALETTE: [RGBColor; 6] = [
     RGBColor(23, 190, 207),
 ];
 
+/// A tick label: plain decimals with three significant digits between 0.01 and 10⁴, scientific
+/// notation outside.
+fn tick_label(v: f64) -> String {
+    let a = v.abs();
+    if a == 0.0 || !(1e-2..1e4).contains(&a) {
+        return format!("{v:.2e}");
+    }
+    let decimals = (2 - a.log10().floor() as i32).max(0) as usize;
+    format!("{v:.decimals$}")
+}
+
 impl AmplitudeChart {
     /// Renders the chart as SVG text, `width` × `height` pixels.
     pub fn to_svg(&self, width: u32, height: u32) -> Result<String, String> {
@@ -118,7 +129,8 @@ impl AmplitudeChart {
             .configure_mesh()
             .x_desc(self.x_label.as_str())
             .y_desc(self.y_label.as_str())
-            .y_label_formatter(&|v| format!("{v:.3e}"))
+            .y_labels(12)
+            .y_label_formatter(&|v| tick_label(*v))
             .draw()?;
         for (i, band) in self.bands.iter().enumerate() {
             let color = PALETTE[i % PALETTE.len()];
