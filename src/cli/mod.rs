@@ -7,6 +7,7 @@ pub mod common;
 pub mod response;
 #[cfg(feature = "ros")]
 pub mod run;
+pub mod uq;
 
 use clap::{Parser, Subcommand};
 
@@ -29,6 +30,8 @@ pub enum Command {
     /// The condition-monitoring ROS 2 node: `run [--config F] [--ros-args ...]`.
     #[cfg(feature = "ros")]
     Run(run::RunArgs),
+    /// Uncertainty study (paper Figs. 10–16): PCE against Monte Carlo, CSV, SVG and a summary.
+    Uq(uq::UqArgs),
 }
 
 pub fn main() -> anyhow::Result<()> {
@@ -49,5 +52,6 @@ pub fn main() -> anyhow::Result<()> {
         Command::Campbell(a) => campbell::run(&a),
         #[cfg(feature = "ros")]
         Command::Run(a) => run::run(a, &ros),
+        Command::Uq(a) => uq::run(a),
     }
 }
