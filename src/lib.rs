@@ -14,5 +14,6 @@ pub mod plot;
 pub mod response;
 pub mod ros_args;
 pub mod surrogate;
+pub mod telemetry;
 pub mod units;
 pub mod uq;

@@ -4,7 +4,11 @@ pub mod args;
 pub mod bench;
 pub mod campbell;
 pub mod common;
+#[cfg(feature = "ros")]
+pub mod demo;
+pub mod replay;
 pub mod response;
+pub mod simulate;
 
 use clap::{Parser, Subcommand};
 
@@ -24,6 +28,13 @@ pub enum Command {
     Bench(bench::BenchArgs),
     /// Campbell diagram and critical speeds of the model, compared with the paper.
     Campbell(campbell::CampbellArgs),
+    /// A simulated plant run (speed ramp through the critical, a fault part-way) to CSV or MCAP.
+    Simulate(simulate::SimulateArgs),
+    /// The monitor over recorded telemetry (CSV or rosbag2 MCAP), offline: CSV and a plot.
+    Replay(replay::ReplayArgs),
+    /// Simulated plant and node over localhost DDS, live view, plot at the end.
+    #[cfg(feature = "ros")]
+    Demo(demo::DemoArgs),
 }
 
 pub fn main() -> anyhow::Result<()> {
@@ -32,5 +43,9 @@ pub fn main() -> anyhow::Result<()> {
         Command::Response(a) => response::run(a),
         Command::Bench(a) => bench::run(a),
         Command::Campbell(a) => campbell::run(&a),
+        Command::Simulate(a) => simulate::run(&a),
+        Command::Replay(a) => replay::run(&a),
+        #[cfg(feature = "ros")]
+        Command::Demo(a) => demo::run(&a),
     }
 }

@@ -2,3 +2,4 @@
 
 pub mod amplitude;
 pub mod campbell;
+pub mod replay;

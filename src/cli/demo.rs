@@ -1,0 +1,394 @@
+//! `gearbox_monitor demo`: the newcomer's first command. In one process, a simulated plant (a speed
+//! ramp through the 5929 r/min critical and back, vibration from the rotor model at "true"
+//! parameters inside the bands plus noise, bearing damping falling 40 % part-way) publishes over
+//! DDS — localhost only unless told otherwise — to the node, which runs in its own Context. A live
+//! terminal line shows speed, measured amplitude, band and alarm state; at the end a plot and a
+//! summary (fault time, detection time, alarms) are written.
+
+use std::collections::HashMap;
+use std::io::{IsTerminal, Write as _};
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use anyhow::{anyhow, bail, Context as _};
+use clap::Args;
+use ros2_client::{Name, NodeName, NodeOptions, Publisher, Subscription};
+
+use super::common::{output_dir, write_file};
+use super::simulate::{write_recording, Format, PlantArgs};
+use crate::alarm::State;
+use crate::msgs::{AlarmState, Float64, Prediction};
+use crate::node::band::BandModelBuilder;
+use crate::node::launch::launch;
+use crate::node::ros::{self, types};
+use crate::node::NodeSettings;
+use crate::plot::replay::{PlotPoint, ReplayPlot};
+use crate::ros_args::RosArgs;
+use crate::telemetry::bag::Topics;
+use crate::telemetry::sampled_band::SampledBandBuilder;
+use crate::telemetry::Row;
+use crate::units;
+
+/// Arguments of `demo`.
+#[derive(Debug, Args)]
+pub struct DemoArgs {
+    #[command(flatten)]
+    pub plant: PlantArgs,
+    /// Output folder of the plot.
+    #[arg(long, default_value = "out/demo")]
+    pub out: PathBuf,
+    /// Also write the published telemetry to this file (`.csv` or `.mcap`).
+    #[arg(long)]
+    pub record: Option<PathBuf>,
+    /// DDS domain id (default: `ROS_DOMAIN_ID`, else 0).
+    #[arg(long)]
+    pub domain: Option<u16>,
+    /// Let DDS use every network interface. Without it the demo stays on localhost, whatever the
+    /// environment says.
+    #[arg(long)]
+    pub all_networks: bool,
+}
+
+/// What the demo saw of one published row.
+#[derive(Debug, Clone, Copy)]
+struct Seen {
+    row: Row,
+    /// (lower, upper, threshold) of the prediction made for this row's speed [m].
+    band: Option<(f64, f64, f64)>,
+}
+
+/// The node on its own thread and tokio runtime.
+struct NodeThread {
+    stop: Option<tokio::sync::oneshot::Sender<()>>,
+    thread: Option<std::thread::JoinHandle<Result<(), ros::NodeError>>>,
+}
+
+impl NodeThread {
+    fn finish(mut self) -> anyhow::Result<()> {
+        if let Some(s) = self.stop.take() {
+            let _ = s.send(());
+        }
+        match self.thread.take().map(|t| t.join()) {
+            Some(Ok(r)) => r.map_err(|e| anyhow!("the node stopped: {e}")),
+            Some(Err(_)) => bail!("the node thread panicked"),
+            None => Ok(()),
+        }
+    }
+}
+
+impl Drop for NodeThread {
+    fn drop(&mut self) {
+        if let Some(s) = self.stop.take() {
+            let _ = s.send(());
+        }
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+fn drain<M: serde::de::DeserializeOwned + 'static>(s: &Subscription<M>) -> Vec<M> {
+    let mut v = Vec::new();
+    while let Ok(Some((m, _))) = s.take() {
+        v.push(m);
+    }
+    v
+}
+
+fn state_name(s: u8) -> &'static str {
+    match s {
+        x if x == State::Normal as u8 => "normal",
+        x if x == State::Pending as u8 => "pending",
+        x if x == State::Active as u8 => "ALARM",
+        x if x == State::Clearing as u8 => "clearing",
+        x if x == State::Latched as u8 => "latched",
+        _ => "?",
+    }
+}
+
+/// Runs `demo`.
+pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
+    let t_setup = Instant::now();
+    let (_cfg, rs, plant, _bands) = args.plant.build()?;
+    let truth = plant.truth;
+    let fault = plant.config.fault;
+    let duration = plant.config.profile.duration;
+    println!(
+        "plant: {:.0} → {:.0} → {:.0} r/min over {duration} s, {} Hz; true factors: mesh stiffness {:.3}, bearing stiffness {:.3}, bearing damping {:.3}",
+        args.plant.low_rpm, args.plant.high_rpm, args.plant.low_rpm, args.plant.rate,
+        truth.mesh_stiffness, truth.bearing_stiffness, truth.bearing_damping
+    );
+    if let Some(f) = fault {
+        println!(
+            "fault: bearing damping × {:.2} from t = {:.1} s",
+            f.bearing_damping_factor, f.time
+        );
+    }
+
+    let mut vars: HashMap<String, String> = std::env::vars().collect();
+    if !args.all_networks {
+        vars.insert("ROS_AUTOMATIC_DISCOVERY_RANGE".into(), "LOCALHOST".into());
+    }
+    if let Some(d) = args.domain {
+        vars.insert("ROS_DOMAIN_ID".into(), d.to_string());
+    }
+    let settings = NodeSettings::default();
+    let l = launch(settings, &RosArgs::default(), &[], &vars).context("node start-up")?;
+    let env = l.env;
+    let names = l.names.clone();
+    println!(
+        "DDS domain {}, {}",
+        env.domain_id,
+        if env.localhost_only() {
+            "localhost only"
+        } else {
+            "all networks"
+        }
+    );
+
+    // The node, in its own Context on its own thread.
+    let builder: Arc<dyn BandModelBuilder> =
+        Arc::new(SampledBandBuilder::new(rs.sweep.clone(), rs.output));
+    let (stop, stop_rx) = tokio::sync::oneshot::channel::<()>();
+    let thread = std::thread::Builder::new()
+        .name("node".into())
+        .spawn(move || {
+            let rt = tokio::runtime::Builder::new_multi_thread()
+                .worker_threads(2)
+                .enable_all()
+                .build()
+                .map_err(|e| ros::NodeError::Dds(format!("tokio runtime: {e}")))?;
+            rt.block_on(ros::run(l, builder, async {
+                let _ = stop_rx.await;
+            }))
+        })
+        .context("starting the node thread")?;
+    let node = NodeThread {
+        stop: Some(stop),
+        thread: Some(thread),
+    };
+
+    // The plant and the viewer, in a second Context.
+    let ctx = ros::context(&env).map_err(|e| anyhow!("{e}"))?;
+    let mut peer = ctx
+        .new_node(
+            NodeName::new("/", "demo_plant").map_err(|e| anyhow!("{e:?}"))?,
+            NodeOptions::new().enable_rosout(false),
+        )
+        .map_err(|e| anyhow!("plant node: {e:?}"))?;
+    let topic = |name: &str, ty, qos: &ros2_client::QosProfile| {
+        let n = Name::parse(&names.resolve(name)).map_err(|e| anyhow!("{name}: {e:?}"))?;
+        peer.create_topic(&n, ty, qos)
+            .map_err(|e| anyhow!("topic {name}: {e:?}"))
+    };
+    let rel = ros::reliable_qos(1000);
+    let latched = ros::latched_qos();
+    let t_speed = topic("shaft_speed", types::float64(), &rel)?;
+    let t_meas = topic("vibration/measured", types::float64(), &rel)?;
+    let t_pred = topic("~/prediction", types::ours("Prediction"), &rel)?;
+    let t_alarm = topic("~/alarm", types::ours("AlarmState"), &latched)?;
+    fn e<E: std::fmt::Debug>(e: E) -> anyhow::Error {
+        anyhow!("DDS: {e:?}")
+    }
+    let speed_pub: Publisher<Float64> = peer
+        .create_publisher(&t_speed, Some(rel.clone()))
+        .map_err(e)?;
+    let meas_pub: Publisher<Float64> = peer
+        .create_publisher(&t_meas, Some(rel.clone()))
+        .map_err(e)?;
+    let pred_sub: Subscription<Prediction> =
+        peer.create_subscription(&t_pred, Some(rel)).map_err(e)?;
+    let alarm_sub: Subscription<AlarmState> = peer
+        .create_subscription(&t_alarm, Some(latched))
+        .map_err(e)?;
+
+    // Wait until the node answers (its surrogate is built before it joins, then discovery).
+    let first_speed = plant.config.profile.low;
+    let t_wait = Instant::now();
+    loop {
+        if t_wait.elapsed() > Duration::from_secs(60) {
+            bail!("the node did not answer within 60 s (is DDS traffic on loopback blocked?)");
+        }
+        let _ = speed_pub.publish(Float64 { data: first_speed });
+        std::thread::sleep(Duration::from_millis(50));
+        if !drain(&pred_sub).is_empty() {
+            break;
+        }
+    }
+    drain(&alarm_sub);
+    println!(
+        "node up after {:.1} s (model, band, discovery); running for {duration} s …",
+        t_setup.elapsed().as_secs_f64()
+    );
+
+    let tty = std::io::stdout().is_terminal();
+    let mut seen: Vec<Seen> = Vec::new();
+    let mut pred_cursor = 0usize;
+    let mut alarm_cursor = 0usize;
+    // (row index, asserted) at each change of the alarm output.
+    let mut transitions: Vec<(usize, bool)> = Vec::new();
+    let mut last_state = "normal";
+    let mut last_view = Instant::now() - Duration::from_secs(10);
+    let start = Instant::now();
+    let mut absorb = |seen: &mut Vec<Seen>, last_state: &mut &'static str| {
+        for p in drain(&pred_sub) {
+            // Predictions carry the speed we sent: pair them with the row exactly.
+            if let Some(k) = (pred_cursor..seen.len()).find(|&k| seen[k].row.speed == p.shaft_speed)
+            {
+                seen[k].band = Some((p.lower, p.upper, p.alarm_threshold));
+                pred_cursor = k + 1;
+            }
+        }
+        for a in drain(&alarm_sub) {
+            *last_state = state_name(a.state);
+            if let Some(k) =
+                (alarm_cursor..seen.len()).find(|&k| seen[k].row.measured == a.measured)
+            {
+                alarm_cursor = k;
+                if transitions.last().map(|t| t.1) != Some(a.asserted)
+                    && (a.asserted || !transitions.is_empty())
+                {
+                    transitions.push((k, a.asserted));
+                }
+            }
+        }
+    };
+    for row in plant {
+        let due = start + Duration::from_secs_f64(row.time);
+        if let Some(wait) = due.checked_duration_since(Instant::now()) {
+            std::thread::sleep(wait);
+        }
+        let _ = speed_pub.publish(Float64 { data: row.speed });
+        let _ = meas_pub.publish(Float64 { data: row.measured });
+        seen.push(Seen { row, band: None });
+        absorb(&mut seen, &mut last_state);
+        if last_view.elapsed() >= Duration::from_millis(if tty { 100 } else { 2000 }) {
+            last_view = Instant::now();
+            let band = seen.iter().rev().find_map(|s| s.band);
+            let (lo, up, th) = band.unwrap_or((f64::NAN, f64::NAN, f64::NAN));
+            let frac = (row.time / duration).clamp(0.0, 1.0);
+            let filled = (frac * 20.0).round() as usize;
+            let line = format!(
+                "[{}{}] {:5.1}/{duration:.0} s  {:6.0} r/min  measured {:7.3} µm  band {:6.3}–{:6.3} µm  threshold {:6.3} µm  {}{}",
+                "#".repeat(filled),
+                ".".repeat(20 - filled),
+                row.time,
+                units::to_rpm(row.speed),
+                units::to_um(row.measured),
+                units::to_um(lo),
+                units::to_um(up),
+                units::to_um(th),
+                last_state,
+                if fault.is_some_and(|f| row.time >= f.time) { "  (fault present)" } else { "" }
+            );
+            if tty {
+                print!("\r\x1b[2K{line}");
+                let _ = std::io::stdout().flush();
+            } else {
+                println!("{line}");
+            }
+        }
+    }
+    // Let the last answers arrive.
+    let t_end = Instant::now();
+    while t_end.elapsed() < Duration::from_millis(500) {
+        std::thread::sleep(Duration::from_millis(50));
+        absorb(&mut seen, &mut last_state);
+    }
+    if tty {
+        println!();
+    }
+    node.finish()?;
+
+    // Summary and plot.
+    let answered = seen.iter().filter(|s| s.band.is_some()).count();
+    let mut asserted = false;
+    let mut ti = transitions.iter().peekable();
+    let points: Vec<PlotPoint> = seen
+        .iter()
+        .enumerate()
+        .map(|(k, s)| {
+            while let Some(&&(i, a)) = ti.peek() {
+                if i > k {
+                    break;
+                }
+                asserted = a;
+                ti.next();
+            }
+            let (lo, up, th) = s.band.unwrap_or((f64::NAN, f64::NAN, f64::NAN));
+            PlotPoint {
+                time: s.row.time,
+                speed: units::to_rpm(s.row.speed),
+                measured: units::to_um(s.row.measured),
+                lower: units::to_um(lo),
+                upper: units::to_um(up),
+                threshold: units::to_um(th),
+                asserted,
+            }
+        })
+        .collect();
+    let time_of = |k: usize| seen[k].row.time;
+    let raised: Vec<f64> = transitions
+        .iter()
+        .filter(|t| t.1)
+        .map(|t| time_of(t.0))
+        .collect();
+    let cleared: Vec<f64> = transitions
+        .iter()
+        .filter(|t| !t.1)
+        .map(|t| time_of(t.0))
+        .collect();
+    let plot = ReplayPlot {
+        title: "gearbox_monitor demo: measured vibration against the predicted band".into(),
+        points,
+        raised: raised.clone(),
+        cleared: cleared.clone(),
+        fault: fault.map(|f| f.time),
+    };
+    let dir = output_dir(&args.out)?;
+    let svg = write_file(
+        &dir,
+        "demo.svg",
+        &plot.to_svg(1000, 800).map_err(anyhow::Error::msg)?,
+    )?;
+    if let Some(path) = &args.record {
+        let format = Format::from_path(path)?;
+        let rows: Vec<Row> = seen.iter().map(|s| s.row).collect();
+        write_recording(path, format, &rows, &Topics::default())?;
+        println!("recorded {} rows to {}", rows.len(), path.display());
+    }
+    println!(
+        "{} rows published, {} predictions received",
+        seen.len(),
+        answered
+    );
+    let before = fault.map_or(raised.len(), |f| {
+        raised.iter().filter(|&&t| t < f.time).count()
+    });
+    println!(
+        "alarms raised: {} ({} before the fault)",
+        raised.len(),
+        before
+    );
+    if let Some(f) = fault {
+        println!("fault injected at {:.2} s", f.time);
+        match raised.iter().find(|&&t| t >= f.time) {
+            Some(t) => {
+                let k = transitions
+                    .iter()
+                    .find(|x| x.1 && time_of(x.0) == *t)
+                    .map(|x| x.0)
+                    .unwrap_or(0);
+                println!(
+                    "fault detected at {t:.2} s ({:.2} s later, at {:.0} r/min)",
+                    t - f.time,
+                    units::to_rpm(seen[k].row.speed)
+                );
+            }
+            None => println!("fault not detected"),
+        }
+    }
+    println!("plot: {}", svg.display());
+    Ok(())
+}

@@ -1,0 +1,188 @@
+//! Plant telemetry away from DDS: the simulated plant, readers and writers of recorded telemetry
+//! (CSV and rosbag2 MCAP), and the replay engine that runs the node's monitor over a recording.
+//!
+//! - [`plant`]: speed profile, "true" parameters drawn inside the bands, measured amplitude with
+//!   noise, a fault injected at a time;
+//! - [`csv`], [`bag`]: recordings as CSV (`time_s,speed_rad_s,measured_m`) and as rosbag2 MCAP
+//!   (ros2 profile, CDR `std_msgs/msg/Float64` on the speed and measured topics);
+//! - [`replay`]: the node's [`Monitor`](crate::node::monitor::Monitor) driven by a recording,
+//!   deterministically and as fast as the band model answers;
+//! - [`sampled_band`]: a band model sampled from the low-rank rotor response, a stand-in for (and
+//!   an independent check of) the PCE surrogate.
+//!
+//! Everything here is pure: readers take bytes or text, writers return them; the CLI does the I/O.
+
+pub mod bag;
+pub mod cdr;
+pub mod csv;
+pub mod plant;
+pub mod replay;
+pub mod sampled_band;
+
+use std::collections::BTreeMap;
+
+/// Which signal a sample carries.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Signal {
+    /// Shaft speed Ω [rad/s].
+    Speed,
+    /// Measured vibration amplitude at the monitored point [m].
+    Measured,
+}
+
+/// One telemetry sample, as the node would receive it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sample {
+    /// Time since the start of the recording [s].
+    pub time: f64,
+    pub signal: Signal,
+    /// The value in SI units (rad/s or m) [rad/s | m].
+    pub value: f64,
+}
+
+/// One row of a plant's telemetry: both signals at one time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Row {
+    /// Time since the start [s].
+    pub time: f64,
+    /// Shaft speed [rad/s].
+    pub speed: f64,
+    /// Measured amplitude [m].
+    pub measured: f64,
+}
+
+impl Row {
+    /// The row as the two samples the node receives: speed first, then the measurement.
+    pub fn samples(&self) -> [Sample; 2] {
+        [
+            Sample {
+                time: self.time,
+                signal: Signal::Speed,
+                value: self.speed,
+            },
+            Sample {
+                time: self.time,
+                signal: Signal::Measured,
+                value: self.measured,
+            },
+        ]
+    }
+}
+
+/// Samples of all rows, in order.
+pub fn rows_to_samples(rows: &[Row]) -> Vec<Sample> {
+    rows.iter().flat_map(|r| r.samples()).collect()
+}
+
+/// A recording read from a file, with what the reader skipped (never silently).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Recording {
+    /// The samples in time order.
+    pub samples: Vec<Sample>,
+    /// Records (CSV data lines, MCAP messages) read.
+    pub records: usize,
+    /// Messages skipped because their topic is neither the speed nor the measured topic, by topic.
+    pub unknown_topics: BTreeMap<String, u64>,
+    /// Messages whose log time was earlier than the one before; replayed in time order.
+    pub reordered: u64,
+    /// CSV columns that were not used.
+    pub ignored_columns: Vec<String>,
+}
+
+impl Recording {
+    /// A one-paragraph account of what was read and what was skipped.
+    pub fn summary(&self) -> String {
+        let speeds = self
+            .samples
+            .iter()
+            .filter(|s| s.signal == Signal::Speed)
+            .count();
+        let mut s = format!(
+            "{} records: {} speed and {} measured samples",
+            self.records,
+            speeds,
+            self.samples.len() - speeds
+        );
+        if let (Some(a), Some(b)) = (self.samples.first(), self.samples.last()) {
+            s += &format!(", {:.3}–{:.3} s", a.time, b.time);
+        }
+        let unknown: u64 = self.unknown_topics.values().sum();
+        if unknown > 0 {
+            let list: Vec<String> = self
+                .unknown_topics
+                .iter()
+                .map(|(t, n)| format!("{t} ({n})"))
+                .collect();
+            s += &format!(
+                "; skipped {unknown} messages on unknown topics: {}",
+                list.join(", ")
+            );
+        }
+        if self.reordered > 0 {
+            s += &format!(
+                "; {} messages were out of log-time order and are replayed in time order",
+                self.reordered
+            );
+        }
+        if !self.ignored_columns.is_empty() {
+            s += &format!("; ignored columns: {}", self.ignored_columns.join(", "));
+        }
+        s
+    }
+}
+
+/// Why a recording cannot be read. Every variant names the line or message and the value.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum TelemetryError {
+    #[error("line 1: no header (expected e.g. `time_s,speed_rad_s,measured_m`)")]
+    NoHeader,
+    #[error("line 1: no column for {quantity} (accepted: {accepted}); header: `{header}`")]
+    MissingColumn {
+        quantity: &'static str,
+        accepted: &'static str,
+        header: String,
+    },
+    #[error("line 1: column `{column}` names no unit (use one of {accepted})")]
+    NoUnit {
+        column: String,
+        accepted: &'static str,
+    },
+    #[error("line 1: two columns for {quantity}: `{first}` and `{second}`")]
+    DuplicateColumn {
+        quantity: &'static str,
+        first: String,
+        second: String,
+    },
+    #[error("line {line}: {found} fields, the header has {expected}")]
+    FieldCount {
+        line: usize,
+        found: usize,
+        expected: usize,
+    },
+    #[error("line {line}, column `{column}`: `{value}` is not a number")]
+    NotANumber {
+        line: usize,
+        column: String,
+        value: String,
+    },
+    #[error("line {line}: time {time} s is not finite")]
+    BadTime { line: usize, time: f64 },
+    #[error("line {line}: time {time} s goes backwards (the line before has {previous} s)")]
+    TimeBackwards {
+        line: usize,
+        time: f64,
+        previous: f64,
+    },
+    #[error("MCAP: {0}")]
+    Mcap(String),
+    #[error("MCAP profile `{profile}`: expected `ros2` (a rosbag2 file)")]
+    Profile { profile: String },
+    #[error("MCAP message {message} on `{topic}`: {reason}")]
+    Message {
+        message: usize,
+        topic: String,
+        reason: String,
+    },
+    #[error("the recording has no {0} samples")]
+    Empty(&'static str),
+}

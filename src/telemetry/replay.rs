@@ -1,0 +1,311 @@
+//! The replay engine: the node's [`Monitor`] — the same input checks, band lookup and alarm the
+//! node runs on DDS — driven by a recording. Time is the recording's, so a replay is deterministic
+//! and runs as fast as the band model answers.
+
+use std::fmt::Write as _;
+
+use super::{Sample, Signal};
+use crate::alarm::State;
+use crate::msgs::{Header, Time};
+use crate::node::band::BandModel;
+use crate::node::monitor::{Counters, Monitor};
+use crate::node::settings::{NodeSettings, SpeedUnit};
+use crate::units;
+
+/// One prediction, made for a speed sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PredictionRow {
+    /// [s]
+    pub time: f64,
+    /// [rad/s]
+    pub speed: f64,
+    /// Latest accepted measurement, NaN before the first [m].
+    pub measured: f64,
+    /// Band mean [m].
+    pub mean: f64,
+    /// [m]
+    pub lower: f64,
+    /// [m]
+    pub upper: f64,
+    /// Alarm threshold, NaN outside the surrogate's range [m].
+    pub threshold: f64,
+    pub in_range: bool,
+    pub surrogate_id: u64,
+    /// Alarm state after this sample.
+    pub state: State,
+    pub asserted: bool,
+}
+
+/// One measurement as the alarm judged it, against the band at the latest speed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Evaluation {
+    /// [s]
+    pub time: f64,
+    /// Latest speed, NaN before the first [rad/s].
+    pub speed: f64,
+    /// [m]
+    pub measured: f64,
+    /// Band at `speed`, NaN before the first speed [m].
+    pub lower: f64,
+    /// [m]
+    pub upper: f64,
+    /// [m]
+    pub threshold: f64,
+    pub asserted: bool,
+}
+
+/// A change of the alarm state.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AlarmEvent {
+    /// [s]
+    pub time: f64,
+    pub from: State,
+    pub to: State,
+    pub asserted: bool,
+    /// Latest speed [rad/s].
+    pub speed: f64,
+    /// Latest measurement [m].
+    pub measured: f64,
+    /// Threshold in force [m].
+    pub threshold: f64,
+}
+
+/// A sample the monitor refused.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Rejection {
+    /// 1-based index of the sample in the recording.
+    pub sample: usize,
+    /// [s]
+    pub time: f64,
+    pub reason: String,
+}
+
+/// Everything a replay produced.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Replay {
+    pub predictions: Vec<PredictionRow>,
+    pub evaluations: Vec<Evaluation>,
+    pub alarms: Vec<AlarmEvent>,
+    pub rejections: Vec<Rejection>,
+    pub counters: Counters,
+}
+
+/// Replays `samples` (SI units, time order) through a fresh monitor with `settings` against
+/// `model`. The speed unit of `settings` is ignored: recordings are read into rad/s.
+pub fn replay(samples: &[Sample], model: &dyn BandModel, settings: &NodeSettings) -> Replay {
+    let mut settings = settings.clone();
+    settings.speed_unit = SpeedUnit::RadPerS;
+    let t0 = samples.first().map_or(0.0, |s| s.time);
+    let mut monitor = Monitor::new(settings, t0);
+    let mut out = Replay {
+        predictions: Vec::new(),
+        evaluations: Vec::new(),
+        alarms: Vec::new(),
+        rejections: Vec::new(),
+        counters: Counters::default(),
+    };
+    let mut speed = f64::NAN;
+    let mut measured = f64::NAN;
+    let mut band = (f64::NAN, f64::NAN, f64::NAN);
+    for (i, s) in samples.iter().enumerate() {
+        let before = monitor.verdict();
+        let header = Header {
+            stamp: Time::from_secs_f64(s.time),
+            frame_id: String::new(),
+        };
+        let result = match s.signal {
+            Signal::Speed => monitor
+                .on_speed(s.time, s.value, model, header)
+                .map(|(p, _)| {
+                    speed = p.shaft_speed;
+                    band = (p.lower, p.upper, p.alarm_threshold);
+                    let v = monitor.verdict();
+                    out.predictions.push(PredictionRow {
+                        time: s.time,
+                        speed,
+                        measured,
+                        mean: p.mean,
+                        lower: p.lower,
+                        upper: p.upper,
+                        threshold: p.alarm_threshold,
+                        in_range: p.in_range,
+                        surrogate_id: p.surrogate_id,
+                        state: v.state,
+                        asserted: v.asserted,
+                    });
+                }),
+            Signal::Measured => monitor.on_measurement(s.time, s.value).map(|_| {
+                measured = s.value;
+                out.evaluations.push(Evaluation {
+                    time: s.time,
+                    speed,
+                    measured,
+                    lower: band.0,
+                    upper: band.1,
+                    threshold: band.2,
+                    asserted: monitor.verdict().asserted,
+                });
+            }),
+        };
+        if let Err(r) = result {
+            out.rejections.push(Rejection {
+                sample: i + 1,
+                time: s.time,
+                reason: r.to_string(),
+            });
+        }
+        let after = monitor.verdict();
+        if (before.state, before.asserted) != (after.state, after.asserted) {
+            out.alarms.push(AlarmEvent {
+                time: s.time,
+                from: before.state,
+                to: after.state,
+                asserted: after.asserted,
+                speed,
+                measured,
+                threshold: after.threshold,
+            });
+        }
+    }
+    out.counters = monitor.counters();
+    out
+}
+
+impl Replay {
+    /// `predictions.csv`: one row per speed sample.
+    pub fn predictions_csv(&self) -> String {
+        let mut s = String::from(
+            "time_s,speed_rad_s,speed_rpm,measured_m,mean_m,lower_m,upper_m,threshold_m,in_range,surrogate_id,state,asserted\n",
+        );
+        for p in &self.predictions {
+            writeln!(
+                s,
+                "{},{},{:.3},{:e},{:e},{:e},{:e},{:e},{},{},{:?},{}",
+                p.time,
+                p.speed,
+                units::to_rpm(p.speed),
+                p.measured,
+                p.mean,
+                p.lower,
+                p.upper,
+                p.threshold,
+                p.in_range,
+                p.surrogate_id,
+                p.state,
+                p.asserted
+            )
+            .unwrap();
+        }
+        s
+    }
+
+    /// `alarms.csv`: one row per change of the alarm state.
+    pub fn alarms_csv(&self) -> String {
+        let mut s =
+            String::from("time_s,from,to,asserted,speed_rad_s,speed_rpm,measured_m,threshold_m\n");
+        for a in &self.alarms {
+            writeln!(
+                s,
+                "{},{:?},{:?},{},{},{:.3},{:e},{:e}",
+                a.time,
+                a.from,
+                a.to,
+                a.asserted,
+                a.speed,
+                units::to_rpm(a.speed),
+                a.measured,
+                a.threshold
+            )
+            .unwrap();
+        }
+        s
+    }
+
+    /// Times at which the alarm was raised (asserted turned on) [s].
+    pub fn raised(&self) -> Vec<f64> {
+        let mut was = false;
+        let mut t = Vec::new();
+        for a in &self.alarms {
+            if a.asserted && !was {
+                t.push(a.time);
+            }
+            was = a.asserted;
+        }
+        t
+    }
+
+    /// Times at which the alarm cleared (asserted turned off) [s].
+    pub fn cleared(&self) -> Vec<f64> {
+        let mut was = false;
+        let mut t = Vec::new();
+        for a in &self.alarms {
+            if !a.asserted && was {
+                t.push(a.time);
+            }
+            was = a.asserted;
+        }
+        t
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::node::band::{Band, BoundKind};
+
+    /// Band [1, 2] µm everywhere below 1000 rad/s.
+    struct Flat;
+    impl BandModel for Flat {
+        fn id(&self) -> u64 {
+            3
+        }
+        fn predict(&self, speed: f64) -> Band {
+            Band {
+                mean: 1.5e-6,
+                std: 0.3e-6,
+                lower: 1e-6,
+                upper: 2e-6,
+                kind: BoundKind::Interval,
+                in_range: speed < 1000.0,
+            }
+        }
+    }
+
+    #[test]
+    fn raises_after_the_on_delay_and_counts_refusals() {
+        let mut s = NodeSettings::default();
+        s.alarm.on_delay = 0.5;
+        s.alarm.off_delay = 0.0;
+        s.alarm.margin = 0.1; // threshold 2.2 µm
+        let rows: Vec<super::super::Row> = (0..100)
+            .map(|i| {
+                let t = i as f64 * 0.1;
+                super::super::Row {
+                    time: t,
+                    speed: if i == 50 { f64::NAN } else { 500.0 },
+                    // Above threshold from 3.0 s to 6.0 s (exclusive).
+                    measured: if (30..60).contains(&i) { 3e-6 } else { 1.5e-6 },
+                }
+            })
+            .collect();
+        let r = replay(&super::super::rows_to_samples(&rows), &Flat, &s);
+        assert_eq!(r.predictions.len(), 99);
+        assert_eq!(r.counters.bad_speed, 1);
+        assert_eq!(r.rejections.len(), 1);
+        assert_eq!(
+            r.rejections[0].sample, 101,
+            "the 51st row's speed is sample 101"
+        );
+        assert!(r.rejections[0].reason.contains("NaN"));
+        // Exceedance starts at 3.0 s; the alarm raises at the first evaluation ≥ 3.5 s.
+        let raised = r.raised();
+        assert_eq!(raised.len(), 1);
+        assert!((raised[0] - 3.5).abs() < 1e-9, "{raised:?}");
+        let cleared = r.cleared();
+        assert!((cleared[0] - 6.0).abs() < 1e-9, "{cleared:?}");
+        assert_eq!(r.alarms.first().unwrap().to, State::Pending);
+        // The CSVs have a header and one line per row.
+        assert_eq!(r.predictions_csv().lines().count(), 100);
+        assert_eq!(r.alarms_csv().lines().count(), 1 + r.alarms.len());
+    }
+}
