@@ -99,7 +99,8 @@ pub fn read(bytes: &[u8], topics: &Topics) -> Result<Recording, TelemetryError> 
     rec.samples = stamped
         .into_iter()
         .map(|(t, s)| Sample {
-            time: (t - t0) as f64 * 1e-9,
+            // Division (not × 1e-9) gives the nearest double: 6_640_000_000 ns → 6.64 s exactly.
+            time: (t - t0) as f64 / 1e9,
             ..s
         })
         .collect();

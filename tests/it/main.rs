@@ -6,5 +6,6 @@ mod msgs_cdr;
 #[cfg(feature = "ros")]
 mod node;
 mod pce;
+mod replay;
 mod response;
 mod surrogate;
