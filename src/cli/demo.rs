@@ -16,17 +16,14 @@ use clap::Args;
 use ros2_client::{Name, NodeName, NodeOptions, Publisher, Subscription};
 
 use super::common::{output_dir, write_file};
-use super::simulate::{write_recording, Format, PlantArgs};
+use super::simulate::{band_builder, write_recording, BandChoice, Format, PlantArgs};
 use crate::alarm::State;
 use crate::msgs::{AlarmState, Float64, Prediction};
-use crate::node::band::BandModelBuilder;
 use crate::node::launch::launch;
 use crate::node::ros::{self, types};
-use crate::node::NodeSettings;
 use crate::plot::replay::{PlotPoint, ReplayPlot};
 use crate::ros_args::RosArgs;
 use crate::telemetry::bag::Topics;
-use crate::telemetry::sampled_band::SampledBandBuilder;
 use crate::telemetry::Row;
 use crate::units;
 
@@ -44,6 +41,9 @@ pub struct DemoArgs {
     /// DDS domain id (default: `ROS_DOMAIN_ID`, else 0).
     #[arg(long)]
     pub domain: Option<u16>,
+    /// The band model the node serves.
+    #[arg(long, value_enum, default_value = "pce")]
+    pub band: BandChoice,
     /// Let DDS use every network interface. Without it the demo stays on localhost, whatever the
     /// environment says.
     #[arg(long)]
@@ -110,7 +110,7 @@ fn state_name(s: u8) -> &'static str {
 /// Runs `demo`.
 pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
     let t_setup = Instant::now();
-    let (_cfg, rs, plant, _bands) = args.plant.build()?;
+    let (cfg, _rs, plant, _bands) = args.plant.build()?;
     let truth = plant.truth;
     let fault = plant.config.fault;
     let duration = plant.config.profile.duration;
@@ -133,7 +133,8 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
     if let Some(d) = args.domain {
         vars.insert("ROS_DOMAIN_ID".into(), d.to_string());
     }
-    let settings = NodeSettings::default();
+    let (lo, hi) = (plant.config.profile.low, plant.config.profile.high);
+    let (builder, settings) = band_builder(&cfg, args.band, lo * 0.99, hi * 1.01)?;
     let l = launch(settings, &RosArgs::default(), &[], &vars).context("node start-up")?;
     let env = l.env;
     let names = l.names.clone();
@@ -148,8 +149,6 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
     );
 
     // The node, in its own Context on its own thread.
-    let builder: Arc<dyn BandModelBuilder> =
-        Arc::new(SampledBandBuilder::new(rs.sweep.clone(), rs.output));
     let (stop, stop_rx) = tokio::sync::oneshot::channel::<()>();
     let thread = std::thread::Builder::new()
         .name("node".into())

@@ -8,6 +8,8 @@ pub mod common;
 pub mod demo;
 pub mod replay;
 pub mod response;
+#[cfg(feature = "ros")]
+pub mod run;
 pub mod simulate;
 
 use clap::{Parser, Subcommand};
@@ -35,10 +37,23 @@ pub enum Command {
     /// Simulated plant and node over localhost DDS, live view, plot at the end.
     #[cfg(feature = "ros")]
     Demo(demo::DemoArgs),
+    /// The condition-monitoring ROS 2 node: `run [--config F] [--ros-args ...]`.
+    #[cfg(feature = "ros")]
+    Run(run::RunArgs),
 }
 
 pub fn main() -> anyhow::Result<()> {
-    let cli = Cli::parse();
+    // `--ros-args … [--]` blocks are ROS's, not clap's.
+    let argv: Vec<String> = std::env::args().collect();
+    let (app, ros) = crate::ros_args::split_ros_args(&argv);
+    let cli = Cli::parse_from(app);
+    #[cfg(feature = "ros")]
+    let is_run = matches!(cli.command, Command::Run(_));
+    #[cfg(not(feature = "ros"))]
+    let is_run = false;
+    if !ros.is_empty() && !is_run {
+        anyhow::bail!("--ros-args is only understood by `run`");
+    }
     match cli.command {
         Command::Response(a) => response::run(a),
         Command::Bench(a) => bench::run(a),
@@ -47,5 +62,7 @@ pub fn main() -> anyhow::Result<()> {
         Command::Replay(a) => replay::run(&a),
         #[cfg(feature = "ros")]
         Command::Demo(a) => demo::run(&a),
+        #[cfg(feature = "ros")]
+        Command::Run(a) => run::run(a, &ros),
     }
 }

@@ -8,17 +8,11 @@ use anyhow::{bail, Context};
 use clap::Args;
 
 use super::common::{load_config, output_dir, write_file};
-use super::simulate::{rotor_sweep, Format, TopicArgs};
-use crate::node::band::BandModelBuilder;
-use crate::node::NodeSettings;
+use super::simulate::{band_builder, BandChoice, Format, TopicArgs};
 use crate::plot::replay::ReplayPlot;
 use crate::telemetry::replay::{replay, Replay};
-use crate::telemetry::sampled_band::SampledBandBuilder;
 use crate::telemetry::{bag, csv, Recording, Signal};
 use crate::units;
-
-/// Speeds of the band's sweep over the recording's speed range.
-const BAND_POINTS: usize = 121;
 
 /// Arguments of `replay`.
 #[derive(Debug, Args)]
@@ -38,6 +32,9 @@ pub struct ReplayArgs {
     /// Configuration file (YAML); the built-in paper system without one.
     #[arg(long)]
     pub config: Option<PathBuf>,
+    /// The band model.
+    #[arg(long, value_enum, default_value = "pce")]
+    pub band: BandChoice,
 }
 
 /// Reads a recording; errors name the file and the line or message.
@@ -83,10 +80,8 @@ pub fn run(args: &ReplayArgs) -> anyhow::Result<()> {
     let rec = read_recording(&args.input, format, &args.topics)?;
     println!("{}: {}", args.input.display(), rec.summary());
     let cfg = load_config(args.config.as_deref())?;
-    let settings = NodeSettings::default();
     let (lo, hi) = speed_span(&rec)?;
-    let rs = rotor_sweep(&cfg, lo, hi, BAND_POINTS)?;
-    let builder = SampledBandBuilder::new(rs.sweep.clone(), rs.output);
+    let (builder, settings) = band_builder(&cfg, args.band, lo, hi)?;
     let model = builder
         .build(&settings.uncertain_params(), 1)
         .map_err(anyhow::Error::msg)

@@ -8,14 +8,18 @@ use anyhow::{bail, Context};
 use clap::{Args, ValueEnum};
 
 use super::common::load_config;
+use crate::config::response::Direction as ModelDirection;
 use crate::config::Config;
 use crate::model::assembly::Rotor;
-use crate::node::band::UncertainParams;
+use crate::node::band::{BandModelBuilder, UncertainParams};
+use crate::node::settings::Direction;
 use crate::node::NodeSettings;
 use crate::response::rotor::excitation_from_config;
 use crate::response::{LowRankSweep, ParametricSystem};
+use crate::surrogate::RotorBandBuilder;
 use crate::telemetry::bag::{self, Topics};
 use crate::telemetry::plant::{Fault, Plant, PlantConfig, SpeedProfile};
+use crate::telemetry::sampled_band::SampledBandBuilder;
 use crate::telemetry::{csv, Row};
 use crate::units;
 
@@ -46,6 +50,52 @@ impl Format {
             ),
         }
     }
+}
+
+/// Which band model the monitor uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum BandChoice {
+    /// The PCE surrogate of the `surrogate:` config section (what `run` serves).
+    Pce,
+    /// Min/max over a 5×5×5 grid of the parameter box at each speed of a 121-speed sweep over
+    /// the run's speeds: an independent check of the PCE bands.
+    Sampled,
+}
+
+/// The node's settings from the config, naming the model's monitored point and direction.
+pub fn node_settings(cfg: &Config, monitored_node: usize) -> anyhow::Result<NodeSettings> {
+    let mut s = cfg.node.clone();
+    s.monitored_node = monitored_node as u32;
+    s.direction = match cfg.response.output_direction {
+        ModelDirection::X => Direction::X,
+        ModelDirection::Y => Direction::Y,
+        other => bail!(
+            "response.output_direction = {other:?}: the node monitors a lateral amplitude (x or y)"
+        ),
+    };
+    Ok(s)
+}
+
+/// The band model builder `choice` for `cfg`; the sampled one covers `low`–`high` [rad/s].
+pub fn band_builder(
+    cfg: &Config,
+    choice: BandChoice,
+    low: f64,
+    high: f64,
+) -> anyhow::Result<(Arc<dyn BandModelBuilder>, NodeSettings)> {
+    Ok(match choice {
+        BandChoice::Pce => {
+            let b = RotorBandBuilder::from_config(cfg).context("building the surrogate")?;
+            let s = node_settings(cfg, b.monitored_node())?;
+            (Arc::new(b), s)
+        }
+        BandChoice::Sampled => {
+            let rs = rotor_sweep(cfg, low, high, 121)?;
+            let rotor = Rotor::from_config(&cfg.model).context("building the rotor model")?;
+            let s = node_settings(cfg, rotor.monitored.node)?;
+            (Arc::new(SampledBandBuilder::new(rs.sweep, rs.output)), s)
+        }
+    })
 }
 
 /// Topic names of a recording.
@@ -181,7 +231,7 @@ impl PlantArgs {
         let cfg = load_config(self.config.as_deref())?;
         let pc = self.plant_config();
         let rs = rotor_sweep(&cfg, pc.profile.low, pc.profile.high, SWEEP_POINTS)?;
-        let bands = NodeSettings::default().uncertain_params();
+        let bands = cfg.node.uncertain_params();
         let plant = Plant::from_sweep(pc, &bands, &rs.sweep, rs.output, self.seed)
             .context("tabulating the plant's amplitudes")?;
         Ok((cfg, rs, plant, bands))

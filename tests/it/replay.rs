@@ -341,3 +341,39 @@ fn sampled_band_bounds_a_monte_carlo_of_the_rotor() {
     }
     assert!(!band.predict(500.0).in_range);
 }
+
+#[test]
+fn pce_surrogate_agrees_with_the_sampled_band() {
+    // Two routes to the band over the demo's speeds: the PCE surrogate `run` serves, and min/max
+    // over a 5×5×5 grid of the parameter box on a direct low-rank sweep.
+    use gearbox_monitor::cli::simulate::{rotor_sweep, BandChoice};
+    use gearbox_monitor::config::Config;
+    use gearbox_monitor::node::band::BandModelBuilder;
+    use gearbox_monitor::surrogate::RotorBandBuilder;
+    use gearbox_monitor::telemetry::sampled_band::SampledBandBuilder;
+    let _ = BandChoice::Pce;
+    let cfg = Config::default_builtin();
+    let params = cfg.node.uncertain_params();
+    let builder = RotorBandBuilder::from_config(&cfg).unwrap();
+    let pce = BandModelBuilder::build(&builder, &params, 1).unwrap();
+    let rpm = |r: f64| r * std::f64::consts::PI / 30.0;
+    let rs = rotor_sweep(&cfg, rpm(5600.0), rpm(6100.0), 51).unwrap();
+    let sampled = SampledBandBuilder::new(rs.sweep, rs.output)
+        .build(&params, 1)
+        .unwrap();
+    for i in 0..=50 {
+        let w = rpm(5600.0 + 10.0 * i as f64);
+        let (a, b) = (pce.predict(w), sampled.predict(w));
+        assert!(a.in_range && b.in_range);
+        for (what, x, y) in [
+            ("lower", a.lower, b.lower),
+            ("upper", a.upper, b.upper),
+            ("mean", a.mean, b.mean),
+        ] {
+            assert!(
+                (x - y).abs() < 2e-3 * y,
+                "{what} at {w} rad/s: PCE {x:e} vs sampled {y:e}"
+            );
+        }
+    }
+}
