@@ -264,19 +264,26 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
         if last_view.elapsed() >= Duration::from_millis(if tty { 100 } else { 2000 }) {
             last_view = Instant::now();
             let band = seen.iter().rev().find_map(|s| s.band);
+            let um = |v: f64| {
+                if v.is_finite() {
+                    format!("{:6.3}", units::to_um(v))
+                } else {
+                    "   –  ".to_string()
+                }
+            };
             let (lo, up, th) = band.unwrap_or((f64::NAN, f64::NAN, f64::NAN));
             let frac = (row.time / duration).clamp(0.0, 1.0);
             let filled = (frac * 20.0).round() as usize;
             let line = format!(
-                "[{}{}] {:5.1}/{duration:.0} s  {:6.0} r/min  measured {:7.3} µm  band {:6.3}–{:6.3} µm  threshold {:6.3} µm  {}{}",
+                "[{}{}] {:5.1}/{duration:.0} s  {:6.0} r/min  measured {:7.3} µm  band {}–{} µm  threshold {} µm  {}{}",
                 "#".repeat(filled),
                 ".".repeat(20 - filled),
                 row.time,
                 units::to_rpm(row.speed),
                 units::to_um(row.measured),
-                units::to_um(lo),
-                units::to_um(up),
-                units::to_um(th),
+                um(lo),
+                um(up),
+                um(th),
                 last_state,
                 if fault.is_some_and(|f| row.time >= f.time) { "  (fault present)" } else { "" }
             );

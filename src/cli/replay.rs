@@ -71,14 +71,37 @@ fn speed_span(rec: &Recording) -> anyhow::Result<(f64, f64)> {
     Ok((lo * 0.99, hi * 1.01))
 }
 
+/// A rosbag2 bag folder stands for its one `.mcap` file.
+fn resolve_input(path: &Path) -> anyhow::Result<PathBuf> {
+    if !path.is_dir() {
+        return Ok(path.to_path_buf());
+    }
+    let mut mcaps: Vec<PathBuf> = std::fs::read_dir(path)
+        .with_context(|| format!("cannot list {}", path.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|e| e == "mcap"))
+        .collect();
+    mcaps.sort();
+    match mcaps.as_slice() {
+        [one] => Ok(one.clone()),
+        [] => bail!("{}: a folder without an .mcap file", path.display()),
+        many => bail!(
+            "{}: {} .mcap files (split bags are not supported; pass one file)",
+            path.display(),
+            many.len()
+        ),
+    }
+}
+
 /// Runs `replay`.
 pub fn run(args: &ReplayArgs) -> anyhow::Result<()> {
+    let input = resolve_input(&args.input)?;
     let format = match args.format {
         Some(f) => f,
-        None => Format::from_path(&args.input)?,
+        None => Format::from_path(&input)?,
     };
-    let rec = read_recording(&args.input, format, &args.topics)?;
-    println!("{}: {}", args.input.display(), rec.summary());
+    let rec = read_recording(&input, format, &args.topics)?;
+    println!("{}: {}", input.display(), rec.summary());
     let cfg = load_config(args.config.as_deref())?;
     let (lo, hi) = speed_span(&rec)?;
     let (builder, settings) = band_builder(&cfg, args.band, lo, hi)?;
@@ -90,7 +113,7 @@ pub fn run(args: &ReplayArgs) -> anyhow::Result<()> {
     let dir = output_dir(&args.out)?;
     let p = write_file(&dir, "predictions.csv", &r.predictions_csv())?;
     let a = write_file(&dir, "alarms.csv", &r.alarms_csv())?;
-    let title = format!("Replay of {}", args.input.display());
+    let title = format!("Replay of {}", input.display());
     let svg = ReplayPlot::from_evaluations(&title, &r.evaluations, &r.raised(), &r.cleared())
         .to_svg(1000, 800)
         .map_err(anyhow::Error::msg)?;

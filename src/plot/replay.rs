@@ -94,14 +94,16 @@ impl ReplayPlot {
         root.fill(&WHITE)?;
         let root = root.titled(&self.title, ("sans-serif", 20))?;
         let (top, bottom) = root.split_vertically(root.dim_in_pixel().1 / 2);
-        let y_max = self
-            .points
-            .iter()
-            .flat_map(|p| [p.measured, p.upper, p.threshold])
-            .filter(|v| v.is_finite())
-            .fold(0.0f64, f64::max)
-            .max(1e-6)
-            * 1.1;
+        let finite = || {
+            self.points
+                .iter()
+                .flat_map(|p| [p.measured, p.lower, p.upper, p.threshold])
+                .filter(|v| v.is_finite())
+        };
+        let top_value = finite().fold(0.0f64, f64::max).max(1e-6);
+        let bottom_value = finite().fold(top_value, f64::min);
+        let pad = 0.08 * (top_value - bottom_value).max(0.05 * top_value);
+        let (y_min, y_max) = ((bottom_value - pad).max(0.0), top_value + pad);
         let span = |v: &mut dyn Iterator<Item = f64>| {
             let (a, b) = v
                 .filter(|x| x.is_finite())
@@ -124,7 +126,7 @@ impl ReplayPlot {
             .margin(10)
             .x_label_area_size(35)
             .y_label_area_size(60)
-            .build_cartesian_2d(t0..t1, 0.0..y_max)?;
+            .build_cartesian_2d(t0..t1, y_min..y_max)?;
         c.configure_mesh()
             .x_desc("time [s]")
             .y_desc("amplitude [µm]")
@@ -152,7 +154,7 @@ impl ReplayPlot {
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], ORANGE.stroke_width(2)));
         self.measured_series(&mut c, |p| p.time)?;
         let vline = |x: f64, color: RGBColor| {
-            PathElement::new(vec![(x, 0.0), (x, y_max)], color.stroke_width(2))
+            PathElement::new(vec![(x, y_min), (x, y_max)], color.stroke_width(2))
         };
         c.draw_series(self.raised.iter().map(|&t| vline(t, RED)))?
             .label("alarm raised")
@@ -162,7 +164,7 @@ impl ReplayPlot {
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], GREEN.stroke_width(2)));
         if let Some(f) = self.fault {
             c.draw_series(DashedLineSeries::new(
-                vec![(f, 0.0), (f, y_max)],
+                vec![(f, y_min), (f, y_max)],
                 5,
                 4,
                 BLACK.stroke_width(1),
@@ -181,7 +183,7 @@ impl ReplayPlot {
             .margin(10)
             .x_label_area_size(35)
             .y_label_area_size(60)
-            .build_cartesian_2d(s0..s1, 0.0..y_max)?;
+            .build_cartesian_2d(s0..s1, y_min..y_max)?;
         c.configure_mesh()
             .x_desc("shaft speed [r/min]")
             .y_desc("amplitude [µm]")
