@@ -15,5 +15,6 @@ pub mod response;
 pub mod ros_args;
 pub mod study;
 pub mod surrogate;
+pub mod telemetry;
 pub mod units;
 pub mod uq;

@@ -4,9 +4,13 @@ pub mod args;
 pub mod bench;
 pub mod campbell;
 pub mod common;
+#[cfg(feature = "ros")]
+pub mod demo;
+pub mod replay;
 pub mod response;
 #[cfg(feature = "ros")]
 pub mod run;
+pub mod simulate;
 pub mod uq;
 
 use clap::{Parser, Subcommand};
@@ -27,6 +31,13 @@ pub enum Command {
     Bench(bench::BenchArgs),
     /// Campbell diagram and critical speeds of the model, compared with the paper.
     Campbell(campbell::CampbellArgs),
+    /// A simulated plant run (speed ramp through the critical, a fault part-way) to CSV or MCAP.
+    Simulate(simulate::SimulateArgs),
+    /// The monitor over recorded telemetry (CSV or rosbag2 MCAP), offline: CSV and a plot.
+    Replay(replay::ReplayArgs),
+    /// Simulated plant and node over localhost DDS, live view, plot at the end.
+    #[cfg(feature = "ros")]
+    Demo(demo::DemoArgs),
     /// The condition-monitoring ROS 2 node: `run [--config F] [--ros-args ...]`.
     #[cfg(feature = "ros")]
     Run(run::RunArgs),
@@ -50,6 +61,10 @@ pub fn main() -> anyhow::Result<()> {
         Command::Response(a) => response::run(a),
         Command::Bench(a) => bench::run(a),
         Command::Campbell(a) => campbell::run(&a),
+        Command::Simulate(a) => simulate::run(&a),
+        Command::Replay(a) => replay::run(&a),
+        #[cfg(feature = "ros")]
+        Command::Demo(a) => demo::run(&a),
         #[cfg(feature = "ros")]
         Command::Run(a) => run::run(a, &ros),
         Command::Uq(a) => uq::run(a),

@@ -7,6 +7,7 @@ mod msgs_cdr;
 #[cfg(feature = "ros")]
 mod node;
 mod pce;
+mod replay;
 mod response;
 mod study;
 mod surrogate;
