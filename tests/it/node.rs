@@ -516,3 +516,134 @@ fn rclpy_interop() {
     assert!(status.success(), "rclpy peer failed: {status}");
     assert!(from_rclpy > 0, "no prediction for rclpy's speed samples");
 }
+
+// ---- The node with the real rotor surrogate ----
+
+use gearbox_monitor::config::Config;
+use gearbox_monitor::node::rotor::IdentifiedSurrogate;
+use gearbox_monitor::surrogate::RotorBandBuilder;
+
+fn rotor_builder() -> Arc<RotorBandBuilder> {
+    Arc::new(RotorBandBuilder::from_config(&Config::default_builtin()).unwrap())
+}
+
+fn rotor_settings(b: &RotorBandBuilder) -> NodeSettings {
+    NodeSettings {
+        monitored_node: b.monitored_node() as u32,
+        ..fast_settings()
+    }
+}
+
+fn same(a: f64, e: f64) -> bool {
+    (a - e).abs() <= 1e-12 * e.abs()
+}
+
+#[test]
+#[ignore = "starts DDS: run tests/interop/node.sh (inside unshare --net)"]
+fn rotor_surrogate_speed_in_prediction_out() {
+    let b = rotor_builder();
+    let s = rotor_settings(&b);
+    // What the library computes for these parameters, queried directly.
+    let direct = b.build(&s.uncertain_params().intervals()).unwrap();
+    let _node = NodeUnderTest::start(46, s, b.clone());
+    let peer = Peer::new(46);
+    let (lo, hi) = direct.table.range();
+    for w in [
+        gearbox_monitor::units::rpm(5929.0),
+        direct.table.speeds()[7],
+        0.37 * lo + 0.63 * hi,
+    ] {
+        let mut p = peer.wait_for_prediction(w, T);
+        while p.shaft_speed != w {
+            p = peer.wait_for_prediction(w, T);
+        }
+        let e = direct.query(w).unwrap();
+        assert!(
+            same(p.mean, e.mean)
+                && same(p.std, e.std)
+                && same(p.lower, e.lower)
+                && same(p.upper, e.upper),
+            "{w} rad/s: {p:?} vs {e:?}"
+        );
+        assert!(p.in_range && p.surrogate_id == 1);
+        assert_eq!(p.bounds_kind, Prediction::BOUNDS_INTERVAL);
+        assert_eq!(p.monitored_node as usize, b.monitored_node());
+    }
+    // Outside the surrogate's range (but a plausible speed): flagged, no numbers.
+    let w = 1.05 * hi;
+    let mut p = peer.wait_for_prediction(w, T);
+    while p.shaft_speed != w {
+        p = peer.wait_for_prediction(w, T);
+    }
+    assert!(!p.in_range && p.upper.is_nan() && p.alarm_threshold.is_nan());
+}
+
+#[test]
+#[ignore = "starts DDS: run tests/interop/node.sh (inside unshare --net)"]
+fn rotor_surrogate_rebuilds_on_update_and_refuses_bad_messages() {
+    let b = rotor_builder();
+    let s = rotor_settings(&b);
+    let _node = NodeUnderTest::start(47, s.clone(), b.clone());
+    let peer = Peer::new(47);
+    let w = b.base_grid()[20];
+    assert_eq!(peer.wait_for_prediction(w, T).surrogate_id, 1);
+    peer.mesh
+        .publish(UncertainParameter {
+            header: Header::default(),
+            scale: 1.1,
+            deviation: 0.05,
+        })
+        .unwrap();
+    // Feed at 200 Hz for 3 s; predictions must keep flowing and switch to surrogate 2.
+    let t0 = Instant::now();
+    let mut got: Vec<(f64, u64, Prediction)> = Vec::new();
+    while t0.elapsed() < Duration::from_secs(3) {
+        peer.speed.publish(Float64 { data: w }).unwrap();
+        std::thread::sleep(Duration::from_millis(5));
+        for p in drain(&peer.prediction) {
+            got.push((t0.elapsed().as_secs_f64(), p.surrogate_id, p));
+        }
+    }
+    let switch = got
+        .iter()
+        .position(|g| g.1 == 2)
+        .expect("surrogate 2 never arrived");
+    assert!(got[switch..].iter().all(|g| g.1 == 2), "ids never go back");
+    let gaps = got.windows(2).map(|p| p[1].0 - p[0].0).fold(0.0, f64::max);
+    assert!(gaps < 0.2, "predictions stalled for {gaps} s");
+    let mut params = s.uncertain_params();
+    params.mesh_stiffness.scale = 1.1;
+    params.mesh_stiffness.deviation = 0.05;
+    let e = IdentifiedSurrogate {
+        id: 2,
+        surrogate: b.build(&params.intervals()).unwrap(),
+    }
+    .predict(w);
+    let last = &got.last().unwrap().2;
+    assert!(
+        same(last.upper, e.upper) && same(last.lower, e.lower),
+        "{last:?} vs {e:?}"
+    );
+
+    // Bad parameter updates: counted, surrogate 2 kept.
+    for (scale, deviation) in [(-1.0, 0.1), (1.0, 1.0), (f64::NAN, 0.1)] {
+        peer.mesh
+            .publish(UncertainParameter {
+                header: Header::default(),
+                scale,
+                deviation,
+            })
+            .unwrap();
+    }
+    let d = peer.wait_diagnostics(T, |d| value(d, "inputs", "bad_parameter") == "3");
+    assert!(value(&d, "inputs", "last_rejection").contains("mesh_stiffness"));
+    // Bad speeds: NaN, negative, absurd — counted, no crash.
+    for bad in [f64::NAN, -5.0, 1e7] {
+        peer.speed.publish(Float64 { data: bad }).unwrap();
+    }
+    let d = peer.wait_diagnostics(T, |d| value(d, "inputs", "bad_speed") == "3");
+    assert_eq!(value(&d, "surrogate", "surrogate_id"), "2");
+    let p = peer.wait_for_prediction(w, T);
+    assert_eq!(p.surrogate_id, 2);
+    assert!(same(p.upper, e.upper));
+}

@@ -184,7 +184,7 @@ fn refinement_adds_speeds_where_the_uniform_grid_errs_and_only_there() {
 
 #[test]
 fn out_of_range_speeds_are_flagged_not_extrapolated() {
-    use gearbox_monitor::node::band::{BandModel, BandModelBuilder};
+    use gearbox_monitor::node::band::BandModelBuilder;
     use gearbox_monitor::node::NodeSettings;
     let (b, s) = built();
     let (lo, hi) = s.table.range();
