@@ -3,46 +3,24 @@
 //!
 //! Starts DDS, so run it inside a private network namespace:
 //! `unshare --net sh -c 'ip link set lo up; exec cargo bench --bench node_latency'`
-//! `GEARBOX_BENCH_SECS` sets the duration (default 60 s). The surrogate is a trivial closed form
-//! (this measures the node and DDS, not the PCE); the builder takes `GEARBOX_BENCH_BUILD_MS` (0).
+//! `GEARBOX_BENCH_SECS` sets the duration (default 60 s). The surrogate is the real one
+//! (`RotorBandBuilder` of the built-in configuration: per-speed PCE bands over the refined grid);
+//! the rebuild is timed both through the node (update → first prediction of the new surrogate)
+//! and directly (median of a few `build` calls).
 //! Goals: p99 ≤ 2 ms, no drops on reliable QoS, rebuild ≤ 1 s.
 
 use std::collections::HashMap;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
+use gearbox_monitor::config::Config;
 use gearbox_monitor::msgs::{Float64, Header, Prediction, UncertainParameter};
-use gearbox_monitor::node::band::{Band, BandModel, BandModelBuilder, BoundKind, UncertainParams};
 use gearbox_monitor::node::launch::launch;
 use gearbox_monitor::node::ros::{self, types};
 use gearbox_monitor::node::settings::NodeSettings;
 use gearbox_monitor::ros_args::{DiscoveryRange, RosArgs, RosEnv};
+use gearbox_monitor::surrogate::RotorBandBuilder;
 use ros2_client::{Name, NodeName, NodeOptions};
-
-struct Lorentz(u64, f64);
-impl BandModel for Lorentz {
-    fn id(&self) -> u64 {
-        self.0
-    }
-    fn predict(&self, w: f64) -> Band {
-        let a = self.1 / (1.0 + ((w - 600.0) / 30.0).powi(2));
-        Band {
-            mean: a,
-            std: 0.1 * a,
-            lower: 0.8 * a,
-            upper: 1.2 * a,
-            kind: BoundKind::Interval,
-            in_range: true,
-        }
-    }
-}
-struct B(Duration);
-impl BandModelBuilder for B {
-    fn build(&self, p: &UncertainParams, id: u64) -> Result<Arc<dyn BandModel>, String> {
-        std::thread::sleep(self.0);
-        Ok(Arc::new(Lorentz(id, 1e-5 * p.mesh_stiffness.scale)))
-    }
-}
 
 fn pct(v: &mut [f64], p: f64) -> f64 {
     v.sort_by(f64::total_cmp);
@@ -54,17 +32,35 @@ fn main() {
         .ok()
         .and_then(|s| s.parse().ok())
         .unwrap_or(60.0);
-    let build_ms: u64 = std::env::var("GEARBOX_BENCH_BUILD_MS")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(0);
+    let t_b = Instant::now();
+    let builder = Arc::new(RotorBandBuilder::from_config(&Config::default_builtin()).unwrap());
+    println!(
+        "surrogate: from_config {:.1} ms, {} grid speeds",
+        t_b.elapsed().as_secs_f64() * 1e3,
+        builder.base_grid().len()
+    );
+    let mut builds: Vec<f64> = (0..5)
+        .map(|_| {
+            let t = Instant::now();
+            builder.build(&builder.configured()).unwrap();
+            t.elapsed().as_secs_f64() * 1e3
+        })
+        .collect();
+    println!(
+        "surrogate: build (direct, 5 runs) median {:.1} ms",
+        pct(&mut builds, 0.5)
+    );
+    let settings = NodeSettings {
+        monitored_node: builder.monitored_node() as u32,
+        ..NodeSettings::default()
+    };
     let domain = 77;
     let env: HashMap<String, String> = [
         ("ROS_DOMAIN_ID".to_string(), domain.to_string()),
         ("ROS_LOCALHOST_ONLY".to_string(), "1".to_string()),
     ]
     .into();
-    let l = launch(NodeSettings::default(), &RosArgs::default(), &[], &env).unwrap();
+    let l = launch(settings, &RosArgs::default(), &[], &env).unwrap();
     let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
     let node_thread = std::thread::spawn(move || {
         let rt = tokio::runtime::Builder::new_multi_thread()
@@ -72,13 +68,9 @@ fn main() {
             .enable_all()
             .build()
             .unwrap();
-        rt.block_on(ros::run(
-            l,
-            Arc::new(B(Duration::from_millis(build_ms))),
-            async {
-                let _ = stop_rx.await;
-            },
-        ))
+        rt.block_on(ros::run(l, builder, async {
+            let _ = stop_rx.await;
+        }))
         .unwrap();
     });
 
@@ -174,7 +166,7 @@ fn main() {
     .unwrap();
     let mut seen = None;
     while t_up.elapsed() < Duration::from_secs(10) && seen.is_none() {
-        speed.publish(Float64 { data: 600.0 }).unwrap();
+        speed.publish(Float64 { data: 620.0 }).unwrap();
         std::thread::sleep(Duration::from_micros(500));
         while let Ok(Some((p, _))) = pred.take() {
             if p.surrogate_id == 2 && seen.is_none() {
@@ -184,7 +176,7 @@ fn main() {
     }
     match seen {
         Some(ms) => {
-            println!("rebuild (builder {build_ms} ms): update → first new prediction {ms:.1} ms")
+            println!("rebuild (real PCE): update → first new prediction {ms:.1} ms")
         }
         None => println!("rebuild: no new surrogate within 10 s"),
     }
