@@ -270,3 +270,72 @@ fn a_new_interval_changes_the_band_where_it_should() {
     let (wide, thin) = (s.query(w).unwrap(), narrow.query(w).unwrap());
     assert!(thin.upper - thin.lower < 0.5 * (wide.upper - wide.lower));
 }
+
+#[test]
+fn surrogate_and_node_sections_are_optional_and_checked() {
+    use gearbox_monitor::config::DEFAULT_YAML;
+    let cut = DEFAULT_YAML
+        .find("\n# The speed-indexed surrogate")
+        .unwrap();
+    let c = Config::from_yaml_str(&DEFAULT_YAML[..cut]).unwrap();
+    let d = Config::default_builtin();
+    assert_eq!(c.node, d.node);
+    assert_eq!(c.surrogate.initial_count, d.surrogate.initial_count);
+    let with = |from: &str, to: &str| {
+        assert!(DEFAULT_YAML.contains(from), "{from}");
+        Config::from_yaml_str(&DEFAULT_YAML.replacen(from, to, 1))
+            .unwrap_err()
+            .to_string()
+    };
+    let e = with("tolerance: 0.005", "tolerance: -0.5");
+    assert!(
+        e.contains("surrogate.tolerance") && e.contains("-0.5"),
+        "{e}"
+    );
+    let e = with(
+        "bounds: interval",
+        "bounds: { quantile: { lo: 0.9, hi: 0.1, draws: 1000 } }",
+    );
+    assert!(
+        e.contains("surrogate.bounds.quantile") && e.contains("lo = 0.9"),
+        "{e}"
+    );
+    let e = with("bounds: interval", "bounds: minmax");
+    assert!(e.contains("minmax"), "{e}");
+    let e = with(
+        "mesh_stiffness: { scale: 1.0, deviation: 0.1 }",
+        "mesh_stiffness: { scale: 1.0, deviation: 1.5 }",
+    );
+    assert!(
+        e.contains("node.mesh_stiffness.deviation") && e.contains("1.5"),
+        "{e}"
+    );
+}
+
+#[test]
+fn quantile_bounds_lie_inside_the_interval_bounds() {
+    use gearbox_monitor::config::DEFAULT_YAML;
+    use gearbox_monitor::uq::BoundKind;
+    let yaml = DEFAULT_YAML
+        .replacen(
+            "bounds: interval",
+            "bounds: { quantile: { lo: 0.05, hi: 0.95, draws: 2000 } }",
+            1,
+        )
+        .replacen("initial_count: 60", "initial_count: 12", 1);
+    let cfg = Config::from_yaml_str(&yaml).unwrap();
+    let b = RotorBandBuilder::from_config(&cfg).unwrap();
+    let s = b.build(&b.configured()).unwrap();
+    assert_eq!(s.kind(), BoundKind::Quantile { lo: 0.05, hi: 0.95 });
+    let (_, interval) = built();
+    for (w, q) in s.table.speeds().iter().zip(s.table.points()) {
+        let i = interval.query(*w).unwrap();
+        // Same PCE per speed; the interval surrogate is interpolated here (tolerance 0.5 %).
+        let slack = 1e-2 * i.upper;
+        assert!(
+            q.lower >= i.lower - slack && q.upper <= i.upper + slack,
+            "{w}: {q:?} vs {i:?}"
+        );
+        assert!(q.lower < q.mean && q.mean < q.upper);
+    }
+}
