@@ -4,8 +4,10 @@
 //! These start DDS, so they are `#[ignore]`d: run them with `tests/interop/node.sh`, which runs
 //! them inside a private network namespace (`unshare --net`) whose only interface is `lo`.
 //!
-//! The surrogate here is an honest closed form — a 1-DOF oscillator under unbalance, whose
-//! interval bounds over the parameter box are computed exactly — not the real PCE surrogate.
+//! Two surrogates: an honest closed form — a 1-DOF oscillator under unbalance, whose interval
+//! bounds over the parameter box are computed exactly — for the node's logic (alarm, staleness,
+//! coalesced rebuilds), and the real `RotorBandBuilder` of the built-in configuration (tests
+//! `rotor_surrogate_*`), whose predictions must equal the band the library computes directly.
 
 use std::collections::HashMap;
 use std::sync::atomic::{AtomicU64, Ordering};

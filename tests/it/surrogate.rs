@@ -339,3 +339,27 @@ fn quantile_bounds_lie_inside_the_interval_bounds() {
         assert!(q.lower < q.mean && q.mean < q.upper);
     }
 }
+
+#[test]
+fn reciprocal_square_fit_agrees_with_the_amplitude_fit_away_from_sharp_peaks() {
+    use gearbox_monitor::config::DEFAULT_YAML;
+    let yaml = DEFAULT_YAML
+        .replacen("fit: amplitude", "fit: reciprocal_square", 1)
+        .replacen("initial_count: 60", "initial_count: 12", 1)
+        .replacen("max_count: 400", "max_count: 12", 1);
+    let cfg = Config::from_yaml_str(&yaml).unwrap();
+    let b = RotorBandBuilder::from_config(&cfg).unwrap();
+    let s = b.build(&b.configured()).unwrap();
+    let (_, amp) = built();
+    for (w, r) in s.table.speeds().iter().zip(s.table.points()) {
+        let a = amp.query(*w).unwrap();
+        // Two fits of the same response (plus 0.5 % interpolation, ~1 % sampling of the moments).
+        for (x, y, what) in [
+            (r.mean, a.mean, "mean"),
+            (r.upper, a.upper, "upper"),
+            (r.lower, a.lower, "lower"),
+        ] {
+            assert!((x - y).abs() <= 0.02 * y, "{w} rad/s {what}: {x} vs {y}");
+        }
+    }
+}
