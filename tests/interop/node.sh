@@ -1,10 +1,12 @@
 #!/bin/sh
 # The node's DDS tests (tests/it/node.rs), including interop with rclpy on FastDDS, inside a
 # private network namespace whose only interface is lo (DESIGN §5: DDS traffic never leaves
-# loopback). Needs root. The rclpy peer needs tests/interop/setup.sh to have run first.
+# loopback). Needs root. The rclpy peers need tests/interop/setup.sh to have run first (it also
+# builds the Python classes of msg/ with tests/interop/build_msgs.sh).
 set -eu
 cd "$(dirname "$0")/../.."
 export RUST_LOG="${RUST_LOG:-error}"
+export GEARBOX_MSGS_PREFIX="${GEARBOX_MSGS_PREFIX:-$HOME/.cache/gearbox_monitor/msgs}"
 export GEARBOX_RCLPY_PYTHON="${GEARBOX_RCLPY_PYTHON:-${GEARBOX_ROS_VENV:-$HOME/.cache/gearbox_monitor/ros-venv}/bin/python}"
 cargo test --release --test it --no-run
 exec unshare --net sh -c '

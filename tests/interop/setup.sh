@@ -13,5 +13,7 @@ if [ ! -x "$VENV/bin/python" ]; then
 fi
 "$VENV/bin/pip" install --quiet ros-jazzy-rclpy ros-jazzy-std-msgs ros-jazzy-diagnostic-msgs \
   ros-jazzy-rmw-fastrtps-cpp
+# Python classes of our own messages (gearbox_monitor_msgs), without colcon.
+sh "$(dirname "$0")/build_msgs.sh"
 # Smoke test inside a private network namespace (rclpy.init starts DDS).
 unshare --net sh -c "ip link set lo up; exec '$VENV/bin/python' -c 'import rclpy; rclpy.init(); rclpy.shutdown(); print(\"rclpy ok\")'"

@@ -649,3 +649,67 @@ fn rotor_surrogate_rebuilds_on_update_and_refuses_bad_messages() {
     assert_eq!(p.surrogate_id, 2);
     assert!(same(p.upper, e.upper));
 }
+
+/// rclpy receives our `Prediction` (Python classes of `msg/` built without colcon by
+/// `tests/interop/build_msgs.sh` into `GEARBOX_MSGS_PREFIX`), with the values the library
+/// computes for the real rotor surrogate.
+#[test]
+#[ignore = "needs the ros-jazzy wheels, tests/interop/build_msgs.sh and DDS: run tests/interop/node.sh"]
+fn rclpy_receives_rotor_predictions() {
+    let python = std::env::var("GEARBOX_RCLPY_PYTHON").unwrap_or_else(|_| "python3".into());
+    let prefix = std::env::var("GEARBOX_MSGS_PREFIX").unwrap_or_else(|_| {
+        format!(
+            "{}/.cache/gearbox_monitor/msgs",
+            std::env::var("HOME").unwrap_or_default()
+        )
+    });
+    let b = rotor_builder();
+    let s = rotor_settings(&b);
+    let direct = b.build(&s.uncertain_params().intervals()).unwrap();
+    let domain = 48;
+    let _node = NodeUnderTest::start(domain, s, b.clone());
+    let w = 620.0;
+    let script = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/interop/rclpy_prediction.py"
+    );
+    let out = std::process::Command::new(&python)
+        .arg(script)
+        .env("ROS_DOMAIN_ID", domain.to_string())
+        .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        .env("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
+        .env("GM_NODE", "/gearbox_monitor")
+        .env("GM_SPEED", w.to_string())
+        .env(
+            "PYTHONPATH",
+            format!("{prefix}/lib/python3.11/site-packages"),
+        )
+        .env("LD_LIBRARY_PATH", format!("{prefix}/lib"))
+        .output()
+        .unwrap_or_else(|e| panic!("cannot start {python}: {e}"));
+    assert!(
+        out.status.success(),
+        "rclpy peer failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    let line = text.lines().last().expect("no output from the rclpy peer");
+    let p: serde_json::Value = serde_json::from_str(line).unwrap();
+    let e = direct.query(w).unwrap();
+    let f = |k: &str| p[k].as_f64().unwrap_or_else(|| panic!("{k} in {line}"));
+    assert_eq!(f("shaft_speed"), w);
+    for (k, v) in [
+        ("mean", e.mean),
+        ("std", e.std),
+        ("lower", e.lower),
+        ("upper", e.upper),
+    ] {
+        assert!(same(f(k), v), "{k}: rclpy got {} , library {v}", f(k));
+    }
+    assert_eq!(p["in_range"], serde_json::Value::Bool(true));
+    assert_eq!(p["surrogate_id"].as_u64(), Some(1));
+    assert_eq!(
+        p["monitored_node"].as_u64(),
+        Some(b.monitored_node() as u64)
+    );
+}
