@@ -25,24 +25,24 @@ pub struct Cli {
 
 #[derive(Debug, Subcommand)]
 pub enum Command {
-    /// Forced response of a DOF against speed (paper Figs. 8–9): CSV and SVG.
-    Response(response::ResponseArgs),
-    /// Timing figures as JSON (medians over repeats).
-    Bench(bench::BenchArgs),
-    /// Campbell diagram and critical speeds of the model, compared with the paper.
-    Campbell(campbell::CampbellArgs),
-    /// A simulated plant run (speed ramp through the critical, a fault part-way) to CSV or MCAP.
-    Simulate(simulate::SimulateArgs),
-    /// The monitor over recorded telemetry (CSV or rosbag2 MCAP), offline: CSV and a plot.
-    Replay(replay::ReplayArgs),
     /// Simulated plant and node over localhost DDS, live view, plot at the end.
     #[cfg(feature = "ros")]
     Demo(demo::DemoArgs),
     /// The condition-monitoring ROS 2 node: `run [--config F] [--ros-args ...]`.
     #[cfg(feature = "ros")]
     Run(run::RunArgs),
+    /// The monitor over recorded telemetry (CSV or rosbag2 MCAP), offline: CSV and a plot.
+    Replay(replay::ReplayArgs),
+    /// A simulated plant run (speed ramp through the critical, a fault part-way) to CSV or MCAP.
+    Simulate(simulate::SimulateArgs),
+    /// Campbell diagram and critical speeds of the model, compared with the paper.
+    Campbell(campbell::CampbellArgs),
+    /// Forced response of a DOF against speed (paper Figs. 8–9): CSV and SVG.
+    Response(response::ResponseArgs),
     /// Uncertainty study (paper Figs. 10–16): PCE against Monte Carlo, CSV, SVG and a summary.
     Uq(uq::UqArgs),
+    /// Timing figures as JSON (medians over repeats).
+    Bench(bench::BenchArgs),
 }
 
 pub fn main() -> anyhow::Result<()> {
