@@ -10,9 +10,8 @@ use rand::{RngExt, SeedableRng};
 use serde_json::json;
 
 use super::common::load_config;
-use crate::model::assembly::{Dof, Rotor};
-use crate::response::rotor::excitation_from_config;
-use crate::response::{DirectSolver, LowRankPoint, LowRankSweep, ParametricSystem, Scales};
+use crate::response::rotor::RotorSetup;
+use crate::response::{DirectSolver, LowRankPoint, LowRankSweep, Scales};
 use crate::units;
 
 /// What to measure.
@@ -71,10 +70,13 @@ fn random_scales(rng: &mut StdRng, bearings: usize) -> Scales {
 
 fn bench_response(args: &BenchArgs) -> anyhow::Result<()> {
     let cfg = load_config(args.config.as_deref())?;
-    let rotor = Rotor::from_config(&cfg.model).context("building the rotor model")?;
-    let sys = ParametricSystem::from_rotor(&rotor, (&cfg.model.mesh.damping).into());
-    let excitation = excitation_from_config(&cfg.response.excitation, &rotor);
-    let out = [rotor.dof(rotor.monitored.node, Dof::X)];
+    let RotorSetup {
+        rotor,
+        system: sys,
+        excitation,
+        monitored_dof,
+    } = RotorSetup::from_config(&cfg).context("building the rotor model")?;
+    let out = [monitored_dof];
     let nb = sys.supports.len();
     let mut rng = StdRng::seed_from_u64(1);
     let speed = units::rpm(5929.0);

@@ -12,8 +12,8 @@ use super::common::{load_config, output_dir, write_file};
 use crate::config::response::RangeRpm;
 use crate::model::assembly::{Dof, Rotor};
 use crate::plot::amplitude::{AmplitudeChart, Curve};
-use crate::response::rotor::excitation_from_config;
-use crate::response::{Excitation, LowRankSweep, ParametricSystem, Scales};
+use crate::response::rotor::RotorSetup;
+use crate::response::{LowRankSweep, Scales};
 use crate::units;
 
 /// Arguments of `response`.
@@ -110,17 +110,16 @@ fn range_speeds(r: &RangeRpm) -> SpeedRangeRpm {
 /// Runs `response`.
 pub fn run(args: ResponseArgs) -> anyhow::Result<()> {
     let cfg = load_config(args.config.as_deref())?;
-    let rotor = Rotor::from_config(&cfg.model).context("building the rotor model")?;
-    let sys = ParametricSystem::from_rotor(&rotor, (&cfg.model.mesh.damping).into());
-    let mut excitation = excitation_from_config(&cfg.response.excitation, &rotor);
+    let mut setup = RotorSetup::from_config(&cfg).context("building the rotor model")?;
     if let Some(order) = args.order {
-        match &mut excitation {
-            Excitation::TransmissionError { order: o, .. } => *o = order,
-            Excitation::Unbalance { .. } => {
-                bail!("--order {order}: the configured load is an unbalance, which is synchronous")
-            }
-        }
+        setup = setup.with_order(order).context("--order")?;
     }
+    let RotorSetup {
+        rotor,
+        system: sys,
+        excitation,
+        ..
+    } = setup;
     let specs = if args.dof.is_empty() {
         vec![DofSpec {
             node: None,

@@ -14,8 +14,8 @@ use crate::model::assembly::Rotor;
 use crate::node::band::{BandModelBuilder, UncertainParams};
 use crate::node::settings::Direction;
 use crate::node::NodeSettings;
-use crate::response::rotor::excitation_from_config;
-use crate::response::{LowRankSweep, ParametricSystem};
+use crate::response::rotor::RotorSetup;
+use crate::response::LowRankSweep;
 use crate::surrogate::RotorBandBuilder;
 use crate::telemetry::bag::{self, Topics};
 use crate::telemetry::plant::{Fault, Plant, PlantConfig, SpeedProfile};
@@ -159,13 +159,15 @@ pub struct RotorSweep {
 
 /// Builds the rotor of `cfg` and factorizes it over `count` speeds from `low` to `high` [rad/s].
 pub fn rotor_sweep(cfg: &Config, low: f64, high: f64, count: usize) -> anyhow::Result<RotorSweep> {
-    let rotor = Rotor::from_config(&cfg.model).context("building the rotor model")?;
-    let sys = ParametricSystem::from_rotor(&rotor, (&cfg.model.mesh.damping).into());
-    let excitation = excitation_from_config(&cfg.response.excitation, &rotor);
-    let dof = rotor.dof(rotor.monitored.node, cfg.response.output_direction.into());
+    let setup = RotorSetup::from_config(cfg).context("building the rotor model")?;
     let speeds = super::args::linspace(low, high, count);
-    let sweep = LowRankSweep::new(&sys, &excitation, &speeds, &[dof])
-        .context("factorizing the rotor over the run's speeds")?;
+    let sweep = LowRankSweep::new(
+        &setup.system,
+        &setup.excitation,
+        &speeds,
+        &[setup.monitored_dof],
+    )
+    .context("factorizing the rotor over the run's speeds")?;
     Ok(RotorSweep {
         sweep: Arc::new(sweep),
         output: 0,

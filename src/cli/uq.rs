@@ -14,10 +14,9 @@ use serde_json::{json, Value};
 use super::args::SpeedRangeRpm;
 use super::common::{load_config, output_dir, write_file};
 use super::response::DofSpec;
-use crate::model::assembly::Rotor;
 use crate::plot::amplitude::{AmplitudeChart, Band, Curve};
-use crate::response::rotor::excitation_from_config;
-use crate::response::{Excitation, LowRankSweep, ParametricSystem};
+use crate::response::rotor::RotorSetup;
+use crate::response::LowRankSweep;
 use crate::study::{
     compare, deterministic_amplitudes, paper_cases, run_monte_carlo, run_pce, Case, Comparison,
     NoiseLevels, PceSummary, Remedy, StudyOptions,
@@ -209,17 +208,16 @@ pub fn run(args: UqArgs) -> anyhow::Result<()> {
     let cases = paper_cases(&params, &args.xi, hybrid).context("study cases")?;
 
     let cfg = load_config(args.config.as_deref())?;
-    let rotor = Rotor::from_config(&cfg.model).context("building the rotor model")?;
-    let sys = ParametricSystem::from_rotor(&rotor, (&cfg.model.mesh.damping).into());
-    let mut excitation = excitation_from_config(&cfg.response.excitation, &rotor);
+    let mut setup = RotorSetup::from_config(&cfg).context("building the rotor model")?;
     if let Some(order) = args.order {
-        match &mut excitation {
-            Excitation::TransmissionError { order: o, .. } => *o = order,
-            Excitation::Unbalance { .. } => {
-                bail!("--order {order}: the configured load is an unbalance, which is synchronous")
-            }
-        }
+        setup = setup.with_order(order).context("--order")?;
     }
+    let RotorSetup {
+        rotor,
+        system: sys,
+        excitation,
+        ..
+    } = setup;
     let spec = args.dof.unwrap_or(DofSpec {
         node: None,
         dof: cfg.response.output_direction.into(),

@@ -26,6 +26,8 @@ pub enum ResponseError {
     BadSpeed { value: f64 },
     #[error("excitation order {value} must be finite and > 0")]
     BadOrder { value: f64 },
+    #[error("order {order}: the configured load is an unbalance, which is synchronous and takes no order")]
+    OrderForUnbalance { order: f64 },
     #[error("{field} = {value} must be finite and > 0")]
     BadLoad { field: &'static str, value: f64 },
     #[error("output DOF {dof} does not exist (the system has {ndof} DOFs)")]

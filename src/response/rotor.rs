@@ -107,3 +107,46 @@ pub fn excitation_from_config(cfg: &ExcitationConfig, rotor: &Rotor) -> Excitati
         },
     }
 }
+
+/// The rotor of a configuration with its parametric system, its load case and the monitored DOF:
+/// what every analysis of the configured machine starts from.
+#[derive(Debug, Clone)]
+pub struct RotorSetup {
+    /// The assembled rotor.
+    pub rotor: Rotor,
+    /// Its matrices with meshes and bearings as low-rank terms.
+    pub system: ParametricSystem,
+    /// The configured load case (SI).
+    pub excitation: Excitation,
+    /// Global DOF of the monitored point in the configured output direction.
+    pub monitored_dof: usize,
+}
+
+impl RotorSetup {
+    /// Builds the rotor, the parametric system and the load of `cfg`.
+    pub fn from_config(cfg: &crate::config::Config) -> Result<Self, crate::model::ModelError> {
+        let rotor = Rotor::from_config(&cfg.model)?;
+        let system = ParametricSystem::from_rotor(&rotor, (&cfg.model.mesh.damping).into());
+        let excitation = excitation_from_config(&cfg.response.excitation, &rotor);
+        let monitored_dof = rotor.dof(rotor.monitored.node, cfg.response.output_direction.into());
+        Ok(Self {
+            rotor,
+            system,
+            excitation,
+            monitored_dof,
+        })
+    }
+
+    /// Sets the order of a transmission-error load (ω = order·Ω); an unbalance is synchronous and
+    /// takes none.
+    pub fn with_order(mut self, order: f64) -> Result<Self, super::ResponseError> {
+        match &mut self.excitation {
+            Excitation::TransmissionError { order: o, .. } => *o = order,
+            Excitation::Unbalance { .. } => {
+                return Err(super::ResponseError::OrderForUnbalance { order })
+            }
+        }
+        self.excitation.validate(&self.system)?;
+        Ok(self)
+    }
+}

@@ -23,9 +23,8 @@ use super::rotor_model::{ParameterInterval, UncertainParameter};
 use super::table::{BandPoint, BandTable, TableError};
 use crate::config::surrogate::{BoundsConfig, FitConfig, SurrogateConfig};
 use crate::config::Config;
-use crate::model::assembly::Rotor;
 use crate::model::ModelError as RotorModelError;
-use crate::response::rotor::excitation_from_config;
+use crate::response::rotor::RotorSetup;
 use crate::response::sparse::SparseAssembly;
 use crate::response::{Excitation, LowRankPoint, ParametricSystem, ResponseError, Scales};
 use crate::units;
@@ -285,10 +284,12 @@ impl RotorBandBuilder {
     /// The rotor, load and monitored DOF of `cfg`, factorized over the initial grid of
     /// `cfg.surrogate`, with the grid refined for the intervals of `cfg.node.uncertain`.
     pub fn from_config(cfg: &Config) -> Result<Self, SurrogateError> {
-        let rotor = Rotor::from_config(&cfg.model)?;
-        let sys = ParametricSystem::from_rotor(&rotor, (&cfg.model.mesh.damping).into());
-        let excitation = excitation_from_config(&cfg.response.excitation, &rotor);
-        let output_dof = rotor.dof(rotor.monitored.node, cfg.response.output_direction.into());
+        let RotorSetup {
+            rotor,
+            system: sys,
+            excitation,
+            monitored_dof: output_dof,
+        } = RotorSetup::from_config(cfg)?;
         let u = &cfg.node.uncertain;
         let configured = intervals(
             (u.mesh_stiffness.scale, u.mesh_stiffness.deviation),
