@@ -8,8 +8,9 @@
 //! A speed outside the surrogate's range gives no decision: timers restart, an active alarm holds.
 //! Staleness of the inputs is tracked separately by [`Freshness`].
 
-/// Settings of the alarm logic.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// Settings of the alarm logic (also the `node.alarm` config section; absent keys take the defaults).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
 pub struct AlarmConfig {
     /// Threshold above the band's upper bound, as a fraction of it [-].
     pub margin: f64,

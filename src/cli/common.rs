@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 
 use crate::config::Config;
+use crate::response::rotor::RotorSetup;
 
 /// The configuration from `path`, or the built-in default (the paper's system) without one.
 pub fn load_config(path: Option<&Path>) -> anyhow::Result<Config> {
@@ -30,4 +31,14 @@ pub fn write_file(dir: &Path, name: &str, text: &str) -> anyhow::Result<PathBuf>
     let path = dir.join(name);
     std::fs::write(&path, text).with_context(|| format!("cannot write {}", path.display()))?;
     Ok(path)
+}
+
+/// The configured rotor, its parametric system and load, with the transmission-error order
+/// overridden by `--order` when given.
+pub fn rotor_setup(cfg: &Config, order: Option<f64>) -> anyhow::Result<RotorSetup> {
+    let setup = RotorSetup::from_config(cfg).context("building the rotor model")?;
+    match order {
+        Some(o) => setup.with_order(o).context("--order"),
+        None => Ok(setup),
+    }
 }

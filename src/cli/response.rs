@@ -8,7 +8,7 @@ use anyhow::{bail, Context};
 use clap::Args;
 
 use super::args::SpeedRangeRpm;
-use super::common::{load_config, output_dir, write_file};
+use super::common::{load_config, output_dir, rotor_setup, write_file};
 use crate::config::response::RangeRpm;
 use crate::model::assembly::{Dof, Rotor};
 use crate::plot::amplitude::{AmplitudeChart, Curve};
@@ -110,16 +110,12 @@ fn range_speeds(r: &RangeRpm) -> SpeedRangeRpm {
 /// Runs `response`.
 pub fn run(args: ResponseArgs) -> anyhow::Result<()> {
     let cfg = load_config(args.config.as_deref())?;
-    let mut setup = RotorSetup::from_config(&cfg).context("building the rotor model")?;
-    if let Some(order) = args.order {
-        setup = setup.with_order(order).context("--order")?;
-    }
     let RotorSetup {
         rotor,
         system: sys,
         excitation,
         ..
-    } = setup;
+    } = rotor_setup(&cfg, args.order)?;
     let specs = if args.dof.is_empty() {
         vec![DofSpec {
             node: None,

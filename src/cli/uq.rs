@@ -12,7 +12,7 @@ use rand::SeedableRng;
 use serde_json::{json, Value};
 
 use super::args::SpeedRangeRpm;
-use super::common::{load_config, output_dir, write_file};
+use super::common::{load_config, output_dir, rotor_setup, write_file};
 use super::response::DofSpec;
 use crate::plot::amplitude::{AmplitudeChart, Band, Curve};
 use crate::response::rotor::RotorSetup;
@@ -208,16 +208,12 @@ pub fn run(args: UqArgs) -> anyhow::Result<()> {
     let cases = paper_cases(&params, &args.xi, hybrid).context("study cases")?;
 
     let cfg = load_config(args.config.as_deref())?;
-    let mut setup = RotorSetup::from_config(&cfg).context("building the rotor model")?;
-    if let Some(order) = args.order {
-        setup = setup.with_order(order).context("--order")?;
-    }
     let RotorSetup {
         rotor,
         system: sys,
         excitation,
         ..
-    } = setup;
+    } = rotor_setup(&cfg, args.order)?;
     let spec = args.dof.unwrap_or(DofSpec {
         node: None,
         dof: cfg.response.output_direction.into(),

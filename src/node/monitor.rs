@@ -56,7 +56,7 @@ impl Monitor {
     /// Starts monitoring at time `now` [s] (inputs become stale `stale_timeout` after it).
     pub fn new(settings: NodeSettings, now: f64) -> Self {
         Monitor {
-            alarm: Alarm::new(settings.alarm.config()),
+            alarm: Alarm::new(settings.alarm),
             fresh: Freshness::new(settings.stale_timeout, now),
             settings,
             counters: Counters::default(),
@@ -135,7 +135,7 @@ impl Monitor {
             lower: band.lower,
             upper: band.upper,
             alarm_threshold: if band.in_range {
-                self.settings.alarm.config().threshold(band.upper)
+                self.settings.alarm.threshold(band.upper)
             } else {
                 f64::NAN
             },
@@ -229,7 +229,7 @@ impl Monitor {
     pub fn on_param(&mut self, name: &str, value: &ParamValue) -> Result<Effect, Rejected> {
         match self.settings.apply_param(name, value) {
             Ok(e) => {
-                self.alarm.set_config(self.settings.alarm.config());
+                self.alarm.set_config(self.settings.alarm);
                 self.fresh.timeout = self.settings.stale_timeout;
                 Ok(e)
             }

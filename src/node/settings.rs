@@ -51,50 +51,6 @@ pub enum Direction {
     Y,
 }
 
-/// The alarm section (see [`AlarmConfig`]).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct AlarmSettings {
-    /// Threshold = upper × (1 + margin) [-].
-    pub margin: f64,
-    /// Absolute cap on the threshold; absent = no cap [m].
-    pub absolute_limit: Option<f64>,
-    /// [s]
-    pub on_delay: f64,
-    /// [s]
-    pub off_delay: f64,
-    /// Clear level = threshold × (1 − hysteresis) [-].
-    pub hysteresis: f64,
-    pub latching: bool,
-}
-
-impl Default for AlarmSettings {
-    fn default() -> Self {
-        let d = AlarmConfig::default();
-        AlarmSettings {
-            margin: d.margin,
-            absolute_limit: d.absolute_limit,
-            on_delay: d.on_delay,
-            off_delay: d.off_delay,
-            hysteresis: d.hysteresis,
-            latching: d.latching,
-        }
-    }
-}
-
-impl AlarmSettings {
-    pub fn config(&self) -> AlarmConfig {
-        AlarmConfig {
-            margin: self.margin,
-            absolute_limit: self.absolute_limit,
-            on_delay: self.on_delay,
-            off_delay: self.off_delay,
-            hysteresis: self.hysteresis,
-            latching: self.latching,
-        }
-    }
-}
-
 /// One uncertain parameter in the config file.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -144,7 +100,7 @@ pub struct NodeSettings {
     pub stale_timeout: f64,
     /// Period of `/diagnostics` [s].
     pub diagnostics_period: f64,
-    pub alarm: AlarmSettings,
+    pub alarm: AlarmConfig,
     pub uncertain: UncertainSettings,
 }
 
@@ -161,7 +117,7 @@ impl Default for NodeSettings {
             max_speed: crate::units::rpm(30_000.0),
             stale_timeout: 2.0,
             diagnostics_period: 1.0,
-            alarm: AlarmSettings::default(),
+            alarm: AlarmConfig::default(),
             uncertain: UncertainSettings::default(),
         }
     }
@@ -263,14 +219,11 @@ impl NodeSettings {
                 "must be finite and ≥ 0.01 [s]",
             ));
         }
-        self.alarm
-            .config()
-            .validate()
-            .map_err(|e| SettingsError::Invalid {
-                name: format!("alarm.{}", e.field),
-                value: e.value.to_string(),
-                reason: e.reason.into(),
-            })?;
+        self.alarm.validate().map_err(|e| SettingsError::Invalid {
+            name: format!("alarm.{}", e.field),
+            value: e.value.to_string(),
+            reason: e.reason.into(),
+        })?;
         self.uncertain_params()
             .validate()
             .map_err(|e| SettingsError::Invalid {
