@@ -61,18 +61,7 @@ fn main() {
     ]
     .into();
     let l = launch(settings, &RosArgs::default(), &[], &env).unwrap();
-    let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
-    let node_thread = std::thread::spawn(move || {
-        let rt = tokio::runtime::Builder::new_multi_thread()
-            .worker_threads(2)
-            .enable_all()
-            .build()
-            .unwrap();
-        rt.block_on(ros::run(l, builder, async {
-            let _ = stop_rx.await;
-        }))
-        .unwrap();
-    });
+    let node_thread = ros::NodeThread::spawn(l, builder).unwrap();
 
     let ctx = ros::context(&RosEnv {
         domain_id: domain,
@@ -180,6 +169,5 @@ fn main() {
         }
         None => println!("rebuild: no new surrogate within 10 s"),
     }
-    let _ = stop_tx.send(());
-    let _ = node_thread.join();
+    node_thread.stop().unwrap();
 }

@@ -57,36 +57,6 @@ struct Seen {
     band: Option<(f64, f64, f64)>,
 }
 
-/// The node on its own thread and tokio runtime.
-struct NodeThread {
-    stop: Option<tokio::sync::oneshot::Sender<()>>,
-    thread: Option<std::thread::JoinHandle<Result<(), ros::NodeError>>>,
-}
-
-impl NodeThread {
-    fn finish(mut self) -> anyhow::Result<()> {
-        if let Some(s) = self.stop.take() {
-            let _ = s.send(());
-        }
-        match self.thread.take().map(|t| t.join()) {
-            Some(Ok(r)) => r.map_err(|e| anyhow!("the node stopped: {e}")),
-            Some(Err(_)) => bail!("the node thread panicked"),
-            None => Ok(()),
-        }
-    }
-}
-
-impl Drop for NodeThread {
-    fn drop(&mut self) {
-        if let Some(s) = self.stop.take() {
-            let _ = s.send(());
-        }
-        if let Some(t) = self.thread.take() {
-            let _ = t.join();
-        }
-    }
-}
-
 fn drain<M: serde::de::DeserializeOwned + 'static>(s: &Subscription<M>) -> Vec<M> {
     let mut v = Vec::new();
     while let Ok(Some((m, _))) = s.take() {
@@ -148,24 +118,7 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
     );
 
     // The node, in its own Context on its own thread.
-    let (stop, stop_rx) = tokio::sync::oneshot::channel::<()>();
-    let thread = std::thread::Builder::new()
-        .name("node".into())
-        .spawn(move || {
-            let rt = tokio::runtime::Builder::new_multi_thread()
-                .worker_threads(2)
-                .enable_all()
-                .build()
-                .map_err(|e| ros::NodeError::Dds(format!("tokio runtime: {e}")))?;
-            rt.block_on(ros::run(l, builder, async {
-                let _ = stop_rx.await;
-            }))
-        })
-        .context("starting the node thread")?;
-    let node = NodeThread {
-        stop: Some(stop),
-        thread: Some(thread),
-    };
+    let node = ros::NodeThread::spawn(l, builder).context("starting the node thread")?;
 
     // The plant and the viewer, in a second Context.
     let ctx = ros::context(&env).map_err(|e| anyhow!("{e}"))?;
@@ -304,7 +257,7 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
     if tty {
         println!();
     }
-    node.finish()?;
+    node.stop().map_err(|e| anyhow!("the node stopped: {e}"))?;
 
     // Summary and plot.
     let answered = seen.iter().filter(|s| s.band.is_some()).count();

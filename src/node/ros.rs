@@ -427,3 +427,55 @@ async fn run_local(
     spin.abort();
     Ok(())
 }
+
+/// The node on a thread and tokio runtime of its own, stopped by [`NodeThread::stop`] or on drop.
+/// (ros2-client subscriptions are not `Sync`, so [`run`] is driven by `block_on` on this thread.)
+pub struct NodeThread {
+    stop: Option<tokio::sync::oneshot::Sender<()>>,
+    thread: Option<std::thread::JoinHandle<Result<(), NodeError>>>,
+}
+
+impl NodeThread {
+    /// Starts [`run`] for `launch` on a new thread named `node`.
+    pub fn spawn(launch: Launch, builder: Arc<dyn BandModelBuilder>) -> std::io::Result<Self> {
+        let (stop, stop_rx) = tokio::sync::oneshot::channel::<()>();
+        let thread = std::thread::Builder::new()
+            .name("node".into())
+            .spawn(move || {
+                let rt = tokio::runtime::Builder::new_multi_thread()
+                    .worker_threads(2)
+                    .enable_all()
+                    .build()
+                    .map_err(|e| NodeError::Dds(format!("tokio runtime: {e}")))?;
+                rt.block_on(run(launch, builder, async {
+                    let _ = stop_rx.await;
+                }))
+            })?;
+        Ok(Self {
+            stop: Some(stop),
+            thread: Some(thread),
+        })
+    }
+
+    /// Stops the node and waits for it; the node's own error if it failed.
+    pub fn stop(mut self) -> Result<(), NodeError> {
+        self.shutdown()
+    }
+
+    fn shutdown(&mut self) -> Result<(), NodeError> {
+        if let Some(s) = self.stop.take() {
+            let _ = s.send(());
+        }
+        match self.thread.take().map(|t| t.join()) {
+            Some(Ok(r)) => r,
+            Some(Err(_)) => Err(NodeError::Dds("the node thread panicked".into())),
+            None => Ok(()),
+        }
+    }
+}
+
+impl Drop for NodeThread {
+    fn drop(&mut self) {
+        let _ = self.shutdown();
+    }
+}

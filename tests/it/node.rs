@@ -102,10 +102,9 @@ impl BandModelBuilder for OscBuilder {
     }
 }
 
-/// The node under test, on its own thread and runtime.
+/// The node under test, on its own thread and runtime (stopped on drop).
 pub struct NodeUnderTest {
-    stop: Option<tokio::sync::oneshot::Sender<()>>,
-    thread: Option<std::thread::JoinHandle<()>>,
+    _node: ros::NodeThread,
 }
 
 impl NodeUnderTest {
@@ -116,32 +115,8 @@ impl NodeUnderTest {
         ]
         .into();
         let l = launch(settings, &RosArgs::default(), &[], &env).unwrap();
-        let (tx, rx) = tokio::sync::oneshot::channel::<()>();
-        let thread = std::thread::spawn(move || {
-            let rt = tokio::runtime::Builder::new_multi_thread()
-                .worker_threads(2)
-                .enable_all()
-                .build()
-                .unwrap();
-            rt.block_on(ros::run(l, builder, async {
-                let _ = rx.await;
-            }))
-            .unwrap();
-        });
         NodeUnderTest {
-            stop: Some(tx),
-            thread: Some(thread),
-        }
-    }
-}
-
-impl Drop for NodeUnderTest {
-    fn drop(&mut self) {
-        if let Some(s) = self.stop.take() {
-            let _ = s.send(());
-        }
-        if let Some(t) = self.thread.take() {
-            let _ = t.join();
+            _node: ros::NodeThread::spawn(l, builder).unwrap(),
         }
     }
 }
