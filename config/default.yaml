@@ -115,6 +115,32 @@ surrogate:
   bounds: interval     # or { quantile: { lo: 0.025, hi: 0.975, draws: 4000 } }
   seed: 20240601
 
+# Calibration to the watched machine (docs/calibration.md): Bayesian updating of the excitation
+# level, the three scales and the noise from healthy telemetry, by `gearbox_monitor calibrate` or
+# by the node's commissioning (`node.calibration.commissioning: learn`). The scales' priors are the
+# `node.uncertain` boxes below; the excitation level and the noise get the log-uniform ranges here.
+calibration:
+  data:
+    bin_width_rpm: 10      # samples are gathered in speed bins this wide
+    max_bins: 24           # ... and pooled into at most this many for the likelihood
+    min_samples: 400       # a healthy recording needs at least this many samples,
+    min_span_rpm: 400      # ... spanning at least this many r/min,
+    min_bins: 20           # ... in at least this many bins
+    pair_max_age_s: 0.5    # a measurement pairs with the latest speed sample at most this old
+    max_gap_s: 2.0         # a longer silence between measurements makes a recording unusable
+  priors:
+    excitation: { low: 0.25, high: 4.0 }   # factor on response.excitation, log-uniform
+    noise: { low: 0.001, high: 0.5 }       # relative measurement noise, log-uniform
+  # Affine-invariant ensemble sampler; the likelihood's forward model is a PCE of ln|X| per bin,
+  # checked against the exact low-rank solve at the posterior draws (`exact` skips the PCE).
+  sampler: { walkers: 32, steps: 3000, burn_in: 1000, draws: 1000, seed: 20261216, forward: pce }
+  # Applied only if the residual is within 1.5 × the model-free noise (else the plant shows what
+  # the model cannot describe, or a fault), and the chains converged.
+  acceptance: { max_misfit: 1.5, max_rhat: 1.05, min_ess: 200 }
+  # The calibrated band: these quantiles of the posterior predictive true amplitude, widened by
+  # the model's own error.
+  band: { lo: 0.005, hi: 0.995 }
+
 # The monitoring node (SI units, as on the wire). Every key is optional; `gearbox_monitor run`
 # takes these, then `--params-file`s, then `-p` overrides (as ROS 2 does). The monitored node and
 # direction in the predictions are the model's (`model.monitored`, `response.output_direction`).
@@ -128,8 +154,12 @@ node:
   stale_timeout: 2.0     # [s]
   diagnostics_period: 1.0  # [s]
   alarm: { margin: 0.1, on_delay: 0.5, off_delay: 2.0, hysteresis: 0.05, latching: false }
-  # The uncertain parameters: interval [s(1 − ξ), s(1 + ξ)] × the configured nominal.
+  # off | learn; prior | disarmed (the alarm before a calibration); the calibration file.
+  calibration: { commissioning: off, uncalibrated_alarm: prior, file: "" }
+  # The uncertain parameters: interval [s(1 − ξ), s(1 + ξ)] × the configured nominal. They make
+  # the prior band and the calibration's prior boxes.
   uncertain:
+    excitation: { scale: 1.0, deviation: 0.0 }   # factor on the configured load; 0 = known load
     mesh_stiffness: { scale: 1.0, deviation: 0.1 }
     bearing_stiffness: { scale: 1.0, deviation: 0.1 }
     bearing_damping: { scale: 1.0, deviation: 0.1 }

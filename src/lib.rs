@@ -5,6 +5,7 @@
 //! Everything below `node` is pure: no files, clocks, environment, network or global RNG.
 
 pub mod alarm;
+pub mod calibration;
 pub mod cli;
 pub mod config;
 pub mod model;

@@ -14,8 +14,10 @@ use anyhow::{anyhow, bail, Context as _};
 use clap::Args;
 use ros2_client::{Name, NodeName, NodeOptions, Publisher, Subscription};
 
+use super::bands::{band_builder, BandChoice};
 use super::common::{output_dir, write_file};
-use super::simulate::{band_builder, write_recording, BandChoice, Format, PlantArgs};
+use super::recording::{write_recording, Format};
+use super::simulate::PlantArgs;
 use crate::alarm::State;
 use crate::msgs::{AlarmState, Float64, Prediction};
 use crate::node::launch::launch;
@@ -79,20 +81,22 @@ fn state_name(s: u8) -> &'static str {
 /// Runs `demo`.
 pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
     let t_setup = Instant::now();
-    let (cfg, _rs, plant, _bands) = args.plant.build()?;
+    let (cfg, _rs, plant, _bands) = args
+        .plant
+        .build(&super::simulate::PlantDefaults::SIMULATE)?;
     let truth = plant.truth;
     let fault = plant.config.fault;
     let duration = plant.config.profile.duration;
     println!(
-        "plant: {:.0} → {:.0} → {:.0} r/min over {duration} s, {} Hz; true factors: mesh stiffness {:.3}, bearing stiffness {:.3}, bearing damping {:.3}",
-        args.plant.low_rpm, args.plant.high_rpm, args.plant.low_rpm, args.plant.rate,
-        truth.mesh_stiffness, truth.bearing_stiffness, truth.bearing_damping
+        "plant: {:.0} → {:.0} → {:.0} r/min over {duration} s, {} Hz; {}",
+        args.plant.low_rpm,
+        args.plant.high_rpm,
+        args.plant.low_rpm,
+        args.plant.rate,
+        super::simulate::describe_truth(&truth)
     );
     if let Some(f) = fault {
-        println!(
-            "fault: bearing damping × {:.2} from t = {:.1} s",
-            f.bearing_damping_factor, f.time
-        );
+        println!("{}", super::simulate::describe_fault(&f));
     }
 
     let mut vars: HashMap<String, String> = std::env::vars().collect();

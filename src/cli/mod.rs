@@ -1,11 +1,14 @@
 //! The command-line edge: argument parsing, file I/O and display. The only place with `anyhow`.
 
 pub mod args;
+pub mod bands;
 pub mod bench;
+pub mod calibrate;
 pub mod campbell;
 pub mod common;
 #[cfg(feature = "ros")]
 pub mod demo;
+pub mod recording;
 pub mod replay;
 pub mod response;
 #[cfg(feature = "ros")]
@@ -33,6 +36,8 @@ pub enum Command {
     Run(run::RunArgs),
     /// The monitor over recorded telemetry (CSV or rosbag2 MCAP), offline: CSV and a plot.
     Replay(replay::ReplayArgs),
+    /// Bayesian calibration of the model to the machine, from a healthy recording.
+    Calibrate(calibrate::CalibrateArgs),
     /// A simulated plant run (speed ramp through the critical, a fault part-way) to CSV or MCAP.
     Simulate(simulate::SimulateArgs),
     /// Campbell diagram and critical speeds of the model, compared with the paper.
@@ -63,6 +68,7 @@ pub fn main() -> anyhow::Result<()> {
         Command::Campbell(a) => campbell::run(&a),
         Command::Simulate(a) => simulate::run(&a),
         Command::Replay(a) => replay::run(&a),
+        Command::Calibrate(a) => calibrate::run(&a),
         #[cfg(feature = "ros")]
         Command::Demo(a) => demo::run(&a),
         #[cfg(feature = "ros")]

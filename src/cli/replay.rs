@@ -2,16 +2,17 @@
 //! (CSV or rosbag2 MCAP), offline and deterministic; writes `predictions.csv`, `alarms.csv` and
 //! `replay.svg`.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use anyhow::{bail, Context};
 use clap::Args;
 
+use super::bands::{band_builder, BandChoice};
 use super::common::{load_config, output_dir, write_file};
-use super::simulate::{band_builder, BandChoice, Format, TopicArgs};
+use super::recording::{read_recording, resolve_input, Format, TopicArgs};
 use crate::plot::replay::ReplayPlot;
 use crate::telemetry::replay::{replay, Replay};
-use crate::telemetry::{bag, csv, Recording, Signal};
+use crate::telemetry::{Recording, Signal};
 use crate::units;
 
 /// Arguments of `replay`.
@@ -37,24 +38,6 @@ pub struct ReplayArgs {
     pub band: BandChoice,
 }
 
-/// Reads a recording; errors name the file and the line or message.
-pub fn read_recording(
-    path: &Path,
-    format: Format,
-    topics: &TopicArgs,
-) -> anyhow::Result<Recording> {
-    let bytes = std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
-    let rec = match format {
-        Format::Csv => {
-            let text = String::from_utf8(bytes)
-                .map_err(|e| anyhow::anyhow!("{}: not UTF-8 text ({e})", path.display()))?;
-            csv::read(&text)
-        }
-        Format::Mcap => bag::read(&bytes, &topics.topics()),
-    };
-    rec.with_context(|| format!("{}", path.display()))
-}
-
 /// The speed span of a recording's valid speed samples [rad/s].
 fn speed_span(rec: &Recording) -> anyhow::Result<(f64, f64)> {
     let (lo, hi) = rec
@@ -69,28 +52,6 @@ fn speed_span(rec: &Recording) -> anyhow::Result<(f64, f64)> {
     }
     // A little margin so the ends are inside the band's range; a constant speed gets ±1 %.
     Ok((lo * 0.99, hi * 1.01))
-}
-
-/// A rosbag2 bag folder stands for its one `.mcap` file.
-fn resolve_input(path: &Path) -> anyhow::Result<PathBuf> {
-    if !path.is_dir() {
-        return Ok(path.to_path_buf());
-    }
-    let mut mcaps: Vec<PathBuf> = std::fs::read_dir(path)
-        .with_context(|| format!("cannot list {}", path.display()))?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|e| e == "mcap"))
-        .collect();
-    mcaps.sort();
-    match mcaps.as_slice() {
-        [one] => Ok(one.clone()),
-        [] => bail!("{}: a folder without an .mcap file", path.display()),
-        many => bail!(
-            "{}: {} .mcap files (split bags are not supported; pass one file)",
-            path.display(),
-            many.len()
-        ),
-    }
 }
 
 /// Runs `replay`.

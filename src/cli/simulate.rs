@@ -1,182 +1,111 @@
 //! `gearbox_monitor simulate`: a simulated plant run written as CSV or rosbag2 MCAP, without DDS.
 //! Also the plant and rotor-sweep set-up that `demo` and `replay` share.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::Arc;
 
 use anyhow::{bail, Context};
-use clap::{Args, ValueEnum};
+use clap::Args;
+use rand::rngs::StdRng;
+use rand::SeedableRng;
 
+use super::bands::{rotor_sweep, RotorSweep};
 use super::common::load_config;
-use crate::config::response::Direction as ModelDirection;
+use super::recording::{write_recording, Format, TopicArgs};
+use crate::config::response::ExcitationConfig;
 use crate::config::Config;
-use crate::model::assembly::Rotor;
-use crate::node::band::{BandModelBuilder, UncertainParams};
-use crate::node::settings::Direction;
-use crate::node::NodeSettings;
-use crate::response::rotor::RotorSetup;
+use crate::node::band::UncertainParams;
 use crate::response::LowRankSweep;
-use crate::surrogate::RotorBandBuilder;
-use crate::telemetry::bag::{self, Topics};
-use crate::telemetry::plant::{Fault, Plant, PlantConfig, SpeedProfile};
-use crate::telemetry::sampled_band::SampledBandBuilder;
-use crate::telemetry::{csv, Row};
+use crate::telemetry::plant::{Fault, Plant, PlantConfig, SpeedProfile, TrueParameters};
+use crate::telemetry::Row;
 use crate::units;
 
 /// Speeds in a factorized sweep over the run's range.
 const SWEEP_POINTS: usize = 101;
 
-/// A recording's file format.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum Format {
-    Csv,
-    Mcap,
-}
-
-impl Format {
-    /// From the file name's extension (`.csv`, `.mcap`).
-    pub fn from_path(path: &Path) -> anyhow::Result<Self> {
-        match path
-            .extension()
-            .and_then(|e| e.to_str())
-            .map(str::to_ascii_lowercase)
-            .as_deref()
-        {
-            Some("csv") => Ok(Format::Csv),
-            Some("mcap") => Ok(Format::Mcap),
-            _ => bail!(
-                "{}: cannot tell the format from the extension (use .csv or .mcap, or --format)",
-                path.display()
-            ),
-        }
-    }
-}
-
-/// Which band model the monitor uses.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum BandChoice {
-    /// The PCE surrogate of the `surrogate:` config section (what `run` serves).
-    Pce,
-    /// Min/max over a 5×5×5 grid of the parameter box at each speed of a 121-speed sweep over
-    /// the run's speeds: an independent check of the PCE bands.
-    Sampled,
-}
-
-/// The node's settings from the config, naming the model's monitored point and direction.
-pub fn node_settings(cfg: &Config, monitored_node: usize) -> anyhow::Result<NodeSettings> {
-    let mut s = cfg.node.clone();
-    s.monitored_node = monitored_node as u32;
-    s.direction = match cfg.response.output_direction {
-        ModelDirection::X => Direction::X,
-        ModelDirection::Y => Direction::Y,
-        other => bail!(
-            "response.output_direction = {other:?}: the node monitors a lateral amplitude (x or y)"
-        ),
-    };
-    Ok(s)
-}
-
-/// The band model builder `choice` for `cfg`; the sampled one covers `low`–`high` [rad/s].
-pub fn band_builder(
-    cfg: &Config,
-    choice: BandChoice,
-    low: f64,
-    high: f64,
-) -> anyhow::Result<(Arc<dyn BandModelBuilder>, NodeSettings)> {
-    Ok(match choice {
-        BandChoice::Pce => {
-            let b = RotorBandBuilder::from_config(cfg).context("building the surrogate")?;
-            let s = node_settings(cfg, b.monitored_node())?;
-            (Arc::new(b), s)
-        }
-        BandChoice::Sampled => {
-            let rs = rotor_sweep(cfg, low, high, 121)?;
-            let rotor = Rotor::from_config(&cfg.model).context("building the rotor model")?;
-            let s = node_settings(cfg, rotor.monitored.node)?;
-            (Arc::new(SampledBandBuilder::new(rs.sweep, rs.output)), s)
-        }
-    })
-}
-
-/// Topic names of a recording.
-#[derive(Debug, Clone, Args)]
-pub struct TopicArgs {
-    /// Topic of the shaft speed (std_msgs/msg/Float64 [rad/s]) in MCAP files.
-    #[arg(long, default_value = "/shaft_speed")]
-    pub speed_topic: String,
-    /// Topic of the measured amplitude (std_msgs/msg/Float64 [m]) in MCAP files.
-    #[arg(long, default_value = "/vibration/measured")]
-    pub measured_topic: String,
-}
-
-impl TopicArgs {
-    pub fn topics(&self) -> Topics {
-        Topics {
-            speed: self.speed_topic.clone(),
-            measured: self.measured_topic.clone(),
-        }
-    }
-}
-
-/// The simulated plant's settings.
+/// The simulated plant's settings. The plant's model is `--config` (or the built-in one); its
+/// true excitation and scales are given, or drawn inside that config's `node.uncertain` boxes.
 #[derive(Debug, Clone, Args)]
 pub struct PlantArgs {
-    /// Configuration file (YAML); the built-in paper system without one.
+    /// Configuration file (YAML) of the plant's own model; the built-in paper system without one.
     #[arg(long)]
     pub config: Option<PathBuf>,
-    /// Length of the run-up and run-down [s].
-    #[arg(long, default_value_t = 40.0)]
-    pub duration: f64,
+    /// Length of the run [s] (default 40; the demo: 60).
+    #[arg(long)]
+    pub duration: Option<f64>,
+    /// Up-and-down speed cycles in the run (default 1; the demo: 3).
+    #[arg(long)]
+    pub cycles: Option<u32>,
     /// Samples per second of speed and vibration [Hz].
     #[arg(long, default_value_t = 25.0)]
     pub rate: f64,
-    /// Lowest speed (start and end of the run) [r/min].
+    /// Lowest speed (start and end of each cycle) [r/min].
     #[arg(long, default_value_t = 5600.0)]
     pub low_rpm: f64,
-    /// Top speed, reached at half time [r/min].
+    /// Top speed, reached in the middle of each cycle [r/min].
     #[arg(long, default_value_t = 6100.0)]
     pub high_rpm: f64,
     /// Relative standard deviation of the measurement noise [-].
     #[arg(long, default_value_t = 0.02)]
     pub noise: f64,
+    /// True excitation: factor on the configured load [-] (default: drawn in the config's
+    /// `node.uncertain.excitation` box, which is 1 exactly by default; the demo: 1.3).
+    #[arg(long)]
+    pub excitation: Option<f64>,
+    /// True mesh-stiffness factor [-] (default: drawn in its box).
+    #[arg(long)]
+    pub mesh_stiffness: Option<f64>,
+    /// True bearing-stiffness factor [-] (default: drawn in its box).
+    #[arg(long)]
+    pub bearing_stiffness: Option<f64>,
+    /// True bearing-damping factor [-] (default: drawn in its box).
+    #[arg(long)]
+    pub bearing_damping: Option<f64>,
+    /// An unbalance at the monitored point on top of the configured load, which the node's model
+    /// does not have (a model-form error) [g·mm].
+    #[arg(long, default_value_t = 0.0)]
+    pub unbalance_g_mm: f64,
+    /// Angular position of that unbalance [°].
+    #[arg(long, default_value_t = 0.0)]
+    pub unbalance_phase_deg: f64,
     /// When the fault sets in, as a fraction of the run [-].
     #[arg(long, default_value_t = 0.55)]
     pub fault_at: f64,
-    /// Loss of bearing damping at the fault, as a fraction [-] (0 = no fault).
+    /// Loss of bearing damping at the fault, as a fraction [-] (0 = none).
     #[arg(long, default_value_t = 0.4)]
     pub damping_loss: f64,
-    /// Seed of the true parameters and the noise.
+    /// Change of bearing stiffness at the fault, as a fraction (−0.2 = 20 % loss) [-].
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub stiffness_change: f64,
+    /// Seed of the drawn parameters and of the noise.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
 }
 
-/// The rotor's factorized sweep at the monitored DOF over the run's speed range.
-pub struct RotorSweep {
-    pub sweep: Arc<LowRankSweep>,
-    /// Index of the monitored DOF among the sweep's outputs.
-    pub output: usize,
+/// Defaults of a command that uses the plant.
+#[derive(Debug, Clone, Copy)]
+pub struct PlantDefaults {
+    pub duration: f64,
+    pub cycles: u32,
+    pub excitation: Option<f64>,
 }
 
-/// Builds the rotor of `cfg` and factorizes it over `count` speeds from `low` to `high` [rad/s].
-pub fn rotor_sweep(cfg: &Config, low: f64, high: f64, count: usize) -> anyhow::Result<RotorSweep> {
-    let setup = RotorSetup::from_config(cfg).context("building the rotor model")?;
-    let speeds = super::args::linspace(low, high, count);
-    let sweep = LowRankSweep::new(
-        &setup.system,
-        &setup.excitation,
-        &speeds,
-        &[setup.monitored_dof],
-    )
-    .context("factorizing the rotor over the run's speeds")?;
-    Ok(RotorSweep {
-        sweep: Arc::new(sweep),
-        output: 0,
-    })
+impl PlantDefaults {
+    /// `simulate` and `replay`'s: one 40 s cycle, the configured load.
+    pub const SIMULATE: PlantDefaults = PlantDefaults {
+        duration: 40.0,
+        cycles: 1,
+        excitation: None,
+    };
 }
 
 impl PlantArgs {
+    fn duration(&self, d: &PlantDefaults) -> f64 {
+        self.duration.unwrap_or(d.duration)
+    }
+
     /// Checks the values; errors name the option and the value.
-    pub fn validate(&self) -> anyhow::Result<()> {
+    pub fn validate(&self, d: &PlantDefaults) -> anyhow::Result<()> {
         let pos = |name: &str, v: f64| {
             if v.is_finite() && v > 0.0 {
                 Ok(())
@@ -184,9 +113,22 @@ impl PlantArgs {
                 bail!("--{name} {v}: must be finite and > 0")
             }
         };
-        pos("duration", self.duration)?;
+        pos("duration", self.duration(d))?;
         pos("rate", self.rate)?;
         pos("low-rpm", self.low_rpm)?;
+        for (name, v) in [
+            ("excitation", self.excitation.or(d.excitation)),
+            ("mesh-stiffness", self.mesh_stiffness),
+            ("bearing-stiffness", self.bearing_stiffness),
+            ("bearing-damping", self.bearing_damping),
+        ] {
+            if let Some(v) = v {
+                pos(name, v)?;
+            }
+        }
+        if self.cycles.unwrap_or(d.cycles) == 0 {
+            bail!("--cycles 0: a run needs at least one cycle");
+        }
         if self.high_rpm.partial_cmp(&self.low_rpm) != Some(std::cmp::Ordering::Greater) {
             bail!(
                 "--high-rpm {}: must exceed --low-rpm {}",
@@ -206,56 +148,95 @@ impl PlantArgs {
         if !(0.0..1.0).contains(&self.damping_loss) {
             bail!("--damping-loss {}: must be in [0, 1)", self.damping_loss);
         }
+        if !(self.stiffness_change > -1.0 && self.stiffness_change.is_finite()) {
+            bail!(
+                "--stiffness-change {}: must be finite and > −1",
+                self.stiffness_change
+            );
+        }
+        if !(self.unbalance_g_mm.is_finite() && self.unbalance_g_mm >= 0.0) {
+            bail!(
+                "--unbalance-g-mm {}: must be finite and ≥ 0",
+                self.unbalance_g_mm
+            );
+        }
         Ok(())
     }
 
     /// The plant's settings.
-    pub fn plant_config(&self) -> PlantConfig {
+    pub fn plant_config(&self, d: &PlantDefaults) -> PlantConfig {
+        let faulty = self.damping_loss > 0.0 || self.stiffness_change != 0.0;
         PlantConfig {
             profile: SpeedProfile {
                 low: units::rpm(self.low_rpm),
                 high: units::rpm(self.high_rpm),
-                duration: self.duration,
+                duration: self.duration(d),
+                cycles: self.cycles.unwrap_or(d.cycles),
             },
             rate: self.rate,
             noise: self.noise,
-            fault: (self.damping_loss > 0.0).then_some(Fault {
-                time: self.fault_at * self.duration,
+            fault: faulty.then_some(Fault {
+                time: self.fault_at * self.duration(d),
                 bearing_damping_factor: 1.0 - self.damping_loss,
+                bearing_stiffness_factor: 1.0 + self.stiffness_change,
             }),
         }
     }
 
-    /// The config, the rotor sweep over the run's speeds, and the plant with its true parameters
-    /// drawn inside the node's configured bands.
-    pub fn build(&self) -> anyhow::Result<(Config, RotorSweep, Plant, UncertainParams)> {
-        self.validate()?;
+    /// The config, the rotor sweep over the run's speeds, and the plant: its true parameters
+    /// given or drawn inside the config's `node.uncertain` boxes, its load the configured one
+    /// (times the true excitation) plus the extra unbalance, if any.
+    pub fn build(
+        &self,
+        d: &PlantDefaults,
+    ) -> anyhow::Result<(Config, RotorSweep, Plant, UncertainParams)> {
+        self.validate(d)?;
         let cfg = load_config(self.config.as_deref())?;
-        let pc = self.plant_config();
+        let pc = self.plant_config(d);
         let rs = rotor_sweep(&cfg, pc.profile.low, pc.profile.high, SWEEP_POINTS)?;
         let bands = cfg.node.uncertain_params();
-        let plant = Plant::from_sweep(pc, &bands, &rs.sweep, rs.output, self.seed)
+        let mut rng = StdRng::seed_from_u64(self.seed);
+        let drawn = TrueParameters::draw(&bands, &mut rng);
+        let truth = TrueParameters {
+            excitation: self.excitation.or(d.excitation).unwrap_or(drawn.excitation),
+            mesh_stiffness: self.mesh_stiffness.unwrap_or(drawn.mesh_stiffness),
+            bearing_stiffness: self.bearing_stiffness.unwrap_or(drawn.bearing_stiffness),
+            bearing_damping: self.bearing_damping.unwrap_or(drawn.bearing_damping),
+        };
+        let extra = if self.unbalance_g_mm > 0.0 {
+            Some(unbalance_sweep(self, &cfg, &pc)?)
+        } else {
+            None
+        };
+        let mut loads: Vec<(&LowRankSweep, f64)> = vec![(&rs.sweep, 1.0)];
+        if let Some(u) = &extra {
+            loads.push((u, 1.0));
+        }
+        let plant = Plant::with_truth(pc, truth, &loads, rs.output, rng)
             .context("tabulating the plant's amplitudes")?;
         Ok((cfg, rs, plant, bands))
     }
 }
 
-/// Writes `rows` to `path` in `format`.
-pub fn write_recording(
-    path: &Path,
-    format: Format,
-    rows: &[Row],
-    topics: &Topics,
-) -> anyhow::Result<()> {
-    let bytes = match format {
-        Format::Csv => csv::write(rows).into_bytes(),
-        // A fixed start stamp keeps the file reproducible (2026-01-01T00:00:00Z).
-        Format::Mcap => bag::write(rows, topics, 1_767_225_600_000_000_000)?,
-    };
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+/// The sweep of the extra unbalance at the monitored point, at the speeds of the plant's sweep.
+fn unbalance_sweep(a: &PlantArgs, cfg: &Config, pc: &PlantConfig) -> anyhow::Result<LowRankSweep> {
+    match cfg.response.excitation {
+        ExcitationConfig::TransmissionError { order, .. } if order == 1.0 => {}
+        ExcitationConfig::TransmissionError { order, .. } => bail!(
+            "--unbalance-g-mm: the configured transmission error is at order {order}; an unbalance \
+             is synchronous and adds to a load at order 1 only"
+        ),
+        ExcitationConfig::Unbalance { .. } => {}
     }
-    std::fs::write(path, bytes).with_context(|| format!("cannot write {}", path.display()))
+    let mut ucfg = cfg.clone();
+    ucfg.response.excitation = ExcitationConfig::Unbalance {
+        shaft: cfg.model.monitored.shaft,
+        z_mm: cfg.model.monitored.z_mm,
+        moment_g_mm: a.unbalance_g_mm,
+        phase_deg: a.unbalance_phase_deg,
+    };
+    let rs = rotor_sweep(&ucfg, pc.profile.low, pc.profile.high, SWEEP_POINTS)?;
+    Arc::try_unwrap(rs.sweep).map_err(|_| anyhow::anyhow!("the unbalance sweep is shared"))
 }
 
 /// Arguments of `simulate`.
@@ -279,21 +260,38 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
         Some(f) => f,
         None => Format::from_path(&args.out)?,
     };
-    let (_, _, plant, _) = args.plant.build()?;
+    let (_, _, plant, _) = args.plant.build(&PlantDefaults::SIMULATE)?;
     let truth = plant.truth;
     let fault = plant.config.fault;
     let rows: Vec<Row> = plant.collect();
     write_recording(&args.out, format, &rows, &args.topics.topics())?;
-    println!(
-        "true factors: mesh stiffness {:.4}, bearing stiffness {:.4}, bearing damping {:.4}",
-        truth.mesh_stiffness, truth.bearing_stiffness, truth.bearing_damping
-    );
+    println!("{}", describe_truth(&truth));
     if let Some(f) = fault {
-        println!(
-            "fault: bearing damping × {:.2} from {:.2} s",
-            f.bearing_damping_factor, f.time
-        );
+        println!("{}", describe_fault(&f));
     }
     println!("wrote {} rows to {}", rows.len(), args.out.display());
     Ok(())
+}
+
+/// The true parameters, for the terminal.
+pub fn describe_truth(t: &TrueParameters) -> String {
+    format!(
+        "true factors: excitation {:.4}, mesh stiffness {:.4}, bearing stiffness {:.4}, bearing damping {:.4}",
+        t.excitation, t.mesh_stiffness, t.bearing_stiffness, t.bearing_damping
+    )
+}
+
+/// A fault, for the terminal.
+pub fn describe_fault(f: &Fault) -> String {
+    let mut parts = Vec::new();
+    if f.bearing_damping_factor != 1.0 {
+        parts.push(format!("bearing damping × {:.2}", f.bearing_damping_factor));
+    }
+    if f.bearing_stiffness_factor != 1.0 {
+        parts.push(format!(
+            "bearing stiffness × {:.2}",
+            f.bearing_stiffness_factor
+        ));
+    }
+    format!("fault: {} from {:.2} s", parts.join(", "), f.time)
 }

@@ -4,12 +4,14 @@
 //! Engineering units live here, visible in every key name (`_mm`, `_n_per_mm`, `_deg`, ...); the model
 //! converts them to SI through [`crate::units`].
 
+pub mod calibration;
 pub mod model;
 pub mod response;
 pub mod surrogate;
 
 use serde::Deserialize;
 
+pub use calibration::CalibrationConfig;
 pub use model::ModelConfig;
 pub use response::ResponseConfig;
 pub use surrogate::SurrogateConfig;
@@ -32,6 +34,10 @@ pub struct Config {
     /// The speed-indexed surrogate the node serves: speed range, grid refinement, PCE. Optional.
     #[serde(default = "builtin_surrogate")]
     pub surrogate: SurrogateConfig,
+    /// Calibration to the watched machine: data requirements, priors, sampler, acceptance, band.
+    /// Optional.
+    #[serde(default = "builtin_calibration")]
+    pub calibration: CalibrationConfig,
     /// The monitoring node: names, inputs, alarm, uncertain parameters (SI units, as on the wire).
     /// Optional; keys left out take the built-in values.
     #[serde(default = "builtin_node")]
@@ -80,6 +86,10 @@ fn builtin_surrogate() -> SurrogateConfig {
     Config::default_builtin().surrogate
 }
 
+fn builtin_calibration() -> CalibrationConfig {
+    Config::default_builtin().calibration
+}
+
 fn builtin_node() -> NodeSettings {
     Config::default_builtin().node
 }
@@ -105,6 +115,7 @@ impl Config {
         self.model.validate()?;
         self.response.validate()?;
         self.surrogate.validate()?;
+        self.calibration.validate()?;
         self.node.validate().map_err(|e| match e {
             SettingsError::Invalid {
                 name,

@@ -31,6 +31,11 @@ pub trait BandModel: Send + Sync {
     fn id(&self) -> u64;
     /// The band at shaft speed `speed` [rad/s]. Outside the range: `in_range = false`.
     fn predict(&self, speed: f64) -> Band;
+    /// The calibration this band is the posterior predictive band of; 0 for the uncalibrated
+    /// prior band (the configured parameter boxes).
+    fn calibration_id(&self) -> u64 {
+        0
+    }
 }
 
 /// One uncertain parameter: uniform on [s·k₀(1 − ξ), s·k₀(1 + ξ)] around the configured nominal k₀.
@@ -38,7 +43,7 @@ pub trait BandModel: Send + Sync {
 pub struct ParamSetting {
     /// Multiplies the configured nominal, > 0 [-].
     pub scale: f64,
-    /// Deviation coefficient ξ, 0 < ξ < 1 [-].
+    /// Deviation coefficient ξ, 0 < ξ < 1 (0 ≤ ξ for the excitation: a known load) [-].
     pub deviation: f64,
 }
 
@@ -54,7 +59,11 @@ impl ParamSetting {
         if !(self.scale.is_finite() && self.scale > 0.0) {
             return Err(bad("scale", self.scale, "must be finite and > 0"));
         }
-        if !(self.deviation > 0.0 && self.deviation < 1.0) {
+        if which == UncertainParameter::Excitation {
+            if !(self.deviation >= 0.0 && self.deviation < 1.0) {
+                return Err(bad("deviation", self.deviation, "must satisfy 0 ≤ ξ < 1"));
+            }
+        } else if !(self.deviation > 0.0 && self.deviation < 1.0) {
             return Err(bad("deviation", self.deviation, "must satisfy 0 < ξ < 1"));
         }
         Ok(())
@@ -71,9 +80,10 @@ pub struct ParamError {
     pub reason: &'static str,
 }
 
-/// The three uncertain parameters a surrogate is built for.
+/// The uncertain parameters a surrogate is built for: the excitation level and the three scales.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct UncertainParams {
+    pub excitation: ParamSetting,
     pub mesh_stiffness: ParamSetting,
     pub bearing_stiffness: ParamSetting,
     pub bearing_damping: ParamSetting,
@@ -82,6 +92,7 @@ pub struct UncertainParams {
 impl UncertainParams {
     pub fn get(&self, k: UncertainParameter) -> ParamSetting {
         match k {
+            UncertainParameter::Excitation => self.excitation,
             UncertainParameter::MeshStiffness => self.mesh_stiffness,
             UncertainParameter::BearingStiffness => self.bearing_stiffness,
             UncertainParameter::BearingDamping => self.bearing_damping,
@@ -90,6 +101,7 @@ impl UncertainParams {
 
     pub fn get_mut(&mut self, k: UncertainParameter) -> &mut ParamSetting {
         match k {
+            UncertainParameter::Excitation => &mut self.excitation,
             UncertainParameter::MeshStiffness => &mut self.mesh_stiffness,
             UncertainParameter::BearingStiffness => &mut self.bearing_stiffness,
             UncertainParameter::BearingDamping => &mut self.bearing_damping,
@@ -97,7 +109,7 @@ impl UncertainParams {
     }
 
     pub fn validate(&self) -> Result<(), ParamError> {
-        UncertainParameter::ALL
+        UncertainParameter::NODE
             .iter()
             .try_for_each(|&k| self.get(k).validate(k))
     }
@@ -352,6 +364,10 @@ mod tests {
             deviation: 0.1,
         };
         UncertainParams {
+            excitation: ParamSetting {
+                scale: 1.0,
+                deviation: 0.0,
+            },
             mesh_stiffness: s,
             bearing_stiffness: s,
             bearing_damping: s,

@@ -349,7 +349,7 @@ impl Monitor {
             ),
         ];
         if let Some(p) = rebuild.params {
-            for k in UncertainParameter::ALL {
+            for k in UncertainParameter::NODE {
                 let s = p.get(k);
                 values.push(kv(&format!("{}.scale", k.name()), s.scale.to_string()));
                 values.push(kv(

@@ -326,7 +326,7 @@ async fn run_local(
             });
         }
     }
-    for k in UncertainParameter::ALL {
+    for k in UncertainParameter::NODE {
         let name = names.resolve(&format!("uncertain/{}", k.name()));
         let s: Subscription<UncertainParameterMsg> = sub(
             &mut node,

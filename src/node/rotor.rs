@@ -44,6 +44,15 @@ impl BandModel for IdentifiedSurrogate {
 }
 
 impl UncertainParams {
+    /// The excitation factor's interval.
+    pub fn excitation_interval(&self) -> ParameterInterval {
+        ParameterInterval {
+            parameter: crate::surrogate::UncertainParameter::Excitation,
+            nominal: self.excitation.scale,
+            deviation: self.excitation.deviation,
+        }
+    }
+
     /// The intervals of the surrogate: scale as the nominal, ξ as the deviation.
     pub fn intervals(&self) -> [ParameterInterval; 3] {
         let p = |s: crate::node::band::ParamSetting| (s.scale, s.deviation);
@@ -57,8 +66,9 @@ impl UncertainParams {
 
 impl BandModelBuilder for RotorBandBuilder {
     fn build(&self, params: &UncertainParams, id: u64) -> Result<Arc<dyn BandModel>, String> {
-        let surrogate =
-            RotorBandBuilder::build(self, &params.intervals()).map_err(|e| e.to_string())?;
+        let surrogate = self
+            .build_with_excitation(&params.intervals(), &params.excitation_interval())
+            .map_err(|e| e.to_string())?;
         Ok(Arc::new(IdentifiedSurrogate { id, surrogate }))
     }
 }

@@ -51,6 +51,66 @@ pub enum Direction {
     Y,
 }
 
+/// Commissioning in the running node (docs/calibration.md §5).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Commissioning {
+    /// Serve the calibration in force (from `calibration.file`), or the prior band; never learn.
+    Off,
+    /// Without a calibration in force, gather healthy samples and calibrate once the data
+    /// requirements of the `calibration:` config section are met.
+    Learn,
+}
+
+impl Commissioning {
+    pub fn name(self) -> &'static str {
+        match self {
+            Commissioning::Off => "off",
+            Commissioning::Learn => "learn",
+        }
+    }
+}
+
+/// What the alarm does while the node serves the uncalibrated prior band.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum UncalibratedAlarm {
+    /// Armed on the prior band (the paper's population box).
+    Prior,
+    /// Not armed: no alarm decision until a calibration is in force.
+    Disarmed,
+}
+
+impl UncalibratedAlarm {
+    pub fn name(self) -> &'static str {
+        match self {
+            UncalibratedAlarm::Prior => "prior",
+            UncalibratedAlarm::Disarmed => "disarmed",
+        }
+    }
+}
+
+/// The node's calibration settings (the numerical ones are the `calibration:` config section).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct NodeCalibration {
+    pub commissioning: Commissioning,
+    pub uncalibrated_alarm: UncalibratedAlarm,
+    /// The calibration file: loaded at start-up if it exists, written (with the previous one kept
+    /// inside) whenever the node calibrates or restores; empty for none.
+    pub file: String,
+}
+
+impl Default for NodeCalibration {
+    fn default() -> Self {
+        NodeCalibration {
+            commissioning: Commissioning::Off,
+            uncalibrated_alarm: UncalibratedAlarm::Prior,
+            file: String::new(),
+        }
+    }
+}
+
 /// One uncertain parameter in the config file.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -70,10 +130,27 @@ impl Default for UncertainSetting {
     }
 }
 
+impl Default for UncertainSettings {
+    fn default() -> Self {
+        UncertainSettings {
+            excitation: UncertainSetting {
+                scale: 1.0,
+                deviation: 0.0,
+            },
+            mesh_stiffness: UncertainSetting::default(),
+            bearing_stiffness: UncertainSetting::default(),
+            bearing_damping: UncertainSetting::default(),
+        }
+    }
+}
+
 /// The uncertain section.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct UncertainSettings {
+    /// Factor on the configured load; ξ = 0 (the default) takes the load as known, as the
+    /// paper does.
+    pub excitation: UncertainSetting,
     pub mesh_stiffness: UncertainSetting,
     pub bearing_stiffness: UncertainSetting,
     pub bearing_damping: UncertainSetting,
@@ -102,6 +179,7 @@ pub struct NodeSettings {
     pub diagnostics_period: f64,
     pub alarm: AlarmConfig,
     pub uncertain: UncertainSettings,
+    pub calibration: NodeCalibration,
 }
 
 impl Default for NodeSettings {
@@ -119,6 +197,7 @@ impl Default for NodeSettings {
             diagnostics_period: 1.0,
             alarm: AlarmConfig::default(),
             uncertain: UncertainSettings::default(),
+            calibration: NodeCalibration::default(),
         }
     }
 }
@@ -149,6 +228,8 @@ pub enum Effect {
     Immediate,
     /// Needs a new surrogate.
     Rebuild,
+    /// Changes commissioning or the calibration file: the node's calibration logic reacts.
+    Calibration,
 }
 
 impl NodeSettings {
@@ -159,6 +240,7 @@ impl NodeSettings {
             deviation: s.deviation,
         };
         UncertainParams {
+            excitation: p(self.uncertain.excitation),
             mesh_stiffness: p(self.uncertain.mesh_stiffness),
             bearing_stiffness: p(self.uncertain.bearing_stiffness),
             bearing_damping: p(self.uncertain.bearing_damping),
@@ -167,6 +249,7 @@ impl NodeSettings {
 
     fn uncertain_mut(&mut self, k: UncertainParameter) -> &mut UncertainSetting {
         match k {
+            UncertainParameter::Excitation => &mut self.uncertain.excitation,
             UncertainParameter::MeshStiffness => &mut self.uncertain.mesh_stiffness,
             UncertainParameter::BearingStiffness => &mut self.uncertain.bearing_stiffness,
             UncertainParameter::BearingDamping => &mut self.uncertain.bearing_damping,
@@ -271,9 +354,21 @@ impl NodeSettings {
                 "alarm.latching".into(),
                 ParamValue::Bool(self.alarm.latching),
             ),
+            (
+                "calibration.commissioning".into(),
+                ParamValue::String(self.calibration.commissioning.name().into()),
+            ),
+            (
+                "calibration.uncalibrated_alarm".into(),
+                ParamValue::String(self.calibration.uncalibrated_alarm.name().into()),
+            ),
+            (
+                "calibration.file".into(),
+                ParamValue::String(self.calibration.file.clone()),
+            ),
         ];
         let p = self.uncertain_params();
-        for k in UncertainParameter::ALL {
+        for k in UncertainParameter::NODE {
             let s = p.get(k);
             v.push((format!("{}.scale", k.name()), ParamValue::Double(s.scale)));
             v.push((
@@ -340,12 +435,52 @@ impl NodeSettings {
                     })
                 }
             },
+            "calibration.commissioning" => {
+                next.calibration.commissioning = match value {
+                    ParamValue::String(s) if s == "off" => Commissioning::Off,
+                    ParamValue::String(s) if s == "learn" => Commissioning::Learn,
+                    _ => {
+                        return Err(SettingsError::WrongType {
+                            name: name.into(),
+                            value: value.clone(),
+                            expected: "\"off\" or \"learn\"",
+                        })
+                    }
+                };
+                effect = Effect::Calibration;
+            }
+            "calibration.uncalibrated_alarm" => {
+                next.calibration.uncalibrated_alarm = match value {
+                    ParamValue::String(s) if s == "prior" => UncalibratedAlarm::Prior,
+                    ParamValue::String(s) if s == "disarmed" => UncalibratedAlarm::Disarmed,
+                    _ => {
+                        return Err(SettingsError::WrongType {
+                            name: name.into(),
+                            value: value.clone(),
+                            expected: "\"prior\" or \"disarmed\"",
+                        })
+                    }
+                }
+            }
+            "calibration.file" => match value {
+                ParamValue::String(s) => {
+                    next.calibration.file = s.clone();
+                    effect = Effect::Calibration;
+                }
+                _ => {
+                    return Err(SettingsError::WrongType {
+                        name: name.into(),
+                        value: value.clone(),
+                        expected: "a string (a file path, or empty)",
+                    })
+                }
+            },
             _ => {
                 let (k, field) = name
                     .split_once('.')
                     .and_then(|(p, f)| {
                         Some((
-                            UncertainParameter::ALL
+                            UncertainParameter::NODE
                                 .into_iter()
                                 .find(|k| k.name() == p)?,
                             f,

@@ -15,6 +15,7 @@ use std::sync::{Arc, Mutex};
 
 use faer::{Mat, MatRef};
 use rand::rngs::StdRng;
+use rand::seq::SliceRandom;
 use rand::SeedableRng;
 use rayon::prelude::*;
 
@@ -28,9 +29,11 @@ use crate::response::rotor::RotorSetup;
 use crate::response::sparse::SparseAssembly;
 use crate::response::{Excitation, LowRankPoint, ParametricSystem, ResponseError, Scales};
 use crate::units;
+use crate::uq::design::{open_unit, standard_design};
+use crate::uq::stats::quantile_sorted;
 use crate::uq::{
-    build_pce, BoundKind, DegreeChoice, IntervalShape, Model, ModelError, OutputTransform,
-    PceOptions, UqError,
+    build_pce, BoundKind, Bounds, DegreeChoice, DesignKind, IntervalShape, Model, ModelError,
+    OutputTransform, PceOptions, UqError,
 };
 
 /// Which bounds a band carries.
@@ -108,8 +111,12 @@ pub enum SurrogateError {
     Pce(#[from] UqError),
     #[error("band table: {0}")]
     Table(#[from] TableError),
-    #[error("the surrogate needs all three uncertain parameters once each, got {0:?}")]
+    #[error(
+        "the surrogate needs the three scales once each, in order, and the excitation; got {0:?}"
+    )]
     Parameters(Vec<UncertainParameter>),
+    #[error("excitation scale = {scale}, deviation = {deviation}: needs scale > 0 and 0 ≤ ξ < 1")]
+    Excitation { scale: f64, deviation: f64 },
 }
 
 impl From<RefineError<SurrogateError>> for SurrogateError {
@@ -128,6 +135,8 @@ pub struct SpeedSurrogate {
     pub table: BandTable,
     /// The parameter intervals it was built for (mesh stiffness, bearing stiffness, damping).
     pub parameters: [ParameterInterval; 3],
+    /// The excitation factor's interval.
+    pub excitation: ParameterInterval,
     /// Every interval's midpoint met the tolerance (false: the size cap stopped refinement).
     pub converged: bool,
     /// The largest relative midpoint error left [-].
@@ -206,11 +215,25 @@ impl Model for PointsModel<'_> {
     }
 }
 
-/// The PCE band at every one of `points` for `parameters` (one PCE build, all speeds at once).
+/// The excitation as configured and known: factor 1, no spread.
+pub fn known_excitation() -> ParameterInterval {
+    ParameterInterval {
+        parameter: UncertainParameter::Excitation,
+        nominal: 1.0,
+        deviation: 0.0,
+    }
+}
+
+/// The PCE band at every one of `points` for `parameters` (one PCE build, all speeds at once),
+/// times an excitation factor a uniform on [s(1 − ξ), s(1 + ξ)] and independent of the scales.
+/// The response is linear in the load, so a enters in closed form: interval bounds scale by the
+/// box ends, the mean by s, and Var(aX) = s²[(1 + ξ²/3)·Var X + (ξ²/3)·(E X)²]; quantile bounds
+/// are those of the product over the same Latin-hypercube draws, each with its own a.
 pub fn bands_at(
     points: &[Arc<LowRankPoint>],
     bearings: usize,
     parameters: &[ParameterInterval; 3],
+    excitation: &ParameterInterval,
     opts: &SurrogateOptions,
 ) -> Result<Vec<BandPoint>, SurrogateError> {
     let inputs = parameters
@@ -220,17 +243,60 @@ pub fn bands_at(
     let model = PointsModel::new(points, bearings);
     let mut rng = StdRng::seed_from_u64(opts.seed);
     let pce = build_pce(&model, &inputs, &opts.pce, &mut rng)?;
+    let (s, xi) = (excitation.nominal, excitation.deviation);
     let bounds = match opts.bounds {
-        BandBounds::Interval => pce.interval_bounds(),
-        BandBounds::Quantile { lo, hi, draws } => pce.quantile_bounds(lo, hi, draws, &mut rng)?,
+        BandBounds::Interval => {
+            let b = pce.interval_bounds();
+            Bounds {
+                kind: b.kind,
+                lower: b.lower.iter().map(|v| v * s * (1.0 - xi)).collect(),
+                upper: b.upper.iter().map(|v| v * s * (1.0 + xi)).collect(),
+            }
+        }
+        BandBounds::Quantile { lo, hi, draws } if xi == 0.0 => {
+            let b = pce.quantile_bounds(lo, hi, draws, &mut rng)?;
+            Bounds {
+                kind: b.kind,
+                lower: b.lower.iter().map(|v| v * s).collect(),
+                upper: b.upper.iter().map(|v| v * s).collect(),
+            }
+        }
+        BandBounds::Quantile { lo, hi, draws } => {
+            let z = standard_design(&inputs, draws, DesignKind::LatinHypercube, &mut rng);
+            let y = pce.evaluate_standard(z.as_ref());
+            let mut strata: Vec<usize> = (0..draws).collect();
+            strata.shuffle(&mut rng);
+            let a: Vec<f64> = strata
+                .iter()
+                .map(|&k| {
+                    s * (1.0 + xi * (2.0 * (k as f64 + open_unit(&mut rng)) / draws as f64 - 1.0))
+                })
+                .collect();
+            let (mut lower, mut upper) = (Vec::new(), Vec::new());
+            for k in 0..y.ncols() {
+                let mut col: Vec<f64> = (0..draws).map(|i| a[i] * y[(i, k)]).collect();
+                col.sort_by(f64::total_cmp);
+                lower.push(quantile_sorted(&col, lo));
+                upper.push(quantile_sorted(&col, hi));
+            }
+            Bounds {
+                kind: BoundKind::Quantile { lo, hi },
+                lower,
+                upper,
+            }
+        }
     };
     let std = pce.std();
+    let x3 = xi * xi / 3.0;
     Ok((0..points.len())
-        .map(|k| BandPoint {
-            mean: pce.mean()[k],
-            std: std[k],
-            lower: bounds.lower[k],
-            upper: bounds.upper[k],
+        .map(|k| {
+            let m = pce.mean()[k];
+            BandPoint {
+                mean: s * m,
+                std: s * ((1.0 + x3) * std[k] * std[k] + x3 * m * m).sqrt(),
+                lower: bounds.lower[k],
+                upper: bounds.upper[k],
+            }
         })
         .collect())
 }
@@ -380,35 +446,73 @@ impl RotorBandBuilder {
         Ok(speeds.iter().map(|s| cache[&s.to_bits()].clone()).collect())
     }
 
-    /// The PCE band at `speeds` [rad/s] for `parameters`, without interpolation.
+    /// The PCE band at `speeds` [rad/s] for `parameters` and the known excitation, without
+    /// interpolation.
     pub fn bands_at(
         &self,
         speeds: &[f64],
         parameters: &[ParameterInterval; 3],
     ) -> Result<Vec<BandPoint>, SurrogateError> {
+        self.bands_with_excitation(speeds, parameters, &known_excitation())
+    }
+
+    /// As [`Self::bands_at`], for an uncertain excitation factor.
+    pub fn bands_with_excitation(
+        &self,
+        speeds: &[f64],
+        parameters: &[ParameterInterval; 3],
+        excitation: &ParameterInterval,
+    ) -> Result<Vec<BandPoint>, SurrogateError> {
         let points = self.points_at(speeds)?;
-        bands_at(&points, self.sys.supports.len(), parameters, &self.options)
+        bands_at(
+            &points,
+            self.sys.supports.len(),
+            parameters,
+            excitation,
+            &self.options,
+        )
     }
 
     /// A surrogate for `parameters` (mesh stiffness, bearing stiffness, bearing damping, in that
-    /// order; `nominal` is the scale on the configured coefficients).
+    /// order; `nominal` is the scale on the configured coefficients) with the configured load.
     pub fn build(
         &self,
         parameters: &[ParameterInterval; 3],
     ) -> Result<SpeedSurrogate, SurrogateError> {
+        self.build_with_excitation(parameters, &known_excitation())
+    }
+
+    /// As [`Self::build`], with the excitation factor uniform on its interval.
+    pub fn build_with_excitation(
+        &self,
+        parameters: &[ParameterInterval; 3],
+        excitation: &ParameterInterval,
+    ) -> Result<SpeedSurrogate, SurrogateError> {
         let order: Vec<UncertainParameter> = parameters.iter().map(|p| p.parameter).collect();
-        if order != UncertainParameter::ALL {
-            return Err(SurrogateError::Parameters(order));
+        if order != UncertainParameter::ALL
+            || excitation.parameter != UncertainParameter::Excitation
+        {
+            let mut all = order;
+            all.push(excitation.parameter);
+            return Err(SurrogateError::Parameters(all));
+        }
+        let (s, xi) = (excitation.nominal, excitation.deviation);
+        if !(s.is_finite() && s > 0.0 && (0.0..1.0).contains(&xi)) {
+            return Err(SurrogateError::Excitation {
+                scale: s,
+                deviation: xi,
+            });
         }
         let r = refine(
             &self.base_grid,
             self.options.kind(),
             self.options.refine,
-            |speeds| self.bands_at(speeds, parameters),
+            |speeds| self.bands_with_excitation(speeds, parameters, excitation),
         )?;
         Ok(SpeedSurrogate {
             table: r.table,
             parameters: *parameters,
+            excitation: *excitation,
             converged: r.converged,
             worst_error: r.worst_error,
             evaluations: r.evaluations,

@@ -6,10 +6,13 @@ use faer::{Mat, MatRef};
 use crate::response::{LowRankSweep, Scales};
 use crate::uq::{Input, IntervalShape, Model, ModelError, UqError};
 
-/// A parameter of the paper's uncertainty study: a factor on the configured nominal coefficients
-/// (dimensionless, 1 = as configured).
+/// An uncertain parameter: a factor on a configured nominal (dimensionless, 1 = as configured).
+/// The three scales of the paper's study are the PCE inputs; the excitation level multiplies the
+/// response, which is linear in the load, so the surrogate applies it in closed form.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum UncertainParameter {
+    /// The configured load (transmission-error amplitude or unbalance moment).
+    Excitation,
     /// Mesh stiffness k_m of every mesh (mesh damping follows it when it is derived from it).
     MeshStiffness,
     /// All four 2×2 stiffness entries of every bearing.
@@ -19,8 +22,16 @@ pub enum UncertainParameter {
 }
 
 impl UncertainParameter {
-    /// Every parameter, in the paper's order.
+    /// The scales of the system, in the paper's order: the inputs of every PCE.
     pub const ALL: [Self; 3] = [
+        Self::MeshStiffness,
+        Self::BearingStiffness,
+        Self::BearingDamping,
+    ];
+
+    /// Every parameter the node serves and calibrates: the excitation level, then the scales.
+    pub const NODE: [Self; 4] = [
+        Self::Excitation,
         Self::MeshStiffness,
         Self::BearingStiffness,
         Self::BearingDamping,
@@ -29,6 +40,7 @@ impl UncertainParameter {
     /// Snake-case name, for reports and messages.
     pub fn name(self) -> &'static str {
         match self {
+            Self::Excitation => "excitation",
             Self::MeshStiffness => "mesh_stiffness",
             Self::BearingStiffness => "bearing_stiffness",
             Self::BearingDamping => "bearing_damping",
@@ -38,6 +50,7 @@ impl UncertainParameter {
     /// The paper's symbol for its deviation coefficient.
     pub fn xi_symbol(self) -> &'static str {
         match self {
+            Self::Excitation => "ξ_e",
             Self::MeshStiffness => "ξ_km",
             Self::BearingStiffness => "ξ_kb",
             Self::BearingDamping => "ξ_cb",
@@ -96,6 +109,8 @@ impl<'a> RotorResponseModel<'a> {
         let mut s = self.fixed.clone();
         for (p, &v) in self.parameters.iter().zip(row) {
             match p {
+                // The load is not a coefficient of the system: it scales the response.
+                UncertainParameter::Excitation => {}
                 UncertainParameter::MeshStiffness => s.mesh_stiffness = v,
                 UncertainParameter::BearingStiffness => s.bearing_stiffness.fill(v),
                 UncertainParameter::BearingDamping => s.bearing_damping.fill(v),

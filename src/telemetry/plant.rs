@@ -10,29 +10,36 @@ use super::Row;
 use crate::node::band::{ParamSetting, UncertainParams};
 use crate::response::{LowRankSweep, ResponseError, Scales};
 
-/// Speed against time: a linear run-up from `low` to `high` over the first half, then back down.
+/// Speed against time: `cycles` linear run-ups from `low` to `high` and back down, one after the
+/// other over the run.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SpeedProfile {
     /// Start and end speed [rad/s].
     pub low: f64,
-    /// Top speed, reached at half time [rad/s].
+    /// Top speed, reached at the middle of each cycle [rad/s].
     pub high: f64,
     /// Length of the run [s].
     pub duration: f64,
+    /// Up-and-down cycles in the run (≥ 1).
+    pub cycles: u32,
 }
 
 impl SpeedProfile {
     /// The speed at time `t` [rad/s] (held at `low` outside the run).
     pub fn speed_at(&self, t: f64) -> f64 {
-        let u = (t / self.duration).clamp(0.0, 1.0);
+        let n = f64::from(self.cycles.max(1));
+        let u = (t / self.duration).clamp(0.0, 1.0) * n;
+        let u = if u >= n { 1.0 } else { u.fract() };
         let up = if u <= 0.5 { 2.0 * u } else { 2.0 - 2.0 * u };
         self.low + (self.high - self.low) * up
     }
 }
 
-/// The scale factors the plant really has [-].
+/// What the plant really has: its excitation level and scale factors [-].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TrueParameters {
+    /// Factor on the configured load [-].
+    pub excitation: f64,
     pub mesh_stiffness: f64,
     pub bearing_stiffness: f64,
     pub bearing_damping: f64,
@@ -45,6 +52,7 @@ impl TrueParameters {
             rng.random_range(p.scale * (1.0 - p.deviation)..=p.scale * (1.0 + p.deviation))
         };
         TrueParameters {
+            excitation: pick(bands.excitation),
             mesh_stiffness: pick(bands.mesh_stiffness),
             bearing_stiffness: pick(bands.bearing_stiffness),
             bearing_damping: pick(bands.bearing_damping),
@@ -62,13 +70,26 @@ impl TrueParameters {
     }
 }
 
-/// A fault: from `time` on, the bearing damping is multiplied by `bearing_damping_factor`.
+/// A fault: from `time` on, the bearing damping and stiffness are multiplied by these factors.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Fault {
     /// When the fault sets in [s].
     pub time: f64,
     /// Factor on the true bearing damping, e.g. 0.6 for a 40 % loss [-].
     pub bearing_damping_factor: f64,
+    /// Factor on the true bearing stiffness, e.g. 0.8 for a 20 % loss [-].
+    pub bearing_stiffness_factor: f64,
+}
+
+impl Fault {
+    /// The parameters of a plant with `truth` once this fault is present.
+    pub fn apply(&self, truth: &TrueParameters) -> TrueParameters {
+        TrueParameters {
+            bearing_damping: truth.bearing_damping * self.bearing_damping_factor,
+            bearing_stiffness: truth.bearing_stiffness * self.bearing_stiffness_factor,
+            ..*truth
+        }
+    }
 }
 
 /// Amplitude against speed, linearly interpolated between tabulated speeds.
@@ -87,10 +108,32 @@ impl AmplitudeTable {
         output: usize,
         scales: &Scales,
     ) -> Result<Self, ResponseError> {
-        let a = sweep.amplitudes(std::slice::from_ref(scales), output)?;
+        Self::from_sweeps(&[(sweep, 1.0)], output, scales)
+    }
+
+    /// |Σ fₖ·Xₖ| of output `output` for `scales`, over sweeps (load cases) with factors fₖ at the
+    /// same speeds: load cases at the same frequency (transmission error at order 1 and an
+    /// unbalance, say) add as complex amplitudes.
+    pub fn from_sweeps(
+        sweeps: &[(&LowRankSweep, f64)],
+        output: usize,
+        scales: &Scales,
+    ) -> Result<Self, ResponseError> {
+        let first = sweeps.first().ok_or(ResponseError::NoOutputs)?.0;
+        scales.validate(first.bearings())?;
+        let speeds = first.speeds();
+        let mut sum = vec![faer::c64::ZERO; speeds.len()];
+        for (sweep, f) in sweeps {
+            if sweep.speeds() != speeds {
+                return Err(ResponseError::EmptySpeeds);
+            }
+            for (acc, p) in sum.iter_mut().zip(sweep.points()) {
+                *acc += p.solve(scales)[output] * *f;
+            }
+        }
         Ok(AmplitudeTable {
-            speeds: sweep.speeds(),
-            amplitudes: (0..a.ncols()).map(|j| a[(0, j)]).collect(),
+            speeds,
+            amplitudes: sum.iter().map(|z| z.norm()).collect(),
         })
     }
 
@@ -167,14 +210,29 @@ impl Plant {
     ) -> Result<Self, ResponseError> {
         let mut rng = StdRng::seed_from_u64(seed);
         let truth = TrueParameters::draw(bands, &mut rng);
-        let healthy = AmplitudeTable::from_sweep(sweep, output, &truth.scales(sweep.bearings()))?;
+        Self::with_truth(config, truth, &[(sweep, 1.0)], output, rng)
+    }
+
+    /// A plant with the given `truth`, whose response is the sum of the load cases `sweeps`
+    /// (each with its factor; the truth's excitation multiplies the first), tabulated before and
+    /// after the fault; `rng` draws the noise.
+    pub fn with_truth(
+        config: PlantConfig,
+        truth: TrueParameters,
+        sweeps: &[(&LowRankSweep, f64)],
+        output: usize,
+        rng: StdRng,
+    ) -> Result<Self, ResponseError> {
+        let loads: Vec<(&LowRankSweep, f64)> = sweeps
+            .iter()
+            .enumerate()
+            .map(|(k, &(s, f))| (s, if k == 0 { f * truth.excitation } else { f }))
+            .collect();
+        let bearings = loads.first().ok_or(ResponseError::NoOutputs)?.0.bearings();
+        let healthy = AmplitudeTable::from_sweeps(&loads, output, &truth.scales(bearings))?;
         let faulty = match config.fault {
             Some(f) => {
-                let broken = TrueParameters {
-                    bearing_damping: truth.bearing_damping * f.bearing_damping_factor,
-                    ..truth
-                };
-                AmplitudeTable::from_sweep(sweep, output, &broken.scales(sweep.bearings()))?
+                AmplitudeTable::from_sweeps(&loads, output, &f.apply(&truth).scales(bearings))?
             }
             None => healthy.clone(),
         };
@@ -242,7 +300,14 @@ mod tests {
             low: 100.0,
             high: 200.0,
             duration: 10.0,
+            cycles: 1,
         };
+        let two = SpeedProfile { cycles: 2, ..p };
+        assert_eq!(
+            (two.speed_at(2.5), two.speed_at(5.0), two.speed_at(7.5)),
+            (200.0, 100.0, 200.0)
+        );
+        assert_eq!(two.speed_at(10.0), 100.0);
         assert_eq!(
             (p.speed_at(0.0), p.speed_at(5.0), p.speed_at(10.0)),
             (100.0, 200.0, 100.0)
@@ -256,9 +321,11 @@ mod tests {
             fault: Some(Fault {
                 time: 6.0,
                 bearing_damping_factor: 0.6,
+                bearing_stiffness_factor: 1.0,
             }),
         };
         let truth = TrueParameters {
+            excitation: 1.0,
             mesh_stiffness: 1.0,
             bearing_stiffness: 1.0,
             bearing_damping: 1.0,
@@ -285,6 +352,7 @@ mod tests {
             deviation: 0.1,
         };
         let bands = UncertainParams {
+            excitation: s,
             mesh_stiffness: s,
             bearing_stiffness: s,
             bearing_damping: s,
@@ -292,7 +360,12 @@ mod tests {
         let mut rng = StdRng::seed_from_u64(7);
         for _ in 0..200 {
             let t = TrueParameters::draw(&bands, &mut rng);
-            for v in [t.mesh_stiffness, t.bearing_stiffness, t.bearing_damping] {
+            for v in [
+                t.excitation,
+                t.mesh_stiffness,
+                t.bearing_stiffness,
+                t.bearing_damping,
+            ] {
                 assert!((1.08..=1.32).contains(&v), "{v}");
             }
         }

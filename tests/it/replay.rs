@@ -346,7 +346,7 @@ fn sampled_band_bounds_a_monte_carlo_of_the_rotor() {
 fn pce_surrogate_agrees_with_the_sampled_band() {
     // Two routes to the band over the demo's speeds: the PCE surrogate `run` serves, and min/max
     // over a 5×5×5 grid of the parameter box on a direct low-rank sweep.
-    use gearbox_monitor::cli::simulate::{rotor_sweep, BandChoice};
+    use gearbox_monitor::cli::bands::{rotor_sweep, BandChoice};
     use gearbox_monitor::config::Config;
     use gearbox_monitor::node::band::BandModelBuilder;
     use gearbox_monitor::surrogate::RotorBandBuilder;

@@ -1,0 +1,474 @@
+//! `gearbox_monitor calibrate --input healthy.{csv,mcap} [--config F] --out DIR`: Bayesian model
+//! updating from a recording of healthy operation (docs/calibration.md). Writes `summary.json`,
+//! `draws.csv`, `bins.csv`, `predictive.svg`, `marginals.svg`, `traces.svg`, and — when the result
+//! is accepted — `calibration.json`, `calibrated.yaml` (the config, pointing at it) and
+//! `params.yaml` (a ROS parameter file that makes any node serve it).
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{bail, Context};
+use clap::Args;
+use serde::Serialize;
+
+use super::common::{load_config, output_dir, write_file};
+use super::recording::{read_recording, resolve_input, Format, TopicArgs};
+use crate::calibration::data::pair_samples;
+use crate::calibration::inference::{BinFit, Fit, Regime, SamplerReport};
+use crate::calibration::{
+    CalibrationOptions, CalibrationStore, Coverage, Identification, Outcome, RotorCalibrator,
+    SpeedBins, Unknown, UnknownSummary,
+};
+use crate::config::Config;
+use crate::plot::calibration::{
+    marginals_svg, traces_svg, Marginal, PredictivePlot, SpeedBand, Trace,
+};
+use crate::surrogate::{RotorBandBuilder, SpeedSurrogate};
+use crate::telemetry::Sample;
+use crate::units;
+
+/// Arguments of `calibrate`.
+#[derive(Debug, Args)]
+pub struct CalibrateArgs {
+    /// A recording of healthy operation: CSV or rosbag2 MCAP (a bag folder stands for its .mcap).
+    #[arg(long)]
+    pub input: PathBuf,
+    /// File format; from the extension without it.
+    #[arg(long, value_enum)]
+    pub format: Option<Format>,
+    #[command(flatten)]
+    pub topics: TopicArgs,
+    /// Configuration file (YAML) of the model to calibrate; the built-in paper system without one.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Output folder.
+    #[arg(long, default_value = "out/calibrate")]
+    pub out: PathBuf,
+    /// Calibrate on the samples before this time only [s] (the first part of a recording).
+    #[arg(long)]
+    pub until: Option<f64>,
+    /// Seed of the sampler (default: `calibration.sampler.seed` of the config).
+    #[arg(long)]
+    pub seed: Option<u64>,
+}
+
+/// The prior band the data are detrended with, and the calibration of `samples` under `cfg`.
+pub struct Calibrated {
+    pub prior: SpeedSurrogate,
+    pub bins: SpeedBins,
+    pub outcome: Outcome,
+    /// Seconds of the calibration proper (binning, forward model, MCMC) [s].
+    pub seconds: f64,
+}
+
+/// The prior band of `cfg` (the node's `uncertain` boxes, its excitation interval).
+pub fn prior_band(cfg: &Config, builder: &RotorBandBuilder) -> anyhow::Result<SpeedSurrogate> {
+    let p = cfg.node.uncertain_params();
+    builder
+        .build_with_excitation(&p.intervals(), &p.excitation_interval())
+        .context("building the prior band")
+}
+
+/// Calibrates the model of `builder` (made from `cfg`) on the healthy `samples` (SI, time order).
+pub fn calibrate_samples(
+    cfg: &Config,
+    builder: &RotorBandBuilder,
+    samples: &[Sample],
+    source: &str,
+    opts: &CalibrationOptions,
+) -> anyhow::Result<Calibrated> {
+    let prior = prior_band(cfg, builder)?;
+    let t0 = Instant::now();
+    let d = &cfg.calibration.data;
+    let pairs = pair_samples(samples, d.pair_max_age_s, d.max_gap_s)?;
+    let (lo, hi) = builder.options().speed_range;
+    let mut bins = SpeedBins::new(lo, hi, cfg.calibration.bin_width())?;
+    let reference = |s: f64| prior.query(s).map_or(f64::NAN, |b| b.mean);
+    for &(_, speed, measured) in &pairs {
+        bins.push(speed, measured, reference(speed));
+    }
+    let created = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0.0, |d| d.as_secs_f64());
+    let outcome = RotorCalibrator::new(builder).calibrate(
+        &bins,
+        &reference,
+        &cfg.node.uncertain_params().intervals(),
+        source,
+        created,
+        opts,
+    )?;
+    Ok(Calibrated {
+        prior,
+        bins,
+        outcome,
+        seconds: t0.elapsed().as_secs_f64(),
+    })
+}
+
+/// `summary.json`.
+#[derive(Debug, Serialize)]
+struct Summary<'a> {
+    input: String,
+    accepted: bool,
+    refusals: Vec<String>,
+    regime: Regime,
+    findings: Vec<String>,
+    coverage: Coverage,
+    unknowns: &'a [UnknownSummary],
+    correlations: Correlations,
+    fit: &'a Fit,
+    sampler: SamplerReport,
+    seconds: Seconds,
+}
+
+#[derive(Debug, Serialize)]
+struct Correlations {
+    order: Vec<&'static str>,
+    matrix: [[f64; 5]; 5],
+}
+
+#[derive(Debug, Serialize)]
+struct Seconds {
+    model_and_prior_band: f64,
+    calibration: f64,
+    calibrated_band: f64,
+}
+
+/// What an engineer should read first, in words.
+pub fn findings(o: &Outcome, cfg: &Config, coverage: &Coverage) -> Vec<String> {
+    let s = &o.inference.summary;
+    let get = |u: Unknown| &s[u.index()];
+    let mut f = Vec::new();
+    let span = format!(
+        "{:.0}–{:.0} r/min",
+        units::to_rpm(coverage.low),
+        units::to_rpm(coverage.high)
+    );
+    let exc = get(Unknown::Excitation);
+    f.push(format!(
+        "excitation level {:.3} × the configured load (90 % interval {:.3}–{:.3})",
+        exc.q50, exc.q05, exc.q95
+    ));
+    let scales = [
+        Unknown::MeshStiffness,
+        Unknown::BearingStiffness,
+        Unknown::BearingDamping,
+    ];
+    let (known, unknown): (Vec<_>, Vec<_>) = scales
+        .iter()
+        .map(|&u| get(u))
+        .partition(|x| x.identification == Identification::Identified);
+    match o.inference.regime {
+        Regime::LevelOnly => f.push(format!(
+            "over {span} the recording identifies the level only: {} stay near their priors (width ratios {}) — every scale acts as a level shift there; a wider run-up identifies the bearing terms",
+            unknown.iter().map(|x| x.unknown.name()).collect::<Vec<_>>().join(", "),
+            unknown.iter().map(|x| format!("{:.2}", x.width_ratio)).collect::<Vec<_>>().join(", ")
+        )),
+        Regime::LevelAndShape => f.push(format!(
+            "over {span} the recording identifies the level and {} (width ratios {}); {} stay near their priors",
+            known.iter().map(|x| x.unknown.name()).collect::<Vec<_>>().join(", "),
+            known.iter().map(|x| format!("{:.2}", x.width_ratio)).collect::<Vec<_>>().join(", "),
+            if unknown.is_empty() { "none".to_string() } else { unknown.iter().map(|x| x.unknown.name()).collect::<Vec<_>>().join(", ") }
+        )),
+        Regime::Nothing => f.push(format!("over {span} the recording identifies nothing: the data are too few or too noisy")),
+    }
+    for x in s.iter().filter(|x| x.edge.is_some()) {
+        f.push(format!(
+            "{} presses against the {} side of its prior box [{:.3}, {:.3}]: the data want a value outside it — widen `node.uncertain.{}` or suspect the model",
+            x.unknown.name(),
+            match x.edge { Some(crate::calibration::posterior::Edge::Lower) => "lower", _ => "upper" },
+            x.prior.range().0,
+            x.prior.range().1,
+            x.unknown.name()
+        ));
+    }
+    let fit = &o.inference.fit;
+    f.push(format!(
+        "misfit {:.2}: residual σ {:.2} % against a model-free noise of {:.2} % (limit {})",
+        fit.misfit,
+        100.0 * fit.noise_posterior,
+        100.0 * fit.noise_reference,
+        cfg.calibration.acceptance.max_misfit
+    ));
+    let margin = cfg.node.alarm.margin;
+    f.push(format!(
+        "the alarm margin {:.0} % covers {:.1} σ of measurement noise",
+        100.0 * margin,
+        margin / fit.noise_reference.max(1e-12)
+    ));
+    f
+}
+
+/// The calibrated config: `cfg_text` (the input config, or the built-in one) pointing at
+/// `calibration.json` beside it, commissioning off.
+fn calibrated_config(cfg_text: &str, input: &Path) -> anyhow::Result<String> {
+    let mut v: serde_yaml_ng::Value =
+        serde_yaml_ng::from_str(cfg_text).context("re-reading the configuration")?;
+    let map = v
+        .as_mapping_mut()
+        .context("the configuration is not a mapping")?;
+    let node = map
+        .entry("node".into())
+        .or_insert_with(|| serde_yaml_ng::Value::Mapping(Default::default()));
+    let node = node.as_mapping_mut().context("`node` is not a mapping")?;
+    let cal = node
+        .entry("calibration".into())
+        .or_insert_with(|| serde_yaml_ng::Value::Mapping(Default::default()));
+    let cal = cal
+        .as_mapping_mut()
+        .context("`node.calibration` is not a mapping")?;
+    cal.insert("file".into(), "calibration.json".into());
+    cal.insert("commissioning".into(), "off".into());
+    let body = serde_yaml_ng::to_string(&v)?;
+    Ok(format!(
+        "# gearbox_monitor configuration calibrated by `gearbox_monitor calibrate --input {}`.\n\
+         # node.calibration.file is relative to this file; the band it makes is the posterior\n\
+         # predictive band of the calibrated machine (README, \"What the bounds mean\").\n{body}",
+        input.display()
+    ))
+}
+
+/// Writes the table of unknowns to the terminal.
+fn print_table(o: &Outcome) {
+    println!(
+        "{:<18} {:>9} {:>9} {:>9} {:>9} {:>9} {:>7}  {:<15} {:>6} {:>6}",
+        "unknown", "mean", "std", "5 %", "50 %", "95 %", "ratio", "identified", "R̂", "ESS"
+    );
+    for s in &o.inference.summary {
+        println!(
+            "{:<18} {:>9.4} {:>9.4} {:>9.4} {:>9.4} {:>9.4} {:>7.3}  {:<15} {:>6.3} {:>6.0}",
+            s.unknown.name(),
+            s.mean,
+            s.std,
+            s.q05,
+            s.q50,
+            s.q95,
+            s.width_ratio,
+            format!("{:?}", s.identification).to_lowercase(),
+            s.rhat,
+            s.ess
+        );
+    }
+}
+
+/// Runs `calibrate`.
+pub fn run(args: &CalibrateArgs) -> anyhow::Result<()> {
+    let input = resolve_input(&args.input)?;
+    let format = match args.format {
+        Some(f) => f,
+        None => Format::from_path(&input)?,
+    };
+    let rec = read_recording(&input, format, &args.topics)?;
+    println!("{}: {}", input.display(), rec.summary());
+    let cfg = load_config(args.config.as_deref())?;
+    let cfg_text = match &args.config {
+        Some(p) => std::fs::read_to_string(p)?,
+        None => crate::config::DEFAULT_YAML.to_string(),
+    };
+    let mut samples = rec.samples.clone();
+    if let Some(t) = args.until {
+        samples.retain(|s| s.time < t);
+    }
+    let mut opts = CalibrationOptions::from_config(&cfg.calibration);
+    if let Some(seed) = args.seed {
+        opts.seed = seed;
+    }
+    let t0 = Instant::now();
+    let builder = RotorBandBuilder::from_config(&cfg).context("building the model")?;
+    let t_model = t0.elapsed().as_secs_f64();
+    let c = calibrate_samples(
+        &cfg,
+        &builder,
+        &samples,
+        &input.display().to_string(),
+        &opts,
+    )?;
+    let o = &c.outcome;
+    let t1 = Instant::now();
+    let table = RotorCalibrator::new(&builder)
+        .table(&o.stored)
+        .context("building the calibrated band")?;
+    let t_band = t1.elapsed().as_secs_f64();
+    let dir = output_dir(&args.out)?;
+    let coverage = o.stored.coverage;
+
+    // summary.json
+    let summary = Summary {
+        input: input.display().to_string(),
+        accepted: o.accepted(),
+        refusals: o.refusals.iter().map(|r| r.to_string()).collect(),
+        regime: o.inference.regime,
+        findings: findings(o, &cfg, &coverage),
+        coverage,
+        unknowns: &o.inference.summary,
+        correlations: Correlations {
+            order: Unknown::ALL.iter().map(|u| u.name()).collect(),
+            matrix: o.inference.correlations,
+        },
+        fit: &o.inference.fit,
+        sampler: o.inference.sampler,
+        seconds: Seconds {
+            model_and_prior_band: t_model,
+            calibration: c.seconds,
+            calibrated_band: t_band,
+        },
+    };
+    write_file(
+        &dir,
+        "summary.json",
+        &serde_json::to_string_pretty(&summary)?,
+    )?;
+    let mut draws =
+        String::from("excitation,mesh_stiffness,bearing_stiffness,bearing_damping,noise\n");
+    for d in &o.inference.draws {
+        writeln!(draws, "{},{},{},{},{}", d[0], d[1], d[2], d[3], d[4])?;
+    }
+    write_file(&dir, "draws.csv", &draws)?;
+    let mut bins = String::from("speed_rpm,samples,residual,standardized\n");
+    for BinFit {
+        speed,
+        samples,
+        residual,
+        standardized,
+    } in &o.inference.fit.bins
+    {
+        writeln!(
+            bins,
+            "{:.3},{},{:e},{:.4}",
+            units::to_rpm(*speed),
+            samples,
+            residual,
+            standardized
+        )?;
+    }
+    write_file(&dir, "bins.csv", &bins)?;
+
+    // Plots: data against the prior and the calibrated band over the recorded speeds (±5 %).
+    let (lo, hi) = (coverage.low * 0.95, coverage.high * 1.05);
+    let band_over = |t: &crate::surrogate::BandTable, label: &str| {
+        let (a, b) = t.range();
+        let (a, b) = (lo.max(a), hi.min(b));
+        let n = 400;
+        let speeds: Vec<f64> = (0..n)
+            .map(|i| a + (b - a) * i as f64 / (n - 1) as f64)
+            .collect();
+        let q: Vec<_> = speeds.iter().map(|&s| t.query(s).unwrap()).collect();
+        SpeedBand {
+            label: label.to_string(),
+            speed: speeds.iter().map(|&s| units::to_rpm(s)).collect(),
+            lower: q.iter().map(|b| units::to_um(b.lower)).collect(),
+            upper: q.iter().map(|b| units::to_um(b.upper)).collect(),
+        }
+    };
+    let pairs = pair_samples(
+        &samples,
+        cfg.calibration.data.pair_max_age_s,
+        cfg.calibration.data.max_gap_s,
+    )?;
+    let stride = (pairs.len() / 4000).max(1);
+    let plot = PredictivePlot {
+        title: format!("Calibration on {}", input.display()),
+        bands: vec![
+            band_over(&c.prior.table, "prior band (configured boxes)"),
+            band_over(&table.table, "calibrated band (posterior predictive)"),
+        ],
+        samples: pairs
+            .iter()
+            .step_by(stride)
+            .map(|p| (units::to_rpm(p.1), units::to_um(p.2)))
+            .collect(),
+        bin_means: o
+            .bins
+            .iter()
+            .map(|b| (units::to_rpm(b.speed), units::to_um(b.mean.exp())))
+            .collect(),
+    };
+    write_file(
+        &dir,
+        "predictive.svg",
+        &plot.to_svg(1000, 640).map_err(anyhow::Error::msg)?,
+    )?;
+    let marg: Vec<Marginal> = Unknown::ALL
+        .iter()
+        .map(|&u| Marginal {
+            name: u.name().to_string(),
+            draws: o.inference.draws.iter().map(|d| d[u.index()]).collect(),
+            prior: u.prior(&o.inference.priors).range(),
+            truth: None,
+        })
+        .collect();
+    write_file(
+        &dir,
+        "marginals.svg",
+        &marginals_svg("Posterior marginals (prior range shaded)", &marg, 1100, 640)
+            .map_err(anyhow::Error::msg)?,
+    )?;
+    let traces: Vec<Trace> = Unknown::ALL
+        .iter()
+        .map(|&u| Trace {
+            name: match u {
+                Unknown::Excitation => "ln excitation (conditional mean)".to_string(),
+                Unknown::Noise => "ln noise".to_string(),
+                other => other.name().to_string(),
+            },
+            walkers: o.inference.trace(u, 8),
+        })
+        .collect();
+    write_file(
+        &dir,
+        "traces.svg",
+        &traces_svg("Chains after burn-in (8 walkers)", &traces, 1000, 900)
+            .map_err(anyhow::Error::msg)?,
+    )?;
+
+    print_table(o);
+    for line in &summary.findings {
+        println!("- {line}");
+    }
+    println!(
+        "calibration of {} samples in {:.2} s ({} walkers × {} steps, acceptance {:.2}); calibrated band in {:.2} s",
+        coverage.samples,
+        c.seconds,
+        o.inference.sampler.walkers,
+        o.inference.sampler.steps,
+        o.inference.sampler.acceptance,
+        t_band
+    );
+    if !o.accepted() {
+        for r in &o.refusals {
+            eprintln!("refused: {r}");
+        }
+        bail!(
+            "calibration refused; nothing applied (see {}/summary.json and the plots)",
+            dir.display()
+        );
+    }
+    let store = CalibrationStore {
+        current: Some(o.stored.clone()),
+        previous: None,
+    };
+    let cal = write_file(&dir, "calibration.json", &store.to_json())?;
+    write_file(
+        &dir,
+        "calibrated.yaml",
+        &calibrated_config(&cfg_text, &input)?,
+    )?;
+    let abs = std::fs::canonicalize(&cal).unwrap_or(cal.clone());
+    write_file(
+        &dir,
+        "params.yaml",
+        &format!(
+            "# ROS 2 parameters of gearbox_monitor: serve the calibration made by `gearbox_monitor calibrate`\n\
+             # on {}. Use with the configuration it was made with.\n/**:\n  ros__parameters:\n    calibration:\n      file: {}\n      commissioning: \"off\"\n",
+            input.display(),
+            serde_json::to_string(&abs.display().to_string())?
+        ),
+    )?;
+    println!(
+        "accepted: wrote {} (calibration.json, calibrated.yaml, params.yaml, summary.json, plots)",
+        dir.display()
+    );
+    Ok(())
+}
