@@ -10,6 +10,8 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/AlarmState.msg"
   "msg/UncertainParameter.msg"
   "msg/Measurement.msg"
+  "msg/PosteriorSummary.msg"
+  "msg/Calibration.msg"
   DEPENDENCIES std_msgs
 )
 

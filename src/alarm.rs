@@ -128,6 +128,9 @@ pub enum Decision {
     OutOfRange = 1,
     /// No measurement (yet, or not usable).
     NoMeasurement = 2,
+    /// The alarm is not armed: the node serves the uncalibrated prior band and is configured
+    /// (`calibration.uncalibrated_alarm: disarmed`) not to alarm on it.
+    NotArmed = 3,
 }
 
 /// One evaluation's inputs from the band at the current speed.
@@ -253,6 +256,14 @@ impl Alarm {
         }
         let residual = measured.map_or(f64::NAN, |m| m - threshold);
         self.last = self.verdict_for(decision, threshold, residual);
+        self.last
+    }
+
+    /// No decision because the alarm is not armed: the condition returns to normal (a held latch
+    /// stays until acknowledged).
+    pub fn disarm(&mut self) -> Verdict {
+        self.cond = Cond::Normal;
+        self.last = self.verdict_for(Decision::NotArmed, f64::NAN, f64::NAN);
         self.last
     }
 

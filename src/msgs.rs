@@ -108,6 +108,12 @@ pub struct Prediction {
     pub bounds_kind: u8,
     pub in_range: bool,
     pub surrogate_id: u64,
+    /// [`Prediction::BAND_PRIOR`] or `BAND_CALIBRATED`.
+    pub band_source: u8,
+    /// The calibration of the band, 0 for the prior band.
+    pub calibration_id: u64,
+    /// False: no alarm decision on this band.
+    pub alarm_armed: bool,
 }
 
 impl Prediction {
@@ -115,6 +121,8 @@ impl Prediction {
     pub const DIRECTION_Y: u8 = 1;
     pub const BOUNDS_INTERVAL: u8 = 0;
     pub const BOUNDS_QUANTILE: u8 = 1;
+    pub const BAND_PRIOR: u8 = 0;
+    pub const BAND_CALIBRATED: u8 = 1;
 }
 
 /// `gearbox_monitor_msgs/msg/AlarmState`. `state` and `decision` use the numbering of
@@ -139,6 +147,8 @@ pub struct AlarmState {
     /// Speed of the band [rad/s].
     pub shaft_speed: f64,
     pub surrogate_id: u64,
+    /// Calibration of the band, 0 for the prior band.
+    pub calibration_id: u64,
 }
 
 /// `gearbox_monitor_msgs/msg/UncertainParameter`: new scale and deviation of one parameter.
@@ -157,6 +167,88 @@ pub struct Measurement {
     pub header: Header,
     /// Measured amplitude [m].
     pub amplitude: f64,
+}
+
+/// `gearbox_monitor_msgs/msg/PosteriorSummary`: what a calibration learned about one unknown.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct PosteriorSummary {
+    pub name: String,
+    /// [-]
+    pub mean: f64,
+    /// [-]
+    pub std: f64,
+    /// [-]
+    pub q05: f64,
+    /// [-]
+    pub q50: f64,
+    /// [-]
+    pub q95: f64,
+    /// [-]
+    pub prior_low: f64,
+    /// [-]
+    pub prior_high: f64,
+    /// [-]
+    pub width_ratio: f64,
+    pub identification: String,
+    pub edge: String,
+    /// [-]
+    pub rhat: f64,
+    /// [-]
+    pub ess: f64,
+}
+
+/// `gearbox_monitor_msgs/msg/Calibration`: where commissioning stands and what was learned.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct Calibration {
+    pub header: Header,
+    /// One of `STATE_*` ([`crate::node::commissioning::Phase`]).
+    pub state: u8,
+    pub calibration_id: u64,
+    pub surrogate_id: u64,
+    pub message: String,
+    pub attempts: u64,
+    pub refused: u64,
+    pub samples: u64,
+    pub samples_needed: u64,
+    /// [rad/s]
+    pub speed_low: f64,
+    /// [rad/s]
+    pub speed_high: f64,
+    /// [rad/s]
+    pub span_needed: f64,
+    /// [-]
+    pub noise: f64,
+    /// [-]
+    pub misfit: f64,
+    /// [-]
+    pub model_error: f64,
+    /// [-]
+    pub max_rhat: f64,
+    /// [-]
+    pub min_ess: f64,
+    pub regime: String,
+    pub source: String,
+    pub unknowns: Vec<PosteriorSummary>,
+}
+
+impl Calibration {
+    pub const STATE_UNCALIBRATED: u8 = 0;
+    pub const STATE_LEARNING: u8 = 1;
+    pub const STATE_CALIBRATING: u8 = 2;
+    pub const STATE_CALIBRATED: u8 = 3;
+}
+
+/// `std_srvs/srv/Trigger` request (CDR needs one member; rosidl names it so).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct TriggerRequest {
+    pub structure_needs_at_least_one_member: u8,
+}
+
+/// `std_srvs/srv/Trigger` response.
+#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct TriggerResponse {
+    pub success: bool,
+    pub message: String,
 }
 
 #[cfg(test)]

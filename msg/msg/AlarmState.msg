@@ -9,6 +9,7 @@ uint8 STATE_LATCHED = 4     # condition cleared, latch held until acknowledged (
 uint8 DECISION_EVALUATED = 0
 uint8 DECISION_OUT_OF_RANGE = 1   # speed outside the surrogate's range: no alarm decision
 uint8 DECISION_NO_MEASUREMENT = 2 # no usable measurement yet
+uint8 DECISION_NOT_ARMED = 3      # not armed: uncalibrated prior band, configured disarmed
 
 std_msgs/Header header
 uint8 state                 # one of STATE_*
@@ -22,3 +23,4 @@ float64 threshold           # alarm threshold; NaN without a decision [m]
 float64 residual            # measured - threshold; NaN without a decision [m]
 float64 shaft_speed         # speed of the band [rad/s]
 uint64 surrogate_id         # surrogate that made the band
+uint64 calibration_id       # calibration of the band; 0 for the uncalibrated prior band

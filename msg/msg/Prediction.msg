@@ -8,6 +8,10 @@ uint8 DIRECTION_Y = 1
 uint8 BOUNDS_INTERVAL = 0   # min/max over the uncertain-parameter box (the paper's bounds)
 uint8 BOUNDS_QUANTILE = 1   # quantiles of the output distribution
 
+# Which band this is.
+uint8 BAND_PRIOR = 0        # uncalibrated: the configured parameter boxes (a population of machines)
+uint8 BAND_CALIBRATED = 1   # the posterior predictive band of this machine (see ~/calibration)
+
 std_msgs/Header header      # stamp: the speed sample's stamp (or its arrival time if unstamped)
 float64 shaft_speed         # shaft speed the band is for [rad/s]
 uint32 monitored_node       # finite-element node index of the monitored point
@@ -20,3 +24,6 @@ float64 alarm_threshold     # upper * (1 + margin), capped by the absolute limit
 uint8 bounds_kind           # BOUNDS_INTERVAL or BOUNDS_QUANTILE
 bool in_range               # false: speed outside the surrogate's range, band not trustworthy
 uint64 surrogate_id         # which surrogate made this prediction (bumped at every rebuild)
+uint8 band_source           # BAND_PRIOR or BAND_CALIBRATED
+uint64 calibration_id       # the calibration the band comes from; 0 for the prior band
+bool alarm_armed            # false: no alarm decision on this band (uncalibrated, configured disarmed)

@@ -102,9 +102,21 @@ pub struct Inference {
     pub priors: Priors,
 }
 
+/// Longest walker series the diagnostics see: the `mcmc` crate's autocovariances are O(n²).
+const DIAGNOSTIC_LENGTH: usize = 400;
+
 /// Split R̂ and ESS of one coordinate over the walkers (NaN where undefined, e.g. a constant).
+/// Long series are thinned evenly to [`DIAGNOSTIC_LENGTH`] first; thinning never raises the
+/// ESS, so the reported one is a conservative estimate of the whole chain's.
 fn diagnostics(series: &[Vec<f64>]) -> (f64, f64) {
-    let series = series.to_vec();
+    let stride = series
+        .first()
+        .map_or(1, |s| s.len().div_ceil(DIAGNOSTIC_LENGTH))
+        .max(1);
+    let series: Vec<Vec<f64>> = series
+        .iter()
+        .map(|s| s.iter().step_by(stride).copied().collect())
+        .collect();
     let rhat = mcmc::rhat::split_potential_scale_reduction_factor(&series).unwrap_or(f64::NAN);
     let ess = mcmc::ess::compute_split_effective_sample_size(&series).unwrap_or(f64::NAN);
     (rhat, ess)

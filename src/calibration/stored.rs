@@ -166,3 +166,51 @@ impl CalibrationStore {
         true
     }
 }
+
+/// A small valid calibration for the tests of the node's machinery (not of the numbers).
+#[cfg(test)]
+pub mod tests_support {
+    use super::*;
+    use crate::calibration::rotor::ForwardKind as ForwardKindOf;
+
+    /// A calibration whose draws all read `level` for the excitation.
+    pub fn stored(level: u64) -> StoredCalibration {
+        StoredCalibration {
+            format: FORMAT,
+            source: "test".into(),
+            created_unix_s: 0.0,
+            fingerprint: vec![],
+            band_lo: 0.005,
+            band_hi: 0.995,
+            model_error: 0.0,
+            coverage: Coverage {
+                samples: level,
+                occupied_bins: 1,
+                low: 1.0,
+                high: 2.0,
+                noise: 0.02,
+            },
+            fit: Fit {
+                noise_reference: 0.02,
+                noise_posterior: 0.02,
+                misfit: 1.0,
+                discrepancy: 0.0,
+                forward: ForwardKindOf::Exact,
+                surrogate_error: 0.0,
+                bins: vec![],
+            },
+            regime: Regime::LevelOnly,
+            sampler: SamplerReport {
+                walkers: 8,
+                steps: 10,
+                burn_in: 1,
+                acceptance: 0.5,
+                max_rhat: 1.0,
+                min_ess: 100.0,
+                evaluations: 80,
+            },
+            summary: vec![],
+            draws: vec![[level.max(1) as f64, 1.0, 1.0, 1.0, 0.02]; 10],
+        }
+    }
+}

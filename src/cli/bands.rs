@@ -7,10 +7,12 @@ use std::sync::Arc;
 use anyhow::{bail, Context};
 use clap::ValueEnum;
 
+use crate::calibration::CalibrationOptions;
 use crate::config::response::Direction as ModelDirection;
 use crate::config::Config;
 use crate::model::assembly::Rotor;
 use crate::node::band::BandModelBuilder;
+use crate::node::rotor::RotorNodeBuilder;
 use crate::node::settings::Direction;
 use crate::node::NodeSettings;
 use crate::response::rotor::RotorSetup;
@@ -42,6 +44,20 @@ pub fn node_settings(cfg: &Config, monitored_node: usize) -> anyhow::Result<Node
     Ok(s)
 }
 
+/// The rotor surrogate of `cfg` with its calibration settings (what `run` serves), and the node
+/// settings naming its monitored point.
+pub fn node_builder(cfg: &Config) -> anyhow::Result<(RotorNodeBuilder, NodeSettings)> {
+    let b = RotorBandBuilder::from_config(cfg).context("building the surrogate")?;
+    let s = node_settings(cfg, b.monitored_node())?;
+    Ok((
+        RotorNodeBuilder {
+            builder: b,
+            calibration: CalibrationOptions::from_config(&cfg.calibration),
+        },
+        s,
+    ))
+}
+
 /// The band model builder `choice` for `cfg`; the sampled one covers `low`–`high` [rad/s].
 pub fn band_builder(
     cfg: &Config,
@@ -51,8 +67,7 @@ pub fn band_builder(
 ) -> anyhow::Result<(Arc<dyn BandModelBuilder>, NodeSettings)> {
     Ok(match choice {
         BandChoice::Pce => {
-            let b = RotorBandBuilder::from_config(cfg).context("building the surrogate")?;
-            let s = node_settings(cfg, b.monitored_node())?;
+            let (b, s) = node_builder(cfg)?;
             (Arc::new(b), s)
         }
         BandChoice::Sampled => {

@@ -4,6 +4,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 
+use crate::calibration::CalibrationStore;
 use crate::config::Config;
 use crate::response::rotor::RotorSetup;
 
@@ -41,4 +42,26 @@ pub fn rotor_setup(cfg: &Config, order: Option<f64>) -> anyhow::Result<RotorSetu
         Some(o) => setup.with_order(o).context("--order"),
         None => Ok(setup),
     }
+}
+
+/// The calibration file `node.calibration.file` of `cfg`, relative to the config file's folder
+/// when it is a relative path (`None` when it is empty).
+pub fn calibration_path(cfg: &Config, config_path: Option<&Path>) -> Option<PathBuf> {
+    let f = &cfg.node.calibration.file;
+    if f.is_empty() {
+        return None;
+    }
+    let p = Path::new(f);
+    Some(match config_path.and_then(|c| c.parent()) {
+        Some(dir) if p.is_relative() => dir.join(p),
+        _ => p.to_path_buf(),
+    })
+}
+
+/// Reads a calibration file (`calibration.json`, as `calibrate` or a node writes it).
+pub fn read_store(path: &Path) -> anyhow::Result<CalibrationStore> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("cannot read calibration file {}", path.display()))?;
+    CalibrationStore::from_json(&text)
+        .with_context(|| format!("calibration file {}", path.display()))
 }

@@ -7,12 +7,20 @@ use std::path::PathBuf;
 use anyhow::{bail, Context};
 use clap::Args;
 
-use super::bands::{band_builder, BandChoice};
-use super::common::{load_config, output_dir, write_file};
+use std::sync::Arc;
+
+use super::bands::{band_builder, node_builder, BandChoice};
+use super::calibrate::{calibrate_samples, findings};
+use super::common::{calibration_path, load_config, output_dir, read_store, write_file};
 use super::recording::{read_recording, resolve_input, Format, TopicArgs};
+use crate::calibration::StoredCalibration;
+use crate::config::Config;
+use crate::node::band::{BandModel, BandModelBuilder};
+use crate::node::commissioning::Commissioner;
+use crate::node::settings::{Commissioning, UncalibratedAlarm};
 use crate::plot::replay::ReplayPlot;
-use crate::telemetry::replay::{replay, Replay};
-use crate::telemetry::{Recording, Signal};
+use crate::telemetry::replay::{replay, replay_with, Replay, ReplayBands};
+use crate::telemetry::{Recording, Sample, Signal};
 use crate::units;
 
 /// Arguments of `replay`.
@@ -36,6 +44,21 @@ pub struct ReplayArgs {
     /// The band model.
     #[arg(long, value_enum, default_value = "pce")]
     pub band: BandChoice,
+    /// Serve this calibration (`calibration.json` of `calibrate`, or a node's calibration file)
+    /// from the start; without it, the config's `node.calibration.file`, if set.
+    #[arg(long)]
+    pub calibration: Option<PathBuf>,
+    /// Calibrate on the samples before this time [s], then monitor with the calibrated band from
+    /// then on (before it the prior band serves, not armed: commissioning).
+    #[arg(long, conflicts_with_all = ["calibration", "calibrate_on", "commission"])]
+    pub calibrate_until: Option<f64>,
+    /// Calibrate on another (healthy) recording first, then monitor this one with the result.
+    #[arg(long, conflicts_with_all = ["calibration", "commission"])]
+    pub calibrate_on: Option<PathBuf>,
+    /// Commission as the node does: learn from the start (the prior band serves, not armed),
+    /// calibrate once the `calibration.data` requirements are met, monitor with the result.
+    #[arg(long, conflicts_with = "calibration")]
+    pub commission: bool,
 }
 
 /// The speed span of a recording's valid speed samples [rad/s].
@@ -64,13 +87,23 @@ pub fn run(args: &ReplayArgs) -> anyhow::Result<()> {
     let rec = read_recording(&input, format, &args.topics)?;
     println!("{}: {}", input.display(), rec.summary());
     let cfg = load_config(args.config.as_deref())?;
-    let (lo, hi) = speed_span(&rec)?;
-    let (builder, settings) = band_builder(&cfg, args.band, lo, hi)?;
-    let model = builder
-        .build(&settings.uncertain_params(), 1)
-        .map_err(anyhow::Error::msg)
-        .context("building the band model")?;
-    let r = replay(&rec.samples, &*model, &settings);
+    let calibrating =
+        args.calibrate_until.is_some() || args.calibrate_on.is_some() || args.commission;
+    let r = match args.band {
+        BandChoice::Sampled => {
+            if calibrating || args.calibration.is_some() {
+                bail!("--band sampled cannot be calibrated: use the PCE band (the default)");
+            }
+            let (lo, hi) = speed_span(&rec)?;
+            let (builder, settings) = band_builder(&cfg, args.band, lo, hi)?;
+            let model = builder
+                .build(&settings.uncertain_params(), 1)
+                .map_err(anyhow::Error::msg)
+                .context("building the band model")?;
+            replay(&rec.samples, &*model, &settings)
+        }
+        BandChoice::Pce => replay_calibrated(args, &cfg, &rec)?,
+    };
     let dir = output_dir(&args.out)?;
     let p = write_file(&dir, "predictions.csv", &r.predictions_csv())?;
     let a = write_file(&dir, "alarms.csv", &r.alarms_csv())?;
@@ -79,9 +112,97 @@ pub fn run(args: &ReplayArgs) -> anyhow::Result<()> {
         .to_svg(1000, 800)
         .map_err(anyhow::Error::msg)?;
     let s = write_file(&dir, "replay.svg", &svg)?;
+    for c in &r.band_changes {
+        println!(
+            "at {:.2} s: {} (surrogate {}, calibration {})",
+            c.time, c.message, c.surrogate_id, c.calibration_id
+        );
+    }
     print_summary(&r);
     println!("wrote {}, {} and {}", p.display(), a.display(), s.display());
     Ok(())
+}
+
+/// The PCE band, calibrated as asked: a stored calibration, one made on another recording or on
+/// the first part of this one, or commissioning.
+fn replay_calibrated(args: &ReplayArgs, cfg: &Config, rec: &Recording) -> anyhow::Result<Replay> {
+    let (builder, mut settings) = node_builder(cfg)?;
+    let prior = builder
+        .build(&settings.uncertain_params(), 1)
+        .map_err(anyhow::Error::msg)
+        .context("building the prior band")?;
+    let calibrated = |stored: &StoredCalibration, id: u64| -> anyhow::Result<Arc<dyn BandModel>> {
+        Ok(Arc::new(
+            builder
+                .calibrated(stored, id, id)
+                .map_err(anyhow::Error::msg)
+                .context("building the calibrated band")?,
+        ))
+    };
+    let calibrate = |samples: &[Sample], source: &str| -> anyhow::Result<StoredCalibration> {
+        let c = calibrate_samples(cfg, &builder.builder, samples, source, &builder.calibration)?;
+        let o = &c.outcome;
+        println!(
+            "calibrated on {} samples of {source} in {:.2} s: {}",
+            o.stored.coverage.samples,
+            c.seconds,
+            findings(o, cfg, &o.stored.coverage).join("; ")
+        );
+        if !o.accepted() {
+            let why: Vec<String> = o.refusals.iter().map(|r| r.to_string()).collect();
+            bail!("calibration refused, nothing applied: {}", why.join("; "));
+        }
+        Ok(o.stored.clone())
+    };
+    let stored_file = args
+        .calibration
+        .clone()
+        .or_else(|| calibration_path(cfg, args.config.as_deref()));
+    let bands = if let Some(t) = args.calibrate_until {
+        let first: Vec<Sample> = rec.samples.iter().copied().filter(|s| s.time < t).collect();
+        let stored = calibrate(&first, &format!("the first {t} s"))?;
+        settings.calibration.uncalibrated_alarm = UncalibratedAlarm::Disarmed;
+        ReplayBands {
+            initial: prior,
+            switches: vec![(t, calibrated(&stored, 2)?)],
+            commissioning: None,
+        }
+    } else if let Some(other) = &args.calibrate_on {
+        let other = resolve_input(other)?;
+        let f = Format::from_path(&other)?;
+        let healthy = read_recording(&other, f, &args.topics)?;
+        let stored = calibrate(&healthy.samples, &other.display().to_string())?;
+        ReplayBands::fixed(calibrated(&stored, 2)?)
+    } else if args.commission {
+        settings.calibration.uncalibrated_alarm = UncalibratedAlarm::Disarmed;
+        let c = Commissioner::new(
+            Commissioning::Learn,
+            &cfg.calibration,
+            builder.builder.options().speed_range,
+        )
+        .map_err(anyhow::Error::msg)?;
+        ReplayBands {
+            initial: prior,
+            switches: Vec::new(),
+            commissioning: Some((c, &builder)),
+        }
+    } else if let Some(path) = stored_file {
+        let store = read_store(&path)?;
+        match &store.current {
+            Some(c) => {
+                println!(
+                    "serving the calibration in {} (from {})",
+                    path.display(),
+                    c.source
+                );
+                ReplayBands::fixed(calibrated(c, 2)?)
+            }
+            None => ReplayBands::fixed(prior),
+        }
+    } else {
+        ReplayBands::fixed(prior)
+    };
+    Ok(replay_with(&rec.samples, bands, &settings))
 }
 
 /// Alarms and refusals, for the terminal.

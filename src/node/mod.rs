@@ -4,10 +4,12 @@
 //! staleness, the published messages). [`ros`] (feature `ros`) wires these to ros2-client.
 
 pub mod band;
+pub mod commissioning;
 pub mod launch;
 pub mod monitor;
 pub mod rotor;
 pub mod settings;
+pub mod worker;
 
 #[cfg(feature = "ros")]
 pub mod ros;

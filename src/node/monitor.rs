@@ -3,10 +3,9 @@
 
 use crate::alarm::{Alarm, BandInput, Decision, Freshness, State, Verdict};
 use crate::msgs::{AlarmState, DiagnosticArray, DiagnosticStatus, Header, KeyValue, Prediction};
-use crate::node::band::{
-    Band, BandModel, BoundKind, ParamSetting, RebuildStatus, UncertainParameter,
-};
-use crate::node::settings::{Direction, Effect, NodeSettings, SettingsError};
+use crate::node::band::{Band, BandModel, BoundKind, ParamSetting, UncertainParameter};
+use crate::node::settings::{Direction, Effect, NodeSettings, SettingsError, UncalibratedAlarm};
+use crate::node::worker::RebuildStatus;
 use crate::ros_args::ParamValue;
 
 /// Counts of what came in and what was refused.
@@ -49,6 +48,8 @@ pub struct Monitor {
     measured: Option<f64>,
     /// Last good speed [rad/s], its band and the surrogate id.
     last: Option<(f64, Band, u64)>,
+    /// Calibration of the band in force (0: the prior band).
+    calibration_id: u64,
     last_rejection: Option<String>,
 }
 
@@ -62,8 +63,16 @@ impl Monitor {
             counters: Counters::default(),
             measured: None,
             last: None,
+            calibration_id: 0,
             last_rejection: None,
         }
+    }
+
+    /// Whether the alarm decides on the band in force: always on a calibrated band, on the prior
+    /// band unless configured `disarmed`.
+    pub fn armed(&self) -> bool {
+        self.calibration_id > 0
+            || self.settings.calibration.uncalibrated_alarm == UncalibratedAlarm::Prior
     }
 
     pub fn settings(&self) -> &NodeSettings {
@@ -116,6 +125,7 @@ impl Monitor {
         let band = model.predict(omega);
         let id = model.id();
         self.last = Some((omega, band, id));
+        self.calibration_id = model.calibration_id();
         self.counters.predictions += 1;
         if !band.in_range {
             self.counters.out_of_range += 1;
@@ -145,6 +155,13 @@ impl Monitor {
             },
             in_range: band.in_range && v.decision != Decision::OutOfRange,
             surrogate_id: id,
+            band_source: if self.calibration_id > 0 {
+                Prediction::BAND_CALIBRATED
+            } else {
+                Prediction::BAND_PRIOR
+            },
+            calibration_id: self.calibration_id,
+            alarm_armed: self.armed(),
         };
         Ok((msg, changed))
     }
@@ -177,14 +194,18 @@ impl Monitor {
         } else {
             self.measured
         };
-        let after = self.alarm.evaluate(
-            t,
-            measured,
-            BandInput {
-                upper: band.upper,
-                in_range: band.in_range,
-            },
-        );
+        let after = if !self.armed() {
+            self.alarm.disarm()
+        } else {
+            self.alarm.evaluate(
+                t,
+                measured,
+                BandInput {
+                    upper: band.upper,
+                    in_range: band.in_range,
+                },
+            )
+        };
         (
             before.state,
             before.asserted,
@@ -268,6 +289,7 @@ impl Monitor {
             residual: v.residual,
             shaft_speed: speed,
             surrogate_id: id,
+            calibration_id: self.calibration_id,
         }
     }
 
@@ -382,6 +404,9 @@ impl Monitor {
             name: format!("{node_fqn}: alarm"),
             message: match (v.state, v.decision) {
                 (_, Decision::OutOfRange) => "no decision: speed outside the surrogate's range",
+                (_, Decision::NotArmed) => {
+                    "not armed: uncalibrated (calibration.uncalibrated_alarm = disarmed)"
+                }
                 (State::Normal, Decision::NoMeasurement) => "no decision: no measurement",
                 (State::Normal, _) => "normal",
                 (State::Pending, _) => "exceedance, waiting for the on-delay",

@@ -33,10 +33,11 @@ use crate::msgs::{
     AlarmState, DiagnosticArray, Empty, Float64, Header, Measurement, Prediction, Time,
     UncertainParameter as UncertainParameterMsg,
 };
-use crate::node::band::{BandModelBuilder, Rebuilder, UncertainParams};
+use crate::node::band::{BandModelBuilder, UncertainParams};
 use crate::node::launch::Launch;
 use crate::node::monitor::Monitor;
 use crate::node::settings::MeasurementType;
+use crate::node::worker::Rebuilder;
 use crate::ros_args::{ParamValue, RosEnv};
 use crate::surrogate::UncertainParameter;
 

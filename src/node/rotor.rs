@@ -1,16 +1,71 @@
-//! The real surrogate behind the node's traits: [`RotorBandBuilder`] builds, a
-//! [`SpeedSurrogate`] with its id answers. (The node depends on the surrogate, not the reverse.)
+//! The real surrogate behind the node's traits: [`RotorBandBuilder`] builds prior bands, a
+//! [`SpeedSurrogate`] with its id answers; [`RotorNodeBuilder`] adds the calibration (its
+//! settings, the MCMC, the posterior predictive band, answered by a [`CalibratedSurrogate`]).
+//! (The node depends on the surrogate and the calibration, not the reverse.)
 
 use std::sync::Arc;
+use std::time::Instant;
 
-use crate::node::band::{Band, BandModel, BandModelBuilder, UncertainParams};
+use crate::calibration::band::PredictiveTable;
+use crate::calibration::{CalibrationOptions, RotorCalibrator, StoredCalibration};
+use crate::node::band::{
+    Band, BandModel, BandModelBuilder, CalibrationJob, CalibrationReport, UncertainParams,
+};
 use crate::surrogate::{intervals, ParameterInterval, RotorBandBuilder, SpeedSurrogate};
+use crate::uq::BoundKind;
 
 /// A [`SpeedSurrogate`] stamped with its build id.
 #[derive(Debug, Clone)]
 pub struct IdentifiedSurrogate {
     pub id: u64,
     pub surrogate: SpeedSurrogate,
+}
+
+/// The band of a table at `speed`: NaN and flagged outside the grid, never extrapolated.
+#[inline]
+fn band_of(table: &crate::surrogate::BandTable, speed: f64) -> Band {
+    let kind: BoundKind = table.kind();
+    match table.query(speed) {
+        Some(b) => Band {
+            mean: b.mean,
+            std: b.std,
+            lower: b.lower,
+            upper: b.upper,
+            kind,
+            in_range: true,
+        },
+        None => Band {
+            mean: f64::NAN,
+            std: f64::NAN,
+            lower: f64::NAN,
+            upper: f64::NAN,
+            kind,
+            in_range: false,
+        },
+    }
+}
+
+/// The calibrated band: the posterior predictive band of this machine, with its ids.
+#[derive(Debug, Clone)]
+pub struct CalibratedSurrogate {
+    pub id: u64,
+    pub calibration_id: u64,
+    pub table: PredictiveTable,
+}
+
+impl BandModel for CalibratedSurrogate {
+    fn id(&self) -> u64 {
+        self.id
+    }
+
+    #[inline]
+    fn predict(&self, speed: f64) -> Band {
+        band_of(&self.table.table, speed)
+    }
+
+    fn calibration_id(&self) -> u64 {
+        self.calibration_id
+    }
 }
 
 impl BandModel for IdentifiedSurrogate {
@@ -20,26 +75,7 @@ impl BandModel for IdentifiedSurrogate {
 
     #[inline]
     fn predict(&self, speed: f64) -> Band {
-        let kind = self.surrogate.kind();
-        match self.surrogate.query(speed) {
-            Some(b) => Band {
-                mean: b.mean,
-                std: b.std,
-                lower: b.lower,
-                upper: b.upper,
-                kind,
-                in_range: true,
-            },
-            // Outside the grid there is no band: NaN, flagged, never extrapolated.
-            None => Band {
-                mean: f64::NAN,
-                std: f64::NAN,
-                lower: f64::NAN,
-                upper: f64::NAN,
-                kind,
-                in_range: false,
-            },
-        }
+        band_of(&self.surrogate.table, speed)
     }
 }
 
@@ -70,5 +106,70 @@ impl BandModelBuilder for RotorBandBuilder {
             .build_with_excitation(&params.intervals(), &params.excitation_interval())
             .map_err(|e| e.to_string())?;
         Ok(Arc::new(IdentifiedSurrogate { id, surrogate }))
+    }
+}
+
+/// The rotor surrogate with the calibration settings: everything the node's worker builds.
+pub struct RotorNodeBuilder {
+    pub builder: RotorBandBuilder,
+    pub calibration: CalibrationOptions,
+}
+
+impl RotorNodeBuilder {
+    /// The calibrated band of `stored`, checked against this model.
+    pub fn calibrated(
+        &self,
+        stored: &StoredCalibration,
+        id: u64,
+        calibration_id: u64,
+    ) -> Result<CalibratedSurrogate, String> {
+        let table = RotorCalibrator::new(&self.builder)
+            .table(stored)
+            .map_err(|e| e.to_string())?;
+        Ok(CalibratedSurrogate {
+            id,
+            calibration_id,
+            table,
+        })
+    }
+
+    /// Calibrates on `job` (the MCMC; seconds).
+    pub fn calibrate_job(&self, job: &CalibrationJob) -> Result<CalibrationReport, String> {
+        let t0 = Instant::now();
+        let reference = |s: f64| job.reference.predict(s).mean;
+        let outcome = RotorCalibrator::new(&self.builder)
+            .calibrate(
+                &job.bins,
+                &reference,
+                &job.prior.intervals(),
+                &job.source,
+                job.created_unix_s,
+                &self.calibration,
+            )
+            .map_err(|e| e.to_string())?;
+        Ok(CalibrationReport {
+            refusals: outcome.refusals.iter().map(|r| r.to_string()).collect(),
+            stored: outcome.stored,
+            seconds: t0.elapsed().as_secs_f64(),
+        })
+    }
+}
+
+impl BandModelBuilder for RotorNodeBuilder {
+    fn build(&self, params: &UncertainParams, id: u64) -> Result<Arc<dyn BandModel>, String> {
+        BandModelBuilder::build(&self.builder, params, id)
+    }
+
+    fn calibrate(&self, job: &CalibrationJob) -> Result<CalibrationReport, String> {
+        self.calibrate_job(job)
+    }
+
+    fn build_calibrated(
+        &self,
+        stored: &StoredCalibration,
+        id: u64,
+        calibration_id: u64,
+    ) -> Result<Arc<dyn BandModel>, String> {
+        Ok(Arc::new(self.calibrated(stored, id, calibration_id)?))
     }
 }

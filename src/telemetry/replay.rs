@@ -1,15 +1,21 @@
 //! The replay engine: the node's [`Monitor`] — the same input checks, band lookup and alarm the
-//! node runs on DDS — driven by a recording. Time is the recording's, so a replay is deterministic
-//! and runs as fast as the band model answers.
+//! node runs on DDS — and its [`Commissioner`], driven by a recording. Time is the recording's,
+//! so a replay is deterministic and runs as fast as the band model answers. The band in force can
+//! change during the replay: at given times (a calibration made beforehand), or when
+//! commissioning asks for a calibration — run at once, synchronously, where the node runs it in
+//! the background for a second or two.
 
 use std::fmt::Write as _;
+use std::sync::Arc;
 
 use super::{Sample, Signal};
 use crate::alarm::State;
 use crate::msgs::{Header, Time};
-use crate::node::band::BandModel;
+use crate::node::band::{BandModel, BandModelBuilder, SurrogateSlot};
+use crate::node::commissioning::Commissioner;
 use crate::node::monitor::{Counters, Monitor};
 use crate::node::settings::{NodeSettings, SpeedUnit};
+use crate::node::worker::{run_job, WorkerEvent};
 use crate::units;
 
 /// One prediction, made for a speed sample.
@@ -31,6 +37,10 @@ pub struct PredictionRow {
     pub threshold: f64,
     pub in_range: bool,
     pub surrogate_id: u64,
+    /// Calibration of the band, 0 for the prior band.
+    pub calibration_id: u64,
+    /// The alarm decides on this band.
+    pub armed: bool,
     /// Alarm state after this sample.
     pub state: State,
     pub asserted: bool,
@@ -80,6 +90,19 @@ pub struct Rejection {
     pub reason: String,
 }
 
+/// A change of the band in force, or a calibration that was refused.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BandChange {
+    /// [s]
+    pub time: f64,
+    /// Surrogate in force after it.
+    pub surrogate_id: u64,
+    /// Calibration in force after it (0: the prior band).
+    pub calibration_id: u64,
+    /// What happened.
+    pub message: String,
+}
+
 /// Everything a replay produced.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Replay {
@@ -88,26 +111,155 @@ pub struct Replay {
     pub alarms: Vec<AlarmEvent>,
     pub rejections: Vec<Rejection>,
     pub counters: Counters,
+    /// Band changes and refused calibrations, in time order.
+    pub band_changes: Vec<BandChange>,
+}
+
+/// The bands of a replay.
+pub struct ReplayBands<'a> {
+    /// The band at the start.
+    pub initial: Arc<dyn BandModel>,
+    /// Bands that take over at given times [s], in time order.
+    pub switches: Vec<(f64, Arc<dyn BandModel>)>,
+    /// Commissioning driven by the data, and the builder that runs its jobs.
+    pub commissioning: Option<(Commissioner, &'a dyn BandModelBuilder)>,
+}
+
+impl<'a> ReplayBands<'a> {
+    /// One band throughout.
+    pub fn fixed(model: Arc<dyn BandModel>) -> Self {
+        Self {
+            initial: model,
+            switches: Vec::new(),
+            commissioning: None,
+        }
+    }
 }
 
 /// Replays `samples` (SI units, time order) through a fresh monitor with `settings` against
 /// `model`. The speed unit of `settings` is ignored: recordings are read into rad/s.
 pub fn replay(samples: &[Sample], model: &dyn BandModel, settings: &NodeSettings) -> Replay {
+    let mut out = Replay::empty();
+    run_inner(samples, settings, &mut out, &mut |_, _| None, model);
+    out
+}
+
+/// Replays `samples` with the bands of `bands`: switches at their times, and commissioning
+/// (learning, calibrating at once when the requirements are met, serving the result).
+pub fn replay_with(samples: &[Sample], bands: ReplayBands<'_>, settings: &NodeSettings) -> Replay {
+    let ReplayBands {
+        initial,
+        mut switches,
+        mut commissioning,
+    } = bands;
+    switches.reverse();
+    let slot = SurrogateSlot::new(initial);
+    let mut next_id = slot.snapshot().id() + 1;
+    let prior = settings.uncertain_params();
+    let mut out = Replay::empty();
+    let mut changes: Vec<BandChange> = Vec::new();
+    let mut hook = |s: &Sample, accepted: bool| -> Option<Arc<dyn BandModel>> {
+        while switches.last().is_some_and(|(t, _)| *t <= s.time) {
+            let (t, m) = switches.pop().expect("checked");
+            changes.push(BandChange {
+                time: t,
+                surrogate_id: m.id(),
+                calibration_id: m.calibration_id(),
+                message: "band switched".into(),
+            });
+            slot.swap(m);
+        }
+        if let (Some((c, builder)), true) = (commissioning.as_mut(), accepted) {
+            let job = match s.signal {
+                Signal::Speed => {
+                    c.on_speed(s.time, s.value);
+                    None
+                }
+                Signal::Measured => {
+                    let model = slot.snapshot();
+                    c.on_measurement(s.time, s.value, &model, &prior, "replay commissioning", 0.0)
+                }
+            };
+            if let Some(job) = job {
+                let ev = run_job(*builder, &slot, job, next_id);
+                if matches!(
+                    ev,
+                    WorkerEvent::Calibrated { .. } | WorkerEvent::PriorBuilt { .. }
+                ) {
+                    next_id += 1;
+                }
+                c.on_event(&ev);
+                let m = slot.snapshot();
+                changes.push(BandChange {
+                    time: s.time,
+                    surrogate_id: m.id(),
+                    calibration_id: m.calibration_id(),
+                    message: c.message().to_string(),
+                });
+            }
+        }
+        Some(slot.snapshot())
+    };
+    run_inner(samples, settings, &mut out, &mut hook, &NoBand);
+    out.band_changes = changes;
+    out
+}
+
+impl Replay {
+    fn empty() -> Self {
+        Replay {
+            predictions: Vec::new(),
+            evaluations: Vec::new(),
+            alarms: Vec::new(),
+            rejections: Vec::new(),
+            counters: Counters::default(),
+            band_changes: Vec::new(),
+        }
+    }
+}
+
+/// Stands in until the hook names the first model (before the first sample).
+struct NoBand;
+
+impl BandModel for NoBand {
+    fn id(&self) -> u64 {
+        0
+    }
+    fn predict(&self, _: f64) -> crate::node::band::Band {
+        unreachable!("the hook names a model before the first sample")
+    }
+}
+
+/// The engine: the monitor over `samples`, with the model in force chosen by `hook` (called
+/// before the first sample with a NaN copy of it, then after each sample with whether the
+/// monitor accepted it; `None` keeps the model), `fixed` until it names one.
+fn run_inner(
+    samples: &[Sample],
+    settings: &NodeSettings,
+    out: &mut Replay,
+    hook: &mut dyn FnMut(&Sample, bool) -> Option<Arc<dyn BandModel>>,
+    fixed: &dyn BandModel,
+) {
     let mut settings = settings.clone();
     settings.speed_unit = SpeedUnit::RadPerS;
     let t0 = samples.first().map_or(0.0, |s| s.time);
     let mut monitor = Monitor::new(settings, t0);
-    let mut out = Replay {
-        predictions: Vec::new(),
-        evaluations: Vec::new(),
-        alarms: Vec::new(),
-        rejections: Vec::new(),
-        counters: Counters::default(),
-    };
     let mut speed = f64::NAN;
     let mut measured = f64::NAN;
     let mut band = (f64::NAN, f64::NAN, f64::NAN);
+    let mut current: Option<Arc<dyn BandModel>> = None;
     for (i, s) in samples.iter().enumerate() {
+        if i == 0 {
+            // Let the hook apply the switches due at the start (no sample accepted yet).
+            current = hook(
+                &Sample {
+                    value: f64::NAN,
+                    ..*s
+                },
+                false,
+            );
+        }
+        let model: &dyn BandModel = current.as_deref().unwrap_or(fixed);
         let before = monitor.verdict();
         let header = Header {
             stamp: Time::from_secs_f64(s.time),
@@ -130,6 +282,8 @@ pub fn replay(samples: &[Sample], model: &dyn BandModel, settings: &NodeSettings
                         threshold: p.alarm_threshold,
                         in_range: p.in_range,
                         surrogate_id: p.surrogate_id,
+                        calibration_id: p.calibration_id,
+                        armed: p.alarm_armed,
                         state: v.state,
                         asserted: v.asserted,
                     });
@@ -147,6 +301,7 @@ pub fn replay(samples: &[Sample], model: &dyn BandModel, settings: &NodeSettings
                 });
             }),
         };
+        let accepted = result.is_ok();
         if let Err(r) = result {
             out.rejections.push(Rejection {
                 sample: i + 1,
@@ -166,21 +321,23 @@ pub fn replay(samples: &[Sample], model: &dyn BandModel, settings: &NodeSettings
                 threshold: after.threshold,
             });
         }
+        if let Some(m) = hook(s, accepted) {
+            current = Some(m);
+        }
     }
     out.counters = monitor.counters();
-    out
 }
 
 impl Replay {
     /// `predictions.csv`: one row per speed sample.
     pub fn predictions_csv(&self) -> String {
         let mut s = String::from(
-            "time_s,speed_rad_s,speed_rpm,measured_m,mean_m,lower_m,upper_m,threshold_m,in_range,surrogate_id,state,asserted\n",
+            "time_s,speed_rad_s,speed_rpm,measured_m,mean_m,lower_m,upper_m,threshold_m,in_range,surrogate_id,calibration_id,armed,state,asserted\n",
         );
         for p in &self.predictions {
             writeln!(
                 s,
-                "{},{},{:.3},{:e},{:e},{:e},{:e},{:e},{},{},{:?},{}",
+                "{},{},{:.3},{:e},{:e},{:e},{:e},{:e},{},{},{},{},{:?},{}",
                 p.time,
                 p.speed,
                 units::to_rpm(p.speed),
@@ -191,6 +348,8 @@ impl Replay {
                 p.threshold,
                 p.in_range,
                 p.surrogate_id,
+                p.calibration_id,
+                p.armed,
                 p.state,
                 p.asserted
             )
