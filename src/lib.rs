@@ -19,3 +19,4 @@ pub mod surrogate;
 pub mod telemetry;
 pub mod units;
 pub mod uq;
+pub mod validation;

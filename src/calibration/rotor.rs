@@ -36,6 +36,12 @@ pub const SURROGATE_TOLERANCE: f64 = 0.05;
 pub struct CalibrationOptions {
     /// What the data must cover.
     pub requirements: Requirements,
+    /// Width of the fine speed bins [rad/s].
+    pub bin_width: f64,
+    /// A measurement pairs with the latest speed sample at most this old [s].
+    pub pair_max_age: f64,
+    /// A longer silence between measurements makes a recording unusable [s].
+    pub max_gap: f64,
     /// Most analysis bins of the likelihood (each one low-rank solve per evaluation).
     pub max_bins: usize,
     /// Log-uniform prior range of the excitation factor [-].
@@ -63,6 +69,9 @@ impl CalibrationOptions {
                 min_span: units::rpm(c.data.min_span_rpm),
                 min_bins: c.data.min_bins,
             },
+            bin_width: c.bin_width(),
+            pair_max_age: c.data.pair_max_age_s,
+            max_gap: c.data.max_gap_s,
             max_bins: c.data.max_bins,
             excitation_prior: (c.priors.excitation.low, c.priors.excitation.high),
             noise_prior: (c.priors.noise.low, c.priors.noise.high),

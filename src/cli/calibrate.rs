@@ -80,10 +80,9 @@ pub fn calibrate_samples(
 ) -> anyhow::Result<Calibrated> {
     let prior = prior_band(cfg, builder)?;
     let t0 = Instant::now();
-    let d = &cfg.calibration.data;
-    let pairs = pair_samples(samples, d.pair_max_age_s, d.max_gap_s)?;
+    let pairs = pair_samples(samples, opts.pair_max_age, opts.max_gap)?;
     let (lo, hi) = builder.options().speed_range;
-    let mut bins = SpeedBins::new(lo, hi, cfg.calibration.bin_width())?;
+    let mut bins = SpeedBins::new(lo, hi, opts.bin_width)?;
     let reference = |s: f64| prior.query(s).map_or(f64::NAN, |b| b.mean);
     for &(_, speed, measured) in &pairs {
         bins.push(speed, measured, reference(speed));

@@ -1,9 +1,11 @@
-//! `gearbox_monitor demo`: the newcomer's first command. In one process, a simulated plant (a speed
-//! ramp through the 5929 r/min critical and back, vibration from the rotor model at "true"
-//! parameters inside the bands plus noise, bearing damping falling 40 % part-way) publishes over
-//! DDS — localhost only unless told otherwise — to the node, which runs in its own Context. A live
-//! terminal line shows speed, measured amplitude, band and alarm state; at the end a plot and a
-//! summary (fault time, detection time, alarms) are written.
+//! `gearbox_monitor demo`: the newcomer's first command. In one process, a simulated plant that is
+//! not the node's model (excitation 30 % above the configured load, scales drawn in their boxes;
+//! three speed cycles through the 5929 r/min critical; bearing damping falling 40 % in the third)
+//! publishes over DDS — localhost only unless told otherwise — to the node, which runs in its own
+//! Context. The node commissions itself: it learns from the first cycle (alarm not armed),
+//! calibrates in the background, then monitors with the calibrated band. A live terminal line
+//! shows speed, measured amplitude, band, alarm and calibration state; at the end a plot and a
+//! summary (calibration, fault time, detection time, alarms) are written.
 
 use std::collections::HashMap;
 use std::io::{IsTerminal, Write as _};
@@ -17,11 +19,12 @@ use ros2_client::{Name, NodeName, NodeOptions, Publisher, Subscription};
 use super::bands::{band_builder, BandChoice};
 use super::common::{output_dir, write_file};
 use super::recording::{write_recording, Format};
-use super::simulate::PlantArgs;
+use super::simulate::{PlantArgs, PlantDefaults};
 use crate::alarm::State;
-use crate::msgs::{AlarmState, Float64, Prediction};
+use crate::msgs::{AlarmState, Calibration, Float64, Prediction};
 use crate::node::launch::launch;
 use crate::node::ros::{self, types};
+use crate::node::settings::{Commissioning, UncalibratedAlarm};
 use crate::plot::replay::{PlotPoint, ReplayPlot};
 use crate::ros_args::RosArgs;
 use crate::telemetry::bag::Topics;
@@ -42,9 +45,14 @@ pub struct DemoArgs {
     /// DDS domain id (default: `ROS_DOMAIN_ID`, else 0).
     #[arg(long)]
     pub domain: Option<u16>,
-    /// The band model the node serves.
+    /// The band model the node serves (`sampled` cannot be calibrated: the node then alarms on
+    /// the prior band, which this plant exceeds).
     #[arg(long, value_enum, default_value = "pce")]
     pub band: BandChoice,
+    /// Skip commissioning: the node serves the uncalibrated prior band, armed (to see why a
+    /// monitor must be calibrated to its machine).
+    #[arg(long)]
+    pub uncalibrated: bool,
     /// Let DDS use every network interface. Without it the demo stays on localhost, whatever the
     /// environment says.
     #[arg(long)]
@@ -78,12 +86,35 @@ fn state_name(s: u8) -> &'static str {
     }
 }
 
+/// What the viewer knows of the node's calibration.
+#[derive(Debug, Default)]
+struct CalView {
+    /// For the live line.
+    view: String,
+    message: String,
+    /// When (plant time [s]) the first calibration arrived, and its message.
+    calibrated: Option<(f64, Calibration)>,
+}
+
+impl CalView {
+    fn absorb(&mut self, c: Calibration, t: f64) {
+        self.view = match c.state {
+            Calibration::STATE_LEARNING => format!("learning {}/{}", c.samples, c.samples_needed),
+            Calibration::STATE_CALIBRATING => "calibrating".into(),
+            Calibration::STATE_CALIBRATED => format!("calibrated #{}", c.calibration_id),
+            _ => "prior band".into(),
+        };
+        self.message = c.message.clone();
+        if c.state == Calibration::STATE_CALIBRATED && self.calibrated.is_none() {
+            self.calibrated = Some((t, c));
+        }
+    }
+}
+
 /// Runs `demo`.
 pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
     let t_setup = Instant::now();
-    let (cfg, _rs, plant, _bands) = args
-        .plant
-        .build(&super::simulate::PlantDefaults::SIMULATE)?;
+    let (mut cfg, _rs, plant, _bands) = args.plant.build(&PlantDefaults::DEMO)?;
     let truth = plant.truth;
     let fault = plant.config.fault;
     let duration = plant.config.profile.duration;
@@ -107,8 +138,29 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
         vars.insert("ROS_DOMAIN_ID".into(), d.to_string());
     }
     let (lo, hi) = (plant.config.profile.low, plant.config.profile.high);
-    let (builder, settings) = band_builder(&cfg, args.band, lo * 0.99, hi * 1.01)?;
-    let l = launch(settings, &RosArgs::default(), &[], &vars).context("node start-up")?;
+    // Commissioning: learn from the first cycle (80 % of its samples and of its speed span),
+    // alarm not armed until the calibration serves; the calibration file goes to the output
+    // folder (a fresh one each run).
+    let commission = !args.uncalibrated && args.band == BandChoice::Pce;
+    let dir = output_dir(&args.out)?;
+    let cal_file = dir.join("calibration.json");
+    let _ = std::fs::remove_file(&cal_file);
+    if commission {
+        let cycle = plant.len() as f64 / f64::from(plant.config.profile.cycles.max(1));
+        let d = &mut cfg.calibration.data;
+        d.min_samples = ((0.8 * cycle) as u64).max(10);
+        d.min_span_rpm = 0.8 * (args.plant.high_rpm - args.plant.low_rpm);
+        d.min_bins = d.min_bins.min((0.4 * cycle) as usize).max(2);
+    }
+    let (builder, mut settings) = band_builder(&cfg, args.band, lo * 0.99, hi * 1.01)?;
+    if commission {
+        settings.calibration.commissioning = Commissioning::Learn;
+        settings.calibration.uncalibrated_alarm = UncalibratedAlarm::Disarmed;
+        settings.calibration.file = cal_file.display().to_string();
+    }
+    let l = launch(settings, &RosArgs::default(), &[], &vars)
+        .context("node start-up")?
+        .with_calibration(cfg.calibration);
     let env = l.env;
     let names = l.names.clone();
     println!(
@@ -143,6 +195,7 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
     let t_meas = topic("vibration/measured", types::float64(), &rel)?;
     let t_pred = topic("~/prediction", types::ours("Prediction"), &rel)?;
     let t_alarm = topic("~/alarm", types::ours("AlarmState"), &latched)?;
+    let t_cal = topic("~/calibration", types::ours("Calibration"), &latched)?;
     fn e<E: std::fmt::Debug>(e: E) -> anyhow::Error {
         anyhow!("DDS: {e:?}")
     }
@@ -155,8 +208,10 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
     let pred_sub: Subscription<Prediction> =
         peer.create_subscription(&t_pred, Some(rel)).map_err(e)?;
     let alarm_sub: Subscription<AlarmState> = peer
-        .create_subscription(&t_alarm, Some(latched))
+        .create_subscription(&t_alarm, Some(latched.clone()))
         .map_err(e)?;
+    let cal_sub: Subscription<Calibration> =
+        peer.create_subscription(&t_cal, Some(latched)).map_err(e)?;
 
     // Wait until the node answers (its surrogate is built before it joins, then discovery).
     let first_speed = plant.config.profile.low;
@@ -184,9 +239,14 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
     // (row index, asserted) at each change of the alarm output.
     let mut transitions: Vec<(usize, bool)> = Vec::new();
     let mut last_state = "normal";
+    let mut cal = CalView::default();
     let mut last_view = Instant::now() - Duration::from_secs(10);
     let start = Instant::now();
-    let mut absorb = |seen: &mut Vec<Seen>, last_state: &mut &'static str| {
+    let mut absorb = |seen: &mut Vec<Seen>, last_state: &mut &'static str, cal: &mut CalView| {
+        for c in drain(&cal_sub) {
+            let t = seen.last().map_or(0.0, |s| s.row.time);
+            cal.absorb(c, t);
+        }
         for p in drain(&pred_sub) {
             // Predictions carry the speed we sent: pair them with the row exactly.
             if let Some(k) = (pred_cursor..seen.len()).find(|&k| seen[k].row.speed == p.shaft_speed)
@@ -217,7 +277,7 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
         let _ = speed_pub.publish(Float64 { data: row.speed });
         let _ = meas_pub.publish(Float64 { data: row.measured });
         seen.push(Seen { row, band: None });
-        absorb(&mut seen, &mut last_state);
+        absorb(&mut seen, &mut last_state, &mut cal);
         if last_view.elapsed() >= Duration::from_millis(if tty { 100 } else { 2000 }) {
             last_view = Instant::now();
             let band = seen.iter().rev().find_map(|s| s.band);
@@ -232,7 +292,7 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
             let frac = (row.time / duration).clamp(0.0, 1.0);
             let filled = (frac * 20.0).round() as usize;
             let line = format!(
-                "[{}{}] {:5.1}/{duration:.0} s  {:6.0} r/min  measured {:7.3} µm  band {}–{} µm  threshold {} µm  {}{}",
+                "[{}{}] {:5.1}/{duration:.0} s  {:6.0} r/min  measured {:7.3} µm  band {}–{} µm  threshold {} µm  {} [{}]{}",
                 "#".repeat(filled),
                 ".".repeat(20 - filled),
                 row.time,
@@ -242,6 +302,7 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
                 um(up),
                 um(th),
                 last_state,
+                cal.view,
                 if fault.is_some_and(|f| row.time >= f.time) { "  (fault present)" } else { "" }
             );
             if tty {
@@ -256,7 +317,7 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
     let t_end = Instant::now();
     while t_end.elapsed() < Duration::from_millis(500) {
         std::thread::sleep(Duration::from_millis(50));
-        absorb(&mut seen, &mut last_state);
+        absorb(&mut seen, &mut last_state, &mut cal);
     }
     if tty {
         println!();
@@ -308,7 +369,6 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
         cleared: cleared.clone(),
         fault: fault.map(|f| f.time),
     };
-    let dir = output_dir(&args.out)?;
     let svg = write_file(
         &dir,
         "demo.svg",
@@ -325,6 +385,22 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
         seen.len(),
         answered
     );
+    if let Some((t, c)) = &cal.calibrated {
+        let get = |name: &str| c.unknowns.iter().find(|u| u.name == name);
+        let e = get("excitation").map_or(String::new(), |u| {
+            format!(
+                ": excitation {:.3} (90 % {:.3}–{:.3}; true {:.3})",
+                u.q50, u.q05, u.q95, truth.excitation
+            )
+        });
+        println!(
+            "calibrated at {t:.2} s on {} samples (calibration {}, misfit {:.2}){e}",
+            c.samples, c.calibration_id, c.misfit
+        );
+        println!("calibration file: {}", cal_file.display());
+    } else if commission {
+        println!("not calibrated: {}", cal.message);
+    }
     let before = fault.map_or(raised.len(), |f| {
         raised.iter().filter(|&&t| t < f.time).count()
     });

@@ -15,6 +15,7 @@ pub mod response;
 pub mod run;
 pub mod simulate;
 pub mod uq;
+pub mod validate;
 
 use clap::{Parser, Subcommand};
 
@@ -44,6 +45,8 @@ pub enum Command {
     Campbell(campbell::CampbellArgs),
     /// Forced response of a DOF against speed (paper Figs. 8–9): CSV and SVG.
     Response(response::ResponseArgs),
+    /// Can the calibration be trusted? Coverage, false alarms, detection limits, model-form errors.
+    ValidateCalibration(validate::ValidateArgs),
     /// Uncertainty study (paper Figs. 10–16): PCE against Monte Carlo, CSV, SVG and a summary.
     Uq(uq::UqArgs),
     /// Timing figures as JSON (medians over repeats).
@@ -74,5 +77,6 @@ pub fn main() -> anyhow::Result<()> {
         #[cfg(feature = "ros")]
         Command::Run(a) => run::run(a, &ros),
         Command::Uq(a) => uq::run(a),
+        Command::ValidateCalibration(a) => validate::run(&a),
     }
 }

@@ -13,12 +13,10 @@ use std::time::Instant;
 use anyhow::Context;
 use clap::Args;
 
-use super::common::load_config;
-use crate::config::response::Direction as ModelDirection;
+use super::bands::node_builder;
+use super::common::{calibration_path, load_config};
 use crate::node::launch::launch;
-use crate::node::settings::Direction;
 use crate::ros_args::parse_ros_args;
-use crate::surrogate::RotorBandBuilder;
 use crate::units;
 
 /// Arguments of `run` (the `--ros-args` block is split off before clap sees the line).
@@ -51,18 +49,13 @@ pub fn run(args: RunArgs, ros_args: &[String]) -> anyhow::Result<()> {
     }
     // Predictions name the model's monitored point and direction.
     let t0 = Instant::now();
-    let builder = RotorBandBuilder::from_config(&cfg).context("building the surrogate")?;
-    let mut settings = cfg.node.clone();
-    settings.monitored_node = builder.monitored_node() as u32;
-    settings.direction = match cfg.response.output_direction {
-        ModelDirection::X => Direction::X,
-        ModelDirection::Y => Direction::Y,
-        other => anyhow::bail!(
-            "response.output_direction = {other:?}: the node monitors a lateral amplitude (x or y)"
-        ),
-    };
-    let l = launch(settings, &ros, &files, &env)?;
-    let (lo, hi) = builder.options().speed_range;
+    let (builder, mut settings) = node_builder(&cfg)?;
+    // A relative calibration file in the config is relative to the config file.
+    if let Some(p) = calibration_path(&cfg, args.config.as_deref()) {
+        settings.calibration.file = p.display().to_string();
+    }
+    let l = launch(settings, &ros, &files, &env)?.with_calibration(cfg.calibration);
+    let (lo, hi) = builder.builder.options().speed_range;
     eprintln!(
         "gearbox_monitor: node {} on domain {}{}; surrogate over {:.0}–{:.0} r/min, {} grid speeds, built in {:.2} s",
         l.names.fqn(),
@@ -70,7 +63,7 @@ pub fn run(args: RunArgs, ros_args: &[String]) -> anyhow::Result<()> {
         if l.env.localhost_only() { ", localhost only" } else { "" },
         units::to_rpm(lo),
         units::to_rpm(hi),
-        builder.base_grid().len(),
+        builder.builder.base_grid().len(),
         t0.elapsed().as_secs_f64()
     );
     let rt = tokio::runtime::Builder::new_multi_thread()

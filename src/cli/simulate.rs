@@ -68,9 +68,9 @@ pub struct PlantArgs {
     /// Angular position of that unbalance [°].
     #[arg(long, default_value_t = 0.0)]
     pub unbalance_phase_deg: f64,
-    /// When the fault sets in, as a fraction of the run [-].
-    #[arg(long, default_value_t = 0.55)]
-    pub fault_at: f64,
+    /// When the fault sets in, as a fraction of the run [-] (default 0.55; the demo: 0.75).
+    #[arg(long)]
+    pub fault_at: Option<f64>,
     /// Loss of bearing damping at the fault, as a fraction [-] (0 = none).
     #[arg(long, default_value_t = 0.4)]
     pub damping_loss: f64,
@@ -88,14 +88,26 @@ pub struct PlantDefaults {
     pub duration: f64,
     pub cycles: u32,
     pub excitation: Option<f64>,
+    pub fault_at: f64,
 }
 
 impl PlantDefaults {
-    /// `simulate` and `replay`'s: one 40 s cycle, the configured load.
+    /// `simulate`'s: one 40 s cycle, the configured load, the fault at 55 %.
     pub const SIMULATE: PlantDefaults = PlantDefaults {
         duration: 40.0,
         cycles: 1,
         excitation: None,
+        fault_at: 0.55,
+    };
+
+    /// The demo's: a machine that is not the model (excitation 30 % above the configured load,
+    /// scales drawn in their boxes), three 20 s cycles — commissioning in the first, healthy
+    /// monitoring in the second, the fault at 75 % in the third.
+    pub const DEMO: PlantDefaults = PlantDefaults {
+        duration: 60.0,
+        cycles: 3,
+        excitation: Some(1.3),
+        fault_at: 0.75,
     };
 }
 
@@ -139,11 +151,9 @@ impl PlantArgs {
         if !(0.0..=1.0).contains(&self.noise) {
             bail!("--noise {}: must be in [0, 1]", self.noise);
         }
-        if !(0.0..=1.0).contains(&self.fault_at) {
-            bail!(
-                "--fault-at {}: must be in [0, 1] (a fraction of the run)",
-                self.fault_at
-            );
+        let fault_at = self.fault_at.unwrap_or(d.fault_at);
+        if !(0.0..=1.0).contains(&fault_at) {
+            bail!("--fault-at {fault_at}: must be in [0, 1] (a fraction of the run)");
         }
         if !(0.0..1.0).contains(&self.damping_loss) {
             bail!("--damping-loss {}: must be in [0, 1)", self.damping_loss);
@@ -176,7 +186,7 @@ impl PlantArgs {
             rate: self.rate,
             noise: self.noise,
             fault: faulty.then_some(Fault {
-                time: self.fault_at * self.duration(d),
+                time: self.fault_at.unwrap_or(d.fault_at) * self.duration(d),
                 bearing_damping_factor: 1.0 - self.damping_loss,
                 bearing_stiffness_factor: 1.0 + self.stiffness_change,
             }),

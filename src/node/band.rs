@@ -147,6 +147,11 @@ pub trait BandModelBuilder: Send + Sync {
     /// A surrogate for `params` that reports `id`. An error says why (and keeps the old one).
     fn build(&self, params: &UncertainParams, id: u64) -> Result<Arc<dyn BandModel>, String>;
 
+    /// The speeds the bands cover [rad/s] (where commissioning gathers data), if known.
+    fn speed_range(&self) -> Option<(f64, f64)> {
+        None
+    }
+
     /// Calibrates on `job` (seconds of MCMC). Builders without a rotor model cannot.
     fn calibrate(&self, job: &CalibrationJob) -> Result<CalibrationReport, String> {
         let _ = job;

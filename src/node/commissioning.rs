@@ -7,9 +7,13 @@
 
 use std::sync::Arc;
 
-use crate::calibration::{CalibrationStore, Requirements, SpeedBins, StoredCalibration};
+use crate::calibration::posterior::Edge;
+use crate::calibration::{
+    CalibrationStore, Identification, Regime, Requirements, SpeedBins, StoredCalibration, Unknown,
+};
 use crate::config::CalibrationConfig;
-use crate::node::band::{BandModel, CalibrationJob, UncertainParams};
+use crate::msgs::{Calibration, Header, PosteriorSummary};
+use crate::node::band::{BandModel, CalibrationJob, UncertainParameter, UncertainParams};
 use crate::node::settings::Commissioning;
 use crate::node::worker::{Job, WorkerEvent};
 use crate::units;
@@ -313,6 +317,107 @@ impl Commissioner {
         self.relearn_or_idle();
         self.message = "calibration cleared: serving the prior band".into();
         Job::Prior(*prior)
+    }
+}
+
+impl Commissioner {
+    /// The `~/calibration` message for the state now; `surrogate_id` is the one serving.
+    pub fn to_msg(&self, header: Header, surrogate_id: u64) -> Calibration {
+        let cov = self.bins.coverage();
+        let current = self.current();
+        let (samples, lo, hi) = match current {
+            Some(c) if self.phase == Phase::Calibrated => {
+                (c.coverage.samples, c.coverage.low, c.coverage.high)
+            }
+            _ => (cov.samples, cov.low, cov.high),
+        };
+        let nan = f64::NAN;
+        Calibration {
+            header,
+            state: self.phase as u8,
+            calibration_id: self.in_force,
+            surrogate_id,
+            message: self.message.clone(),
+            attempts: self.attempts,
+            refused: self.refused,
+            samples,
+            samples_needed: self.requirements.min_samples,
+            speed_low: lo,
+            speed_high: hi,
+            span_needed: self.requirements.min_span,
+            noise: current.map_or(nan, |c| c.fit.noise_reference),
+            misfit: current.map_or(nan, |c| c.fit.misfit),
+            model_error: current.map_or(nan, |c| c.model_error),
+            max_rhat: current.map_or(nan, |c| c.sampler.max_rhat),
+            min_ess: current.map_or(nan, |c| c.sampler.min_ess),
+            regime: current.map_or(String::new(), |c| regime_name(c.regime).into()),
+            source: current.map_or(String::new(), |c| c.source.clone()),
+            unknowns: current.map_or(Vec::new(), |c| {
+                c.summary
+                    .iter()
+                    .map(|u| {
+                        let (lo, hi) = u.prior.range();
+                        PosteriorSummary {
+                            name: u.unknown.name().into(),
+                            mean: u.mean,
+                            std: u.std,
+                            q05: u.q05,
+                            q50: u.q50,
+                            q95: u.q95,
+                            prior_low: lo,
+                            prior_high: hi,
+                            width_ratio: u.width_ratio,
+                            identification: match u.identification {
+                                Identification::Identified => "identified",
+                                Identification::Partly => "partly",
+                                Identification::NotIdentified => "not_identified",
+                            }
+                            .into(),
+                            edge: match u.edge {
+                                Some(Edge::Lower) => "lower",
+                                Some(Edge::Upper) => "upper",
+                                None => "",
+                            }
+                            .into(),
+                            rhat: u.rhat,
+                            ess: u.ess,
+                        }
+                    })
+                    .collect()
+            }),
+        }
+    }
+
+    /// The calibration in force as uncertain-parameter settings, for the parameter topics: the
+    /// posterior median as the scale, and as the deviation the half-width of the uniform box whose
+    /// central 90 % matches the posterior's, (q95 − q05)/(1.8·q50), kept inside (0, 1).
+    pub fn posterior_parameters(&self) -> Vec<(UncertainParameter, f64, f64)> {
+        let Some(c) = self.current() else {
+            return Vec::new();
+        };
+        UncertainParameter::NODE
+            .iter()
+            .filter_map(|&p| {
+                let u = match p {
+                    UncertainParameter::Excitation => Unknown::Excitation,
+                    UncertainParameter::MeshStiffness => Unknown::MeshStiffness,
+                    UncertainParameter::BearingStiffness => Unknown::BearingStiffness,
+                    UncertainParameter::BearingDamping => Unknown::BearingDamping,
+                };
+                let s = c.get(u)?;
+                let dev = ((s.q95 - s.q05) / (1.8 * s.q50)).clamp(1e-6, 0.99);
+                Some((p, s.q50, dev))
+            })
+            .collect()
+    }
+}
+
+/// Snake-case name of a regime, as in `summary.json`.
+pub fn regime_name(r: Regime) -> &'static str {
+    match r {
+        Regime::LevelOnly => "level_only",
+        Regime::LevelAndShape => "level_and_shape",
+        Regime::Nothing => "nothing",
     }
 }
 

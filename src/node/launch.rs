@@ -4,6 +4,7 @@
 
 use std::collections::HashMap;
 
+use crate::config::{CalibrationConfig, Config};
 use crate::node::settings::{NodeSettings, SettingsError};
 use crate::ros_args::{parse_params_file, NameResolver, RosArgs, RosArgsError, RosEnv};
 
@@ -15,6 +16,16 @@ pub struct Launch {
     pub env: RosEnv,
     /// `--log-level`, if given.
     pub log_level: Option<String>,
+    /// The numerical calibration settings (the config's `calibration:` section).
+    pub calibration: CalibrationConfig,
+}
+
+impl Launch {
+    /// With the calibration settings of a config.
+    pub fn with_calibration(mut self, c: CalibrationConfig) -> Self {
+        self.calibration = c;
+        self
+    }
 }
 
 /// Why the node cannot start with these arguments.
@@ -70,6 +81,7 @@ pub fn launch(
         names,
         env: RosEnv::from_vars(env)?,
         log_level: ros_args.log_level.clone(),
+        calibration: Config::default_builtin().calibration,
     })
 }
 

@@ -13,6 +13,8 @@ pub mod worker;
 
 #[cfg(feature = "ros")]
 pub mod ros;
+#[cfg(feature = "ros")]
+pub mod ros_calibration;
 
 pub use band::{
     Band, BandModel, BandModelBuilder, BoundKind, ParamSetting, UncertainParameter, UncertainParams,

@@ -12,10 +12,15 @@
 //! | `~/acknowledge` (in) | std_msgs/Empty | reliable |
 //! | `~/prediction` (out) | gearbox_monitor_msgs/Prediction | reliable |
 //! | `~/alarm` (out) | gearbox_monitor_msgs/AlarmState | reliable, transient-local |
+//! | `~/calibration` (out) | gearbox_monitor_msgs/Calibration | reliable, transient-local |
+//! | `uncertain/*` (out, after a calibration) | gearbox_monitor_msgs/UncertainParameter | reliable, transient-local |
+//! | `~/calibration/start`, `~/calibration/restore` (services) | std_srvs/Trigger | reliable |
 //! | `/diagnostics` (out) | diagnostic_msgs/DiagnosticArray, every `diagnostics_period` | reliable |
 
+use std::collections::HashMap;
 use std::future::Future;
 use std::net::Ipv4Addr;
+use std::path::Path;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
@@ -30,14 +35,18 @@ use serde::{de::DeserializeOwned, Serialize};
 use tokio::sync::mpsc;
 
 use crate::msgs::{
-    AlarmState, DiagnosticArray, Empty, Float64, Header, Measurement, Prediction, Time,
-    UncertainParameter as UncertainParameterMsg,
+    AlarmState, Calibration as CalibrationMsg, DiagnosticArray, Empty, Float64, Header,
+    Measurement, Prediction, Time, TriggerResponse, UncertainParameter as UncertainParameterMsg,
 };
 use crate::node::band::{BandModelBuilder, UncertainParams};
+use crate::node::commissioning::{Commissioner, Phase};
 use crate::node::launch::Launch;
 use crate::node::monitor::Monitor;
-use crate::node::settings::MeasurementType;
-use crate::node::worker::Rebuilder;
+use crate::node::ros_calibration::{
+    read_store, serve_trigger, write_store, CalibrationCommand, CommandRequest, Echoes,
+};
+use crate::node::settings::{Effect, MeasurementType};
+use crate::node::worker::{Rebuilder, WorkerEvent};
 use crate::ros_args::{ParamValue, RosEnv};
 use crate::surrogate::UncertainParameter;
 
@@ -152,6 +161,10 @@ enum Event {
     Uncertain(UncertainParameter, UncertainParameterMsg),
     Acknowledge,
     Param(String, ParamValue),
+    /// A call of a calibration service.
+    Command(CommandRequest),
+    /// The rebuild worker finished a job.
+    Worker(Box<WorkerEvent>),
     /// A sample that did not deserialize, on this topic.
     Undecodable(&'static str),
 }
@@ -208,17 +221,48 @@ async fn run_local(
         settings,
         names,
         env,
+        calibration,
         ..
     } = launch;
     let t0 = Instant::now();
     let now = move || t0.elapsed().as_secs_f64();
-    let rebuilder =
-        Rebuilder::start(builder, settings.uncertain_params()).map_err(NodeError::Surrogate)?;
+    let (tx, mut rx) = mpsc::unbounded_channel::<Event>();
+    let txw = tx.clone();
+    let rebuilder = Rebuilder::start_with(
+        builder.clone(),
+        settings.uncertain_params(),
+        Some(Box::new(move |ev| {
+            let _ = txw.send(Event::Worker(Box::new(ev)));
+        })),
+    )
+    .map_err(NodeError::Surrogate)?;
     let slot = rebuilder.slot();
+    // The prior the node was started with, and the parameters of the prior band in force.
     let mut requested: UncertainParams = settings.uncertain_params();
+    let range = builder
+        .speed_range()
+        .unwrap_or((1e-3, settings.max_speed.max(1.0)));
+    let mut commissioner =
+        Commissioner::new(settings.calibration.commissioning, &calibration, range)
+            .map_err(NodeError::Surrogate)?;
+    // A calibration kept from an earlier run (or made by `calibrate`) serves before the node
+    // appears on the network.
+    let mut calibration_error: Option<String> = None;
+    let file = settings.calibration.file.clone();
+    if !file.is_empty() {
+        match read_store(Path::new(&file)) {
+            Ok(Some(store)) => {
+                if let Some(job) = commissioner.load(store) {
+                    rebuilder.submit(job);
+                    rebuilder.wait_idle(Duration::from_secs(60));
+                }
+            }
+            Ok(None) => {}
+            Err(e) => calibration_error = Some(e),
+        }
+    }
 
     let ctx = context(&env)?;
-    let (tx, mut rx) = mpsc::unbounded_channel::<Event>();
 
     // Declared parameters: the validator checks against the settings in force; the set action
     // records the new value and tells the event loop.
@@ -280,12 +324,31 @@ async fn run_local(
         node.create_publisher(&t, Some(q)).map_err(dds("pub"))?;
     let (t, q) = mk_pub(
         &mut node,
+        "~/calibration",
+        types::ours("Calibration"),
+        latched_qos(),
+    )?;
+    let cal_pub: Publisher<CalibrationMsg> =
+        node.create_publisher(&t, Some(q)).map_err(dds("pub"))?;
+    let (t, q) = mk_pub(
+        &mut node,
         "/diagnostics",
         types::diagnostic_array(),
         reliable_qos(10),
     )?;
     let diag_pub: Publisher<DiagnosticArray> =
         node.create_publisher(&t, Some(q)).map_err(dds("pub"))?;
+    let mut param_pubs: HashMap<UncertainParameter, Publisher<UncertainParameterMsg>> =
+        HashMap::new();
+    for k in UncertainParameter::NODE {
+        let (t, q) = mk_pub(
+            &mut node,
+            &format!("uncertain/{}", k.name()),
+            types::ours("UncertainParameter"),
+            latched_qos(),
+        )?;
+        param_pubs.insert(k, node.create_publisher(&t, Some(q)).map_err(dds("pub"))?);
+    }
 
     // Subscriptions, each forwarded into the event loop.
     fn sub<M: DeserializeOwned + Serialize + 'static>(
@@ -344,6 +407,19 @@ async fn run_local(
         reliable_qos(10),
     )?;
     forward(s, tx.clone(), "~/acknowledge", |_| Event::Acknowledge);
+    for (name, command) in [
+        ("~/calibration/start", CalibrationCommand::Start),
+        ("~/calibration/restore", CalibrationCommand::Restore),
+    ] {
+        serve_trigger(
+            &mut node,
+            &names.resolve(name),
+            command,
+            tx.clone(),
+            Event::Command,
+        )
+        .map_err(NodeError::Dds)?;
+    }
     drop(tx);
 
     let spinner = node.spinner().map_err(dds("spinner"))?;
@@ -355,12 +431,22 @@ async fn run_local(
     };
     let mut monitor = Monitor::new(settings.clone(), now());
     let _ = alarm_pub.async_publish(monitor.alarm_msg(header())).await;
+    let _ = cal_pub
+        .async_publish(commissioner.to_msg(header(), slot.snapshot().id()))
+        .await;
     let mut undecodable = 0u64;
     let mut undecodable_topic = "";
+    let mut echoes = Echoes::default();
     let period = Duration::from_secs_f64(settings.diagnostics_period);
     let mut tick = tokio::time::interval(period);
     tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
     let mut shutdown = std::pin::pin!(shutdown);
+    let source = format!("node {fqn} commissioning");
+    let unix_now = || {
+        std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0.0, |d| d.as_secs_f64())
+    };
 
     loop {
         tokio::select! {
@@ -378,26 +464,44 @@ async fn run_local(
                         value: undecodable_topic.into(),
                     });
                 }
+                d.status.push(calibration_status(&commissioner, &fqn, &settings.hardware_id, calibration_error.as_deref()));
                 let _ = diag_pub.async_publish(d).await;
                 let _ = alarm_pub.async_publish(monitor.alarm_msg(header())).await;
+                if commissioner.phase() == Phase::Learning {
+                    let _ = cal_pub.async_publish(commissioner.to_msg(header(), model.id())).await;
+                }
             }
             ev = rx.recv() => {
                 let Some(ev) = ev else { break };
                 let mut alarm_changed = false;
+                let mut publish_calibration = false;
                 match ev {
                     Event::Speed(raw) => {
                         let model = slot.snapshot();
-                        if let Ok((p, changed)) = monitor.on_speed(now(), raw, &*model, header()) {
+                        let t = now();
+                        if let Ok((p, changed)) = monitor.on_speed(t, raw, &*model, header()) {
+                            commissioner.on_speed(t, p.shaft_speed);
                             let _ = pred_pub.async_publish(p).await;
                             alarm_changed = changed;
                         }
                     }
                     Event::Measured(m) => {
-                        alarm_changed = monitor.on_measurement(now(), m).unwrap_or(false);
+                        let t = now();
+                        if let Ok(changed) = monitor.on_measurement(t, m) {
+                            alarm_changed = changed;
+                            let model = slot.snapshot();
+                            let prior = monitor.settings().uncertain_params();
+                            if let Some(job) = commissioner.on_measurement(t, m, &model, &prior, &source, unix_now()) {
+                                rebuilder.submit(job);
+                                publish_calibration = true;
+                            }
+                        }
                     }
                     Event::Acknowledge => alarm_changed = monitor.acknowledge(),
                     Event::Uncertain(k, u) => {
-                        if monitor.on_uncertain(k, u.scale, u.deviation).is_ok() {
+                        if echoes.is_echo(k, u.scale, u.deviation) {
+                            // Our own publication of a calibration: not a new prior.
+                        } else if monitor.on_uncertain(k, u.scale, u.deviation).is_ok() {
                             // Mirror into the declared parameters so `ros2 param get` agrees;
                             // the set actions come back as Param events (deduplicated below).
                             let _ = node.set_parameter(&format!("{}.scale", k.name()), ParameterValue::Double(u.scale));
@@ -406,7 +510,68 @@ async fn run_local(
                     }
                     Event::Param(name, v) => {
                         // Already validated by the parameter service; a refusal is counted.
-                        let _ = monitor.on_param(&name, &v);
+                        if let Ok(Effect::Calibration) = monitor.on_param(&name, &v) {
+                            let prior = monitor.settings().uncertain_params();
+                            match name.as_str() {
+                                "calibration.commissioning" => {
+                                    commissioner.set_mode(monitor.settings().calibration.commissioning);
+                                }
+                                _ => {
+                                    let file = monitor.settings().calibration.file.clone();
+                                    if file.is_empty() {
+                                        rebuilder.submit(commissioner.clear(&prior));
+                                        requested = prior;
+                                    } else {
+                                        match read_store(Path::new(&file)) {
+                                            Ok(Some(store)) => {
+                                                if let Some(job) = commissioner.load(store) {
+                                                    rebuilder.submit(job);
+                                                }
+                                                calibration_error = None;
+                                            }
+                                            Ok(None) => calibration_error = Some(format!("calibration file {file} does not exist (it is written at the next calibration)")),
+                                            Err(e) => calibration_error = Some(e),
+                                        }
+                                    }
+                                }
+                            }
+                            publish_calibration = true;
+                        }
+                    }
+                    Event::Command(CommandRequest { command, reply }) => {
+                        let prior = monitor.settings().uncertain_params();
+                        let resp = match command {
+                            CalibrationCommand::Start => {
+                                rebuilder.submit(commissioner.start(&prior));
+                                requested = prior;
+                                TriggerResponse { success: true, message: "learning: the prior band serves until the new calibration is ready".into() }
+                            }
+                            CalibrationCommand::Restore => match commissioner.restore() {
+                                Ok((job, _)) => {
+                                    rebuilder.submit(job);
+                                    save(&monitor.settings().calibration.file, &commissioner, &mut calibration_error);
+                                    TriggerResponse { success: true, message: "restoring the previous calibration".into() }
+                                }
+                                Err(e) => TriggerResponse { success: false, message: e },
+                            },
+                        };
+                        let _ = reply.send(resp);
+                        publish_calibration = true;
+                    }
+                    Event::Worker(ev) => {
+                        let changes = commissioner.on_event(&ev);
+                        if changes.store {
+                            save(&monitor.settings().calibration.file, &commissioner, &mut calibration_error);
+                        }
+                        if changes.calibrated {
+                            for (k, scale, deviation) in commissioner.posterior_parameters() {
+                                echoes.published(k, scale, deviation);
+                                if let Some(p) = param_pubs.get(&k) {
+                                    let _ = p.async_publish(UncertainParameterMsg { header: header(), scale, deviation }).await;
+                                }
+                            }
+                        }
+                        publish_calibration = true;
                     }
                     Event::Undecodable(topic) => {
                         undecodable += 1;
@@ -414,9 +579,12 @@ async fn run_local(
                     }
                 }
                 let want = monitor.settings().uncertain_params();
-                if want != requested {
+                if want != requested && commissioner.serves_prior() {
                     requested = want;
                     rebuilder.request(want);
+                }
+                if publish_calibration {
+                    let _ = cal_pub.async_publish(commissioner.to_msg(header(), slot.snapshot().id())).await;
                 }
                 if alarm_changed {
                     let _ = alarm_pub.async_publish(monitor.alarm_msg(header())).await;
@@ -427,6 +595,63 @@ async fn run_local(
     node.stop_spinner();
     spin.abort();
     Ok(())
+}
+
+/// Writes the store to `file` (if set), recording a failure for the diagnostics.
+fn save(file: &str, c: &Commissioner, error: &mut Option<String>) {
+    if file.is_empty() {
+        return;
+    }
+    *error = write_store(Path::new(file), c.store()).err();
+}
+
+/// The calibration's `/diagnostics` status: OK when calibrated or learning, WARN after a refusal
+/// or a file error.
+fn calibration_status(
+    c: &Commissioner,
+    fqn: &str,
+    hardware_id: &str,
+    file_error: Option<&str>,
+) -> crate::msgs::DiagnosticStatus {
+    use crate::msgs::{DiagnosticStatus, KeyValue};
+    let kv = |k: &str, v: String| KeyValue {
+        key: k.into(),
+        value: v,
+    };
+    let cov = c.bins().coverage();
+    let (attempts, refused, seconds) = c.attempts();
+    let refused_last =
+        c.message().starts_with("calibration refused") || c.message().contains("failed");
+    DiagnosticStatus {
+        level: if file_error.is_some() || refused_last {
+            DiagnosticStatus::WARN
+        } else {
+            DiagnosticStatus::OK
+        },
+        name: format!("{fqn}: calibration"),
+        message: match file_error {
+            Some(e) => format!("{}; {e}", c.message()),
+            None => c.message().to_string(),
+        },
+        hardware_id: hardware_id.into(),
+        values: vec![
+            kv("state", format!("{:?}", c.phase())),
+            kv("calibration_id", c.in_force().to_string()),
+            kv("samples_gathered", cov.samples.to_string()),
+            kv("samples_needed", c.requirements().min_samples.to_string()),
+            kv(
+                "span_gathered [r/min]",
+                format!("{:.0}", crate::units::to_rpm((cov.high - cov.low).max(0.0))),
+            ),
+            kv(
+                "span_needed [r/min]",
+                format!("{:.0}", crate::units::to_rpm(c.requirements().min_span)),
+            ),
+            kv("attempts", attempts.to_string()),
+            kv("refused", refused.to_string()),
+            kv("last_calibration [s]", format!("{seconds:.2}")),
+        ],
+    }
 }
 
 /// The node on a thread and tokio runtime of its own, stopped by [`NodeThread::stop`] or on drop.

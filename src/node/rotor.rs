@@ -160,6 +160,10 @@ impl BandModelBuilder for RotorNodeBuilder {
         BandModelBuilder::build(&self.builder, params, id)
     }
 
+    fn speed_range(&self) -> Option<(f64, f64)> {
+        Some(self.builder.options().speed_range)
+    }
+
     fn calibrate(&self, job: &CalibrationJob) -> Result<CalibrationReport, String> {
         self.calibrate_job(job)
     }

@@ -1,0 +1,316 @@
+//! `gearbox_monitor validate-calibration [--plants 20] --out DIR`: can the calibration be trusted?
+//! Seeded simulated plants, calibrated and replayed through the node's monitor: coverage of the
+//! posterior intervals, false alarms after calibration, detection limits calibrated against
+//! uncalibrated, model-form errors flagged by the misfit, and the time of each calibration.
+//! Writes `validation.json` and prints a summary.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::Context;
+use clap::Args;
+use rand::rngs::StdRng;
+use rand::SeedableRng;
+use serde_json::json;
+
+use super::common::{load_config, output_dir, write_file};
+use crate::config::model::ShaftName;
+use crate::config::Config;
+use crate::telemetry::plant::{SpeedProfile, TrueParameters};
+use crate::units;
+use crate::validation::studies::{
+    coverage, detection, draw_truth, healthy_alarms, healthy_profiles, CoverageReport, FaultKind,
+};
+use crate::validation::{Bench, Run};
+
+/// Arguments of `validate-calibration`.
+#[derive(Debug, Args)]
+pub struct ValidateArgs {
+    /// Configuration file (YAML) of the node's model; the built-in paper system without one.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Plants of each coverage study.
+    #[arg(long, default_value_t = 40)]
+    pub plants: usize,
+    /// Healthy replays of each false-alarm count.
+    #[arg(long, default_value_t = 20)]
+    pub healthy: usize,
+    /// Seed of the plants.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Output folder.
+    #[arg(long, default_value = "out/validate")]
+    pub out: PathBuf,
+}
+
+/// `cfg` with bearing `index` (0-based) moved to the centre of the next segment of its shaft:
+/// a plant that the node's model cannot describe exactly.
+pub fn bearing_moved(cfg: &Config, index: usize) -> anyhow::Result<Config> {
+    let mut c = cfg.clone();
+    let b = c
+        .model
+        .bearings
+        .get_mut(index)
+        .with_context(|| format!("no bearing {index}"))?;
+    let shaft = match b.shaft {
+        ShaftName::Pinion => &cfg.model.pinion,
+        ShaftName::Gear => &cfg.model.gear,
+    };
+    let mut start = 0.0;
+    let mut centres = Vec::new();
+    for l in &shaft.lengths_mm {
+        centres.push(start + 0.5 * l);
+        start += l;
+    }
+    let k = centres
+        .iter()
+        .position(|&z| (z - b.z_mm).abs() < 1e-6)
+        .context("the bearing is not at a segment centre")?;
+    let next = if k + 1 < centres.len() { k + 1 } else { k - 1 };
+    b.z_mm = centres[next];
+    c.validate()?;
+    Ok(c)
+}
+
+fn print_coverage(name: &str, r: &CoverageReport) {
+    println!(
+        "coverage, {name} ({:.0}–{:.0} r/min, {} plants): identified unknowns {:.0} %, all unknowns {:.0} %",
+        r.profile.low_rpm,
+        r.profile.high_rpm,
+        r.cases.len(),
+        100.0 * r.identified_coverage,
+        100.0 * r.overall_coverage
+    );
+    for u in &r.per_unknown {
+        println!(
+            "  {:<18} held the truth in {:>2}/{:<2} plants; identified in {:>2}, of which held {:>2}",
+            u.unknown, u.covered, u.cases, u.identified_cases, u.identified_covered
+        );
+    }
+}
+
+/// Runs `validate-calibration`.
+pub fn run(args: &ValidateArgs) -> anyhow::Result<()> {
+    let cfg = load_config(args.config.as_deref())?;
+    let dir = output_dir(&args.out)?;
+    let (rate, noise) = (25.0, 0.02);
+    // The paper's range, one 40 s run-up and run-down (1001 samples), and a wide run-up.
+    let paper = SpeedProfile {
+        low: units::rpm(5600.0),
+        high: units::rpm(6100.0),
+        duration: 40.0,
+        cycles: 1,
+    };
+    let wide = SpeedProfile {
+        low: units::rpm(2000.0),
+        high: units::rpm(12000.0),
+        duration: 40.0,
+        cycles: 1,
+    };
+    let t0 = Instant::now();
+    let bench = Bench::new(&cfg, &cfg, None, paper.low * 0.98, paper.high * 1.02)?;
+    let bench_wide = Bench::new(&cfg, &cfg, None, wide.low * 0.98, wide.high * 1.02)?;
+    println!(
+        "models and plants set up in {:.1} s",
+        t0.elapsed().as_secs_f64()
+    );
+
+    // Coverage: excitation from −50 % to +100 % of nominal, scales anywhere in their boxes.
+    let t = Instant::now();
+    let cov = coverage(
+        &bench,
+        args.plants,
+        args.seed,
+        (0.5, 2.0),
+        paper,
+        rate,
+        noise,
+    )?;
+    let t_cov = t.elapsed().as_secs_f64() / args.plants.max(1) as f64;
+    print_coverage("paper range", &cov);
+    let cov_wide = coverage(
+        &bench_wide,
+        args.plants,
+        args.seed + 500,
+        (0.5, 2.0),
+        wide,
+        rate,
+        noise,
+    )?;
+    print_coverage("wide run-up", &cov_wide);
+
+    // False alarms: plants of the coverage study, calibrated, then healthy runs with other
+    // seeds and other profiles inside the calibrated range.
+    let mut fa = Vec::new();
+    for case in cov.cases.iter().take(5) {
+        let truth = TrueParameters {
+            excitation: case.truth[0],
+            mesh_stiffness: case.truth[1],
+            bearing_stiffness: case.truth[2],
+            bearing_damping: case.truth[3],
+        };
+        let samples = bench.simulate(&Run {
+            truth,
+            profile: paper,
+            rate,
+            noise,
+            fault: None,
+            seed: case.seed ^ 0x5eed,
+        })?;
+        let o = bench.calibrate(&samples, case.seed)?;
+        let band = bench.calibrated(&o.stored)?;
+        let count = healthy_alarms(
+            &bench,
+            truth,
+            &*band,
+            &healthy_profiles(paper, args.healthy),
+            rate,
+            noise,
+            case.seed,
+        )?;
+        let prior = healthy_alarms(
+            &bench,
+            truth,
+            &*bench.prior_band,
+            &healthy_profiles(paper, args.healthy),
+            rate,
+            noise,
+            case.seed,
+        )?;
+        println!(
+            "false alarms, plant {} (excitation {:.2}): calibrated {} alarms in {} healthy runs; prior band {} runs of {} in alarm",
+            case.seed, case.truth[0], count.alarms, count.runs, prior.alarmed_runs, prior.runs
+        );
+        fa.push(
+            json!({"seed": case.seed, "truth": case.truth, "calibrated": count, "prior": prior}),
+        );
+    }
+
+    // Detection limits: a plant inside the prior (excitation as configured) so that the prior
+    // band is a fair comparison, and the plant 30 % above it.
+    let mut det = Vec::new();
+    let mut rng = StdRng::seed_from_u64(args.seed + 900);
+    for excitation in [1.0, 1.3] {
+        let mut truth = draw_truth(&bench, (excitation, excitation), &mut rng);
+        truth.excitation = excitation;
+        let samples = bench.simulate(&Run {
+            truth,
+            profile: paper,
+            rate,
+            noise,
+            fault: None,
+            seed: 4242,
+        })?;
+        let o = bench.calibrate(&samples, 4242)?;
+        let band = bench.calibrated(&o.stored)?;
+        for (kind, levels) in [
+            (
+                FaultKind::DampingLoss,
+                vec![0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.4, 0.5],
+            ),
+            (
+                FaultKind::StiffnessLoss,
+                vec![0.05, 0.1, 0.15, 0.2, 0.3, 0.4],
+            ),
+            (
+                FaultKind::StiffnessGain,
+                vec![0.05, 0.1, 0.15, 0.2, 0.3, 0.4],
+            ),
+        ] {
+            let r = detection(
+                &bench,
+                truth,
+                &*band,
+                kind,
+                &levels,
+                paper,
+                0.25,
+                args.healthy,
+                rate,
+                noise,
+                77,
+            )?;
+            let show = |l: Option<f64>| l.map_or("none".into(), |v| format!("{:.0} %", 100.0 * v));
+            println!(
+                "detection, {kind:?}, plant at excitation {excitation}: calibrated {} (false alarms {}/{} runs), prior band {} (false alarms {}/{} runs)",
+                show(r.limit_calibrated),
+                r.healthy_calibrated.alarmed_runs,
+                r.healthy_calibrated.runs,
+                show(r.limit_prior),
+                r.healthy_prior.alarmed_runs,
+                r.healthy_prior.runs,
+            );
+            if kind == FaultKind::DampingLoss {
+                if let Some(row) = r.rows.iter().find(|x| (x.level - 0.4).abs() < 1e-9) {
+                    println!(
+                        "  40 % damping loss: detected {} after onset (calibrated)",
+                        row.delay_calibrated
+                            .map_or("never".into(), |d| format!("{d:.2} s"))
+                    );
+                }
+            }
+            det.push(serde_json::to_value(&r)?);
+        }
+    }
+
+    // Model-form errors: a bearing one segment away, and an unbalance added to the
+    // transmission error. The misfit must flag them.
+    let mut form = Vec::new();
+    let mut rng = StdRng::seed_from_u64(args.seed + 1300);
+    let moved = bearing_moved(&cfg, 1)?;
+    for (name, plant_cfg, extra) in [
+        ("bearing 2 one segment outboard", moved.clone(), None),
+        (
+            "unbalance 5000 g·mm at the monitored point added",
+            cfg.clone(),
+            Some((5000.0, 90.0)),
+        ),
+        ("the model itself (control)", cfg.clone(), None),
+    ] {
+        let b = Bench::new(&cfg, &plant_cfg, extra, wide.low * 0.98, wide.high * 1.02)?;
+        let mut truth = draw_truth(&b, (1.2, 1.2), &mut rng);
+        truth.excitation = 1.2;
+        let samples = b.simulate(&Run {
+            truth,
+            profile: wide,
+            rate,
+            noise,
+            fault: None,
+            seed: 99,
+        })?;
+        let t = Instant::now();
+        let o = b.calibrate(&samples, 99)?;
+        println!(
+            "model form, {name}: misfit {:.2} ({}) in {:.2} s",
+            o.inference.fit.misfit,
+            if o.accepted() { "accepted" } else { "refused" },
+            t.elapsed().as_secs_f64()
+        );
+        form.push(json!({
+            "plant": name,
+            "misfit": o.inference.fit.misfit,
+            "accepted": o.accepted(),
+            "refusals": o.refusals.iter().map(|r| r.to_string()).collect::<Vec<_>>(),
+        }));
+    }
+    let report = json!({
+        "coverage_paper_range": cov,
+        "coverage_wide_run_up": cov_wide,
+        "false_alarms": fa,
+        "detection": det,
+        "model_form": form,
+        "seconds_per_coverage_plant": t_cov,
+        "seconds_total": t0.elapsed().as_secs_f64(),
+    });
+    let p = write_file(
+        &dir,
+        "validation.json",
+        &serde_json::to_string_pretty(&report)?,
+    )?;
+    println!(
+        "wrote {} in {:.0} s",
+        p.display(),
+        t0.elapsed().as_secs_f64()
+    );
+    Ok(())
+}
