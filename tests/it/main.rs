@@ -1,5 +1,6 @@
 //! The one integration-test binary: each concept has its own module.
 
+mod calibration;
 mod cli;
 mod config;
 mod model;
