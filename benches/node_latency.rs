@@ -7,20 +7,67 @@
 //! (`RotorBandBuilder` of the built-in configuration: per-speed PCE bands over the refined grid);
 //! the rebuild is timed both through the node (update → first prediction of the new surrogate)
 //! and directly (median of a few `build` calls).
-//! Goals: p99 ≤ 2 ms, no drops on reliable QoS, rebuild ≤ 1 s.
+//! Then a calibration in the background: the node (learning) is fed one healthy run-up of a
+//! plant 30 % above its model, and the 1 kHz latency is measured again while the calibration
+//! runs on the worker's low-priority thread.
+//! Goals: p99 ≤ 2 ms, no drops on reliable QoS, rebuild ≤ 1 s, p99 ≤ 2 ms during a calibration.
 
 use std::collections::HashMap;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
+use gearbox_monitor::calibration::CalibrationOptions;
 use gearbox_monitor::config::Config;
-use gearbox_monitor::msgs::{Float64, Header, Prediction, UncertainParameter};
+use gearbox_monitor::msgs::{Calibration, Float64, Header, Prediction, UncertainParameter};
 use gearbox_monitor::node::launch::launch;
 use gearbox_monitor::node::ros::{self, types};
-use gearbox_monitor::node::settings::NodeSettings;
+use gearbox_monitor::node::rotor::RotorNodeBuilder;
+use gearbox_monitor::node::settings::{Commissioning, NodeSettings};
 use gearbox_monitor::ros_args::{DiscoveryRange, RosArgs, RosEnv};
 use gearbox_monitor::surrogate::RotorBandBuilder;
-use ros2_client::{Name, NodeName, NodeOptions};
+use gearbox_monitor::telemetry::plant::{SpeedProfile, TrueParameters};
+use gearbox_monitor::telemetry::Signal;
+use gearbox_monitor::validation::{Bench, Run};
+use ros2_client::{Name, NodeName, NodeOptions, Publisher, Subscription};
+
+/// Publishes speeds at 1 kHz for `secs` (sample i carries 100 + base + i·1e-3 rad/s, so each
+/// prediction names its sample) and returns the latencies [ms] of the predictions received.
+fn latency_run(
+    speed: &Publisher<Float64>,
+    pred: &Subscription<Prediction>,
+    secs: f64,
+    base: f64,
+    mut also: impl FnMut(),
+) -> (usize, Vec<f64>) {
+    let n = (secs * 1000.0) as usize;
+    let mut sent = vec![None::<Instant>; n];
+    let mut lat = Vec::with_capacity(n);
+    let start = Instant::now();
+    let mut i = 0;
+    while i < n || start.elapsed().as_secs_f64() < secs + 0.5 {
+        let due = start + Duration::from_micros(1000 * i as u64);
+        if i < n && Instant::now() >= due {
+            sent[i] = Some(Instant::now());
+            speed
+                .publish(Float64 {
+                    data: 100.0 + base + i as f64 * 1e-3,
+                })
+                .unwrap();
+            i += 1;
+        }
+        while let Ok(Some((p, _))) = pred.take() {
+            let k = ((p.shaft_speed - 100.0 - base) * 1e3).round();
+            if k >= 0.0 {
+                if let Some(Some(t)) = sent.get(k as usize) {
+                    lat.push(t.elapsed().as_secs_f64() * 1e3);
+                }
+            }
+        }
+        also();
+        std::thread::sleep(Duration::from_micros(100)); // no busy-wait: leave the cores to the node
+    }
+    (n, lat)
+}
 
 fn pct(v: &mut [f64], p: f64) -> f64 {
     v.sort_by(f64::total_cmp);
@@ -50,18 +97,28 @@ fn main() {
         "surrogate: build (direct, 5 runs) median {:.1} ms",
         pct(&mut builds, 0.5)
     );
-    let settings = NodeSettings {
+    let mut settings = NodeSettings {
         monitored_node: builder.monitored_node() as u32,
         ..NodeSettings::default()
     };
+    // Learning from the start; only the last phase publishes measurements.
+    settings.calibration.commissioning = Commissioning::Learn;
+    let mut cfg = Config::default_builtin();
+    cfg.calibration.data.min_samples = 300;
     let domain = 77;
     let env: HashMap<String, String> = [
         ("ROS_DOMAIN_ID".to_string(), domain.to_string()),
         ("ROS_LOCALHOST_ONLY".to_string(), "1".to_string()),
     ]
     .into();
-    let l = launch(settings, &RosArgs::default(), &[], &env).unwrap();
-    let node_thread = ros::NodeThread::spawn(l, builder).unwrap();
+    let l = launch(settings, &RosArgs::default(), &[], &env)
+        .unwrap()
+        .with_calibration(cfg.calibration);
+    let node_builder = RotorNodeBuilder {
+        builder: RotorBandBuilder::from_config(&cfg).unwrap(),
+        calibration: CalibrationOptions::from_config(&cfg.calibration),
+    };
+    let node_thread = ros::NodeThread::spawn(l, Arc::new(node_builder)).unwrap();
 
     let ctx = ros::context(&RosEnv {
         domain_id: domain,
@@ -116,31 +173,7 @@ fn main() {
     std::thread::sleep(Duration::from_millis(200));
     while pred.take().ok().flatten().is_some() {}
 
-    // 1 kHz: sample i carries speed 100 + i·1e-3 rad/s, so each prediction names its sample.
-    let n = (secs * 1000.0) as usize;
-    let mut sent = vec![None::<Instant>; n];
-    let mut lat = Vec::with_capacity(n);
-    let start = Instant::now();
-    let mut i = 0;
-    while i < n || start.elapsed().as_secs_f64() < secs + 0.5 {
-        let due = start + Duration::from_micros(1000 * i as u64);
-        if i < n && Instant::now() >= due {
-            sent[i] = Some(Instant::now());
-            speed
-                .publish(Float64 {
-                    data: 100.0 + i as f64 * 1e-3,
-                })
-                .unwrap();
-            i += 1;
-        }
-        while let Ok(Some((p, _))) = pred.take() {
-            let k = ((p.shaft_speed - 100.0) * 1e3).round() as usize;
-            if let Some(Some(t)) = sent.get(k) {
-                lat.push(t.elapsed().as_secs_f64() * 1e3);
-            }
-        }
-        std::thread::sleep(Duration::from_micros(100)); // no busy-wait: leave the cores to the node
-    }
+    let (n, mut lat) = latency_run(&speed, &pred, secs, 0.0, || {});
     let got = lat.len();
     let (p50, p99, max) = (pct(&mut lat, 0.5), pct(&mut lat, 0.99), pct(&mut lat, 1.0));
     println!("latency over {secs} s at 1 kHz: {got}/{n} predictions, drops {}, p50 {p50:.3} ms, p99 {p99:.3} ms, max {max:.3} ms", n - got);
@@ -168,6 +201,96 @@ fn main() {
             println!("rebuild (real PCE): update → first new prediction {ms:.1} ms")
         }
         None => println!("rebuild: no new surrogate within 10 s"),
+    }
+
+    // A calibration in the background: one healthy run-up (401 pairs at ~1 kHz) starts it; the
+    // 1 kHz latency is measured while it runs.
+    let t = node
+        .create_topic(
+            &Name::parse("/vibration/measured").unwrap(),
+            types::float64(),
+            &q,
+        )
+        .unwrap();
+    let measured = node
+        .create_publisher::<Float64>(&t, Some(q.clone()))
+        .unwrap();
+    let t = node
+        .create_topic(
+            &Name::parse("/gearbox_monitor/calibration").unwrap(),
+            types::ours("Calibration"),
+            &ros::latched_qos(),
+        )
+        .unwrap();
+    let cal = node
+        .create_subscription::<Calibration>(&t, Some(ros::latched_qos()))
+        .unwrap();
+    let plant = Bench::new(&cfg, &cfg, None, 580.0, 650.0).unwrap();
+    let samples = plant
+        .simulate(&Run {
+            truth: TrueParameters {
+                excitation: 1.3,
+                mesh_stiffness: 1.0,
+                bearing_stiffness: 0.97,
+                bearing_damping: 1.03,
+            },
+            profile: SpeedProfile {
+                low: 586.4,
+                high: 638.8,
+                duration: 16.0,
+                cycles: 1,
+            },
+            rate: 25.0,
+            noise: 0.02,
+            fault: None,
+            seed: 1,
+        })
+        .unwrap();
+    while cal.take().ok().flatten().is_some() {}
+    for s in &samples {
+        let m = Float64 { data: s.value };
+        match s.signal {
+            Signal::Speed => speed.publish(m).unwrap(),
+            Signal::Measured => {
+                measured.publish(m).unwrap();
+                std::thread::sleep(Duration::from_micros(1000));
+            }
+        }
+    }
+    let t_fed = Instant::now();
+    let mut calibrated_at = None;
+    let mut calibrating_seen = false;
+    let mut message = String::new();
+    let window = secs.min(10.0);
+    let (n2, mut lat2) = latency_run(&speed, &pred, window, 1000.0, || {
+        while let Ok(Some((c, _))) = cal.take() {
+            calibrating_seen |= c.state == Calibration::STATE_CALIBRATING;
+            if c.state == Calibration::STATE_CALIBRATED && calibrated_at.is_none() {
+                calibrated_at = Some(t_fed.elapsed().as_secs_f64());
+                message = c.message.clone();
+            }
+        }
+    });
+    let got2 = lat2.len();
+    let (q50, q99, qmax) = (
+        pct(&mut lat2, 0.5),
+        pct(&mut lat2, 0.99),
+        pct(&mut lat2, 1.0),
+    );
+    println!(
+        "latency during a background calibration ({window} s at 1 kHz): {got2}/{n2} predictions, drops {}, p50 {q50:.3} ms, p99 {q99:.3} ms, max {qmax:.3} ms",
+        n2 - got2
+    );
+    match calibrated_at {
+        Some(t) => println!(
+            "calibration: started {}, in force {t:.2} s after the data were fed ({message})",
+            if calibrating_seen {
+                "(seen)"
+            } else {
+                "(before the window)"
+            }
+        ),
+        None => println!("calibration: not finished within the {window} s window"),
     }
     node_thread.stop().unwrap();
 }

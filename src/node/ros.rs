@@ -510,7 +510,12 @@ async fn run_local(
                     }
                     Event::Param(name, v) => {
                         // Already validated by the parameter service; a refusal is counted.
-                        if let Ok(Effect::Calibration) = monitor.on_param(&name, &v) {
+                        // Only a change acts (a set action may repeat the value in force).
+                        let before = monitor.settings().calibration.clone();
+                        if let (Ok(Effect::Calibration), true) = (
+                            monitor.on_param(&name, &v),
+                            before != monitor.settings().calibration,
+                        ) {
                             let prior = monitor.settings().uncertain_params();
                             match name.as_str() {
                                 "calibration.commissioning" => {

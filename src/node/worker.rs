@@ -308,6 +308,14 @@ fn worker(
     notify: Option<Notify>,
 ) {
     lower_priority();
+    // One low-priority thread for the parallel parts of a job (PCE fits, MCMC): the node's event
+    // loop keeps the other cores, whatever a calibration costs.
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .thread_name(|_| "surrogate-pool".into())
+        .start_handler(|_| lower_priority())
+        .build()
+        .ok();
     let (m, cv) = &*shared;
     loop {
         let (job, id) = {
@@ -323,7 +331,10 @@ fn worker(
         };
         let name = job.name();
         let t0 = Instant::now();
-        let done = run(&*builder, &slot, job, id);
+        let done = match &pool {
+            Some(p) => p.install(|| run(&*builder, &slot, job, id)),
+            None => run(&*builder, &slot, job, id),
+        };
         let elapsed = t0.elapsed().as_secs_f64();
         let event = {
             let mut s = m.lock().unwrap_or_else(|e| e.into_inner());

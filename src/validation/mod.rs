@@ -154,8 +154,18 @@ impl Bench {
     /// Calibrates on `samples` as the node commissions: speed bins over the surrogate range,
     /// detrended with the prior band, the node's calibration settings (seed `seed`).
     pub fn calibrate(&self, samples: &[Sample], seed: u64) -> Result<Outcome, ValidationError> {
+        let mut opts = self.node.calibration;
+        opts.seed = seed;
+        self.calibrate_with(samples, &opts)
+    }
+
+    /// As [`Self::calibrate`], with other calibration options.
+    pub fn calibrate_with(
+        &self,
+        samples: &[Sample],
+        o: &crate::calibration::CalibrationOptions,
+    ) -> Result<Outcome, ValidationError> {
         let (lo, hi) = self.node.builder.options().speed_range;
-        let o = &self.node.calibration;
         let mut bins = SpeedBins::new(lo, hi, o.bin_width)
             .map_err(|e| ValidationError::Calibration(e.to_string()))?;
         let pairs = crate::calibration::data::pair_samples(samples, o.pair_max_age, o.max_gap)
@@ -164,8 +174,6 @@ impl Bench {
         for &(_, w, m) in &pairs {
             bins.push(w, m, reference(w));
         }
-        let mut opts = self.node.calibration;
-        opts.seed = seed;
         RotorCalibrator::new(&self.node.builder)
             .calibrate(
                 &bins,
@@ -173,7 +181,7 @@ impl Bench {
                 &self.prior.intervals(),
                 "validation",
                 0.0,
-                &opts,
+                o,
             )
             .map_err(|e| ValidationError::Calibration(e.to_string()))
     }

@@ -11,7 +11,7 @@ python3 -m pip install --quiet rosbags
 if [ ! -x "$VENV/bin/python" ]; then
   python3 -m venv "$VENV"
 fi
-"$VENV/bin/pip" install --quiet ros-jazzy-rclpy ros-jazzy-std-msgs ros-jazzy-diagnostic-msgs \
+"$VENV/bin/pip" install --quiet ros-jazzy-rclpy ros-jazzy-std-msgs ros-jazzy-std-srvs ros-jazzy-diagnostic-msgs \
   ros-jazzy-rmw-fastrtps-cpp
 # Python classes of our own messages (gearbox_monitor_msgs), without colcon.
 sh "$(dirname "$0")/build_msgs.sh"

@@ -688,3 +688,5 @@ fn rclpy_receives_rotor_predictions() {
         Some(b.monitored_node() as u64)
     );
 }
+
+mod calibration;
