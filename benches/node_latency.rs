@@ -31,14 +31,15 @@ use gearbox_monitor::validation::{Bench, Run};
 use ros2_client::{Name, NodeName, NodeOptions, Publisher, Subscription};
 
 /// Publishes speeds at 1 kHz for `secs` (sample i carries 100 + base + i·1e-3 rad/s, so each
-/// prediction names its sample) and returns the latencies [ms] of the predictions received.
+/// prediction names its sample) and returns the (send time since the start [s], latency [ms]) of
+/// the predictions received.
 fn latency_run(
     speed: &Publisher<Float64>,
     pred: &Subscription<Prediction>,
     secs: f64,
     base: f64,
     mut also: impl FnMut(),
-) -> (usize, Vec<f64>) {
+) -> (usize, Vec<(f64, f64)>) {
     let n = (secs * 1000.0) as usize;
     let mut sent = vec![None::<Instant>; n];
     let mut lat = Vec::with_capacity(n);
@@ -59,7 +60,10 @@ fn latency_run(
             let k = ((p.shaft_speed - 100.0 - base) * 1e3).round();
             if k >= 0.0 {
                 if let Some(Some(t)) = sent.get(k as usize) {
-                    lat.push(t.elapsed().as_secs_f64() * 1e3);
+                    lat.push((
+                        t.duration_since(start).as_secs_f64(),
+                        t.elapsed().as_secs_f64() * 1e3,
+                    ));
                 }
             }
         }
@@ -173,7 +177,8 @@ fn main() {
     std::thread::sleep(Duration::from_millis(200));
     while pred.take().ok().flatten().is_some() {}
 
-    let (n, mut lat) = latency_run(&speed, &pred, secs, 0.0, || {});
+    let (n, lat) = latency_run(&speed, &pred, secs, 0.0, || {});
+    let mut lat: Vec<f64> = lat.into_iter().map(|l| l.1).collect();
     let got = lat.len();
     let (p50, p99, max) = (pct(&mut lat, 0.5), pct(&mut lat, 0.99), pct(&mut lat, 1.0));
     println!("latency over {secs} s at 1 kHz: {got}/{n} predictions, drops {}, p50 {p50:.3} ms, p99 {p99:.3} ms, max {max:.3} ms", n - got);
@@ -262,24 +267,31 @@ fn main() {
     let mut calibrating_seen = false;
     let mut message = String::new();
     let window = secs.min(10.0);
-    let (n2, mut lat2) = latency_run(&speed, &pred, window, 1000.0, || {
+    let t_window = Instant::now();
+    let mut in_force_at = None;
+    let (n2, lat2) = latency_run(&speed, &pred, window, 1000.0, || {
         while let Ok(Some((c, _))) = cal.take() {
             calibrating_seen |= c.state == Calibration::STATE_CALIBRATING;
             if c.state == Calibration::STATE_CALIBRATED && calibrated_at.is_none() {
                 calibrated_at = Some(t_fed.elapsed().as_secs_f64());
+                in_force_at = Some(t_window.elapsed().as_secs_f64());
                 message = c.message.clone();
             }
         }
     });
     let got2 = lat2.len();
-    let (q50, q99, qmax) = (
-        pct(&mut lat2, 0.5),
-        pct(&mut lat2, 0.99),
-        pct(&mut lat2, 1.0),
-    );
+    // The samples sent while the calibration ran (before its result was in force).
+    let until = in_force_at.unwrap_or(window);
+    let mut during: Vec<f64> = lat2.iter().filter(|l| l.0 < until).map(|l| l.1).collect();
+    let mut all: Vec<f64> = lat2.iter().map(|l| l.1).collect();
     println!(
-        "latency during a background calibration ({window} s at 1 kHz): {got2}/{n2} predictions, drops {}, p50 {q50:.3} ms, p99 {q99:.3} ms, max {qmax:.3} ms",
-        n2 - got2
+        "latency while the calibration ran ({} samples in {until:.2} s at 1 kHz): p50 {:.3} ms, p99 {:.3} ms, max {:.3} ms; whole {window} s window: {got2}/{n2} predictions, drops {}, p99 {:.3} ms",
+        during.len(),
+        pct(&mut during, 0.5),
+        pct(&mut during, 0.99),
+        pct(&mut during, 1.0),
+        n2 - got2,
+        pct(&mut all, 0.99),
     );
     match calibrated_at {
         Some(t) => println!(

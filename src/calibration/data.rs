@@ -206,9 +206,8 @@ impl SpeedBins {
 
     /// Lowest and highest mean speed of an occupied bin [rad/s], if any.
     pub fn span(&self) -> Option<(f64, f64)> {
-        let mut it = self.bins.iter().filter(|b| b.n > 0);
-        let first = it.next()?.speed;
-        let last = it.last().map_or(first, |b| b.speed);
+        let first = self.bins.iter().find(|b| b.n > 0)?.speed;
+        let last = self.bins.iter().rev().find(|b| b.n > 0)?.speed;
         Some((first, last))
     }
 

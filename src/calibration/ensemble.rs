@@ -151,7 +151,7 @@ where
 {
     let dim = start.first().map_or(0, Vec::len);
     let min = 2 * (dim + 1);
-    if opts.walkers < min || opts.walkers % 2 != 0 {
+    if opts.walkers < min || !opts.walkers.is_multiple_of(2) {
         return Err(EnsembleError::Walkers {
             walkers: opts.walkers,
             min,

@@ -380,7 +380,7 @@ impl Inference {
     /// Every reason not to apply this calibration (empty: apply it).
     pub fn refusals(&self, a: &Acceptance) -> Vec<Refusal> {
         let mut out = Vec::new();
-        if !(self.fit.misfit <= a.max_misfit) {
+        if !self.fit.misfit.is_finite() || self.fit.misfit > a.max_misfit {
             out.push(Refusal::Misfit {
                 misfit: self.fit.misfit,
                 limit: a.max_misfit,
@@ -389,14 +389,14 @@ impl Inference {
             });
         }
         for s in &self.summary {
-            if !(s.rhat <= a.max_rhat) && s.rhat.is_finite() {
+            if s.rhat.is_finite() && s.rhat > a.max_rhat {
                 out.push(Refusal::NotConverged {
                     unknown: s.unknown.name(),
                     rhat: s.rhat,
                     limit: a.max_rhat,
                 });
             }
-            if !(s.ess >= a.min_ess) && s.ess.is_finite() {
+            if s.ess.is_finite() && s.ess < a.min_ess {
                 out.push(Refusal::FewEffective {
                     unknown: s.unknown.name(),
                     ess: s.ess,

@@ -111,7 +111,8 @@ impl StoredCalibration {
     pub fn check_model(&self, model: impl Fn(f64) -> f64) -> Result<(), StoredError> {
         for &[speed, stored] in &self.fingerprint {
             let m = model(speed);
-            if !((m - stored).abs() <= 1e-6 * stored.abs()) {
+            let close = (m - stored).abs() <= 1e-6 * stored.abs();
+            if !close {
                 return Err(StoredError::OtherModel {
                     rpm: crate::units::to_rpm(speed),
                     stored_um: crate::units::to_um(stored),

@@ -65,6 +65,8 @@ struct Seen {
     row: Row,
     /// (lower, upper, threshold) of the prediction made for this row's speed [m].
     band: Option<(f64, f64, f64)>,
+    /// The surrogate of that prediction.
+    surrogate_id: u64,
 }
 
 fn drain<M: serde::de::DeserializeOwned + 'static>(s: &Subscription<M>) -> Vec<M> {
@@ -252,6 +254,7 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
             if let Some(k) = (pred_cursor..seen.len()).find(|&k| seen[k].row.speed == p.shaft_speed)
             {
                 seen[k].band = Some((p.lower, p.upper, p.alarm_threshold));
+                seen[k].surrogate_id = p.surrogate_id;
                 pred_cursor = k + 1;
             }
         }
@@ -276,7 +279,11 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
         }
         let _ = speed_pub.publish(Float64 { data: row.speed });
         let _ = meas_pub.publish(Float64 { data: row.measured });
-        seen.push(Seen { row, band: None });
+        seen.push(Seen {
+            row,
+            band: None,
+            surrogate_id: 0,
+        });
         absorb(&mut seen, &mut last_state, &mut cal);
         if last_view.elapsed() >= Duration::from_millis(if tty { 100 } else { 2000 }) {
             last_view = Instant::now();
@@ -348,6 +355,7 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
                 upper: units::to_um(up),
                 threshold: units::to_um(th),
                 asserted,
+                surrogate_id: s.surrogate_id,
             }
         })
         .collect();

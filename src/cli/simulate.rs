@@ -231,7 +231,7 @@ impl PlantArgs {
 /// The sweep of the extra unbalance at the monitored point, at the speeds of the plant's sweep.
 fn unbalance_sweep(a: &PlantArgs, cfg: &Config, pc: &PlantConfig) -> anyhow::Result<LowRankSweep> {
     match cfg.response.excitation {
-        ExcitationConfig::TransmissionError { order, .. } if order == 1.0 => {}
+        ExcitationConfig::TransmissionError { order: 1.0, .. } => {}
         ExcitationConfig::TransmissionError { order, .. } => bail!(
             "--unbalance-g-mm: the configured transmission error is at order {order}; an unbalance \
              is synchronous and adds to a load at order 1 only"

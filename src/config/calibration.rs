@@ -151,7 +151,7 @@ impl CalibrationConfig {
             }
         }
         let s = &self.sampler;
-        if s.walkers < 8 || s.walkers % 2 != 0 || s.walkers > MAX_WALKERS {
+        if s.walkers < 8 || !s.walkers.is_multiple_of(2) || s.walkers > MAX_WALKERS {
             return Err(ConfigError::invalid(
                 "calibration.sampler.walkers",
                 s.walkers,

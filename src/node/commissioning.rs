@@ -179,9 +179,7 @@ impl Commissioner {
         if self.phase != Phase::Learning || model.calibration_id() != 0 {
             return None;
         }
-        let Some((ts, speed)) = self.speed else {
-            return None;
-        };
+        let (ts, speed) = self.speed?;
         if t - ts > self.pair_max_age || t < ts {
             self.bins.break_sequence();
             return None;

@@ -37,6 +37,9 @@ pub struct PlotPoint {
     /// [µm]
     pub threshold: f64,
     pub asserted: bool,
+    /// The surrogate that made the band (the bottom panel draws the last one's band only: a band
+    /// over speed is one surrogate's).
+    pub surrogate_id: u64,
 }
 
 const BLUE: RGBColor = RGBColor(31, 119, 180);
@@ -64,6 +67,7 @@ impl ReplayPlot {
                     upper: units::to_um(e.upper),
                     threshold: units::to_um(e.threshold),
                     asserted: e.asserted,
+                    surrogate_id: e.surrogate_id,
                 })
                 .collect(),
             raised: raised.to_vec(),
@@ -188,7 +192,12 @@ impl ReplayPlot {
             .x_desc("shaft speed [r/min]")
             .y_desc("amplitude [µm]")
             .draw()?;
-        let mut by_speed = banded.clone();
+        let last = banded.last().map_or(0, |p| p.surrogate_id);
+        let mut by_speed: Vec<&PlotPoint> = banded
+            .iter()
+            .copied()
+            .filter(|p| p.surrogate_id == last)
+            .collect();
         by_speed.sort_by(|a, b| a.speed.total_cmp(&b.speed));
         let outline: Vec<(f64, f64)> = by_speed
             .iter()

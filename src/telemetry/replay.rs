@@ -62,6 +62,8 @@ pub struct Evaluation {
     /// [m]
     pub threshold: f64,
     pub asserted: bool,
+    /// The surrogate of the band, 0 before the first speed.
+    pub surrogate_id: u64,
 }
 
 /// A change of the alarm state.
@@ -218,6 +220,9 @@ impl Replay {
     }
 }
 
+/// Chooses the band after each sample (see [`run_inner`]).
+type BandHook<'a> = dyn FnMut(&Sample, bool) -> Option<Arc<dyn BandModel>> + 'a;
+
 /// Stands in until the hook names the first model (before the first sample).
 struct NoBand;
 
@@ -237,7 +242,7 @@ fn run_inner(
     samples: &[Sample],
     settings: &NodeSettings,
     out: &mut Replay,
-    hook: &mut dyn FnMut(&Sample, bool) -> Option<Arc<dyn BandModel>>,
+    hook: &mut BandHook<'_>,
     fixed: &dyn BandModel,
 ) {
     let mut settings = settings.clone();
@@ -247,6 +252,7 @@ fn run_inner(
     let mut speed = f64::NAN;
     let mut measured = f64::NAN;
     let mut band = (f64::NAN, f64::NAN, f64::NAN);
+    let mut surrogate_id = 0;
     let mut current: Option<Arc<dyn BandModel>> = None;
     for (i, s) in samples.iter().enumerate() {
         if i == 0 {
@@ -271,6 +277,7 @@ fn run_inner(
                 .map(|(p, _)| {
                     speed = p.shaft_speed;
                     band = (p.lower, p.upper, p.alarm_threshold);
+                    surrogate_id = p.surrogate_id;
                     let v = monitor.verdict();
                     out.predictions.push(PredictionRow {
                         time: s.time,
@@ -298,6 +305,7 @@ fn run_inner(
                     upper: band.1,
                     threshold: band.2,
                     asserted: monitor.verdict().asserted,
+                    surrogate_id,
                 });
             }),
         };

@@ -1,8 +1,9 @@
 #!/bin/sh
-# `gearbox_monitor demo` end to end on a short run, inside a private network namespace whose only
-# interface is lo (DESIGN §5). Checks: it finishes by itself, every row got a prediction, the fault
-# is detected and nothing was raised before it, the plot is written; the recorded MCAP replays
-# offline to an alarm too. Needs root (unshare).
+# `gearbox_monitor demo` end to end on a short run (24 s at 50 Hz: three cycles of 8 s), inside a
+# private network namespace whose only interface is lo (docs/design.md §DDS). Checks: it finishes by
+# itself, every row got a prediction, the node commissioned itself (calibrated during the first
+# cycle), the fault is detected and nothing was raised before it, the plot is written; the
+# recorded MCAP replays offline with the same commissioning to the same single alarm. Needs root.
 set -eu
 cd "$(dirname "$0")/../.."
 export RUST_LOG="${RUST_LOG:-error}"
@@ -10,14 +11,17 @@ cargo build --release
 BIN="${CARGO_TARGET_DIR:-target}/release/gearbox_monitor"
 OUT="$(mktemp -d)"
 trap 'rm -rf "$OUT"' EXIT
-timeout 120 unshare --net sh -c 'ip link set lo up; exec "$0" demo --duration 6 --domain 41 --out "$1" --record "$1/run.mcap"' \
+timeout 120 unshare --net sh -c 'ip link set lo up; exec "$0" demo --duration 24 --rate 50 --domain 41 --out "$1" --record "$1/run.mcap"' \
   "$BIN" "$OUT" | tee "$OUT/stdout"
 fail() { echo "demo.sh: FAIL: $*" >&2; exit 1; }
 grep -Eq '^([0-9]+) rows published, \1 predictions received' "$OUT/stdout" || fail "rows without a prediction"
+grep -q '^calibrated at ' "$OUT/stdout" || fail "the node did not calibrate itself"
+[ -s "$OUT/calibration.json" ] || fail "no calibration file"
 grep -q 'alarms raised: [1-9][0-9]* (0 before the fault)' "$OUT/stdout" || fail "no alarm, or one before the fault"
 grep -q '^fault detected at ' "$OUT/stdout" || fail "fault not detected"
 grep -q "^plot: $OUT/demo.svg" "$OUT/stdout" || fail "no plot path"
 [ -s "$OUT/demo.svg" ] || fail "empty plot"
-"$BIN" replay --input "$OUT/run.mcap" --out "$OUT/replay" | tee "$OUT/replay.txt"
-grep -q 'alarms raised: [1-9]' "$OUT/replay.txt" || fail "the recorded run does not replay to an alarm"
+"$BIN" replay --commission --input "$OUT/run.mcap" --out "$OUT/replay" | tee "$OUT/replay.txt"
+grep -q 'calibrated on' "$OUT/replay.txt" || fail "the replay did not commission"
+grep -q 'alarms raised: 1$' "$OUT/replay.txt" || fail "the recorded run does not replay to one alarm"
 echo "demo.sh: ok"

@@ -298,7 +298,9 @@ fn the_sampler_agrees_with_quadrature_of_the_same_posterior() {
     let max = pts.iter().map(|v| v.0).fold(f64::MIN, f64::max);
     let w: Vec<f64> = pts.iter().map(|v| (v.0 - max).exp()).collect();
     let z: f64 = w.iter().sum();
-    let mean = |f: &dyn Fn(&([f64; 3], f64)) -> f64| {
+    // (scales, noise) of a grid point.
+    type Point = ([f64; 3], f64);
+    let mean = |f: &dyn Fn(&Point) -> f64| {
         pts.iter()
             .zip(&w)
             .map(|(v, w)| w * f(&(v.1, v.2)))
