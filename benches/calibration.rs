@@ -12,32 +12,24 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use gearbox_monitor::calibration::rotor::ForwardKind;
 use gearbox_monitor::calibration::RotorCalibrator;
 use gearbox_monitor::config::Config;
-use gearbox_monitor::telemetry::plant::{SpeedProfile, TrueParameters};
+use gearbox_monitor::telemetry::plant::TrueParameters;
 use gearbox_monitor::units;
-use gearbox_monitor::validation::{Bench, Run};
+use gearbox_monitor::validation::{paper_profile, Bench, Run};
 
 fn benches(c: &mut Criterion) {
     let cfg = Config::default_builtin();
     let b = Bench::new(&cfg, &cfg, None, units::rpm(5500.0), units::rpm(6200.0)).unwrap();
     let samples = b
-        .simulate(&Run {
-            truth: TrueParameters {
+        .simulate(&Run::healthy(
+            TrueParameters {
                 excitation: 1.3,
                 mesh_stiffness: 1.02,
                 bearing_stiffness: 0.97,
                 bearing_damping: 1.03,
             },
-            profile: SpeedProfile {
-                low: units::rpm(5600.0),
-                high: units::rpm(6100.0),
-                duration: 40.0,
-                cycles: 1,
-            },
-            rate: 25.0,
-            noise: 0.02,
-            fault: None,
-            seed: 1,
-        })
+            paper_profile(40.0),
+            1,
+        ))
         .unwrap();
     assert_eq!(samples.len(), 2 * 1001);
     let mut g = c.benchmark_group("calibration");

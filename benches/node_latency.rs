@@ -25,9 +25,9 @@ use gearbox_monitor::node::rotor::RotorNodeBuilder;
 use gearbox_monitor::node::settings::{Commissioning, NodeSettings};
 use gearbox_monitor::ros_args::{DiscoveryRange, RosArgs, RosEnv};
 use gearbox_monitor::surrogate::RotorBandBuilder;
-use gearbox_monitor::telemetry::plant::{SpeedProfile, TrueParameters};
+use gearbox_monitor::telemetry::plant::TrueParameters;
 use gearbox_monitor::telemetry::Signal;
-use gearbox_monitor::validation::{Bench, Run};
+use gearbox_monitor::validation::{paper_profile, Bench, Run};
 use ros2_client::{Name, NodeName, NodeOptions, Publisher, Subscription};
 
 /// Publishes speeds at 1 kHz for `secs` (sample i carries 100 + base + i·1e-3 rad/s, so each
@@ -232,24 +232,16 @@ fn main() {
         .unwrap();
     let plant = Bench::new(&cfg, &cfg, None, 580.0, 650.0).unwrap();
     let samples = plant
-        .simulate(&Run {
-            truth: TrueParameters {
+        .simulate(&Run::healthy(
+            TrueParameters {
                 excitation: 1.3,
                 mesh_stiffness: 1.0,
                 bearing_stiffness: 0.97,
                 bearing_damping: 1.03,
             },
-            profile: SpeedProfile {
-                low: 586.4,
-                high: 638.8,
-                duration: 16.0,
-                cycles: 1,
-            },
-            rate: 25.0,
-            noise: 0.02,
-            fault: None,
-            seed: 1,
-        })
+            paper_profile(16.0),
+            1,
+        ))
         .unwrap();
     while cal.take().ok().flatten().is_some() {}
     for s in &samples {

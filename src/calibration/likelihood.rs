@@ -71,6 +71,16 @@ impl Priors {
     }
 }
 
+/// Boxes of ±10 % on every scale, excitation 0.25–4, noise 0.001–0.5: for tests.
+#[cfg(test)]
+pub(crate) fn test_priors() -> Priors {
+    Priors {
+        scales: [(0.9, 1.1), (0.9, 1.1), (0.9, 1.1)],
+        excitation: (0.25, 4.0),
+        noise: (1e-3, 0.5),
+    }
+}
+
 /// What the density computes beside its value: the conditional law of ln a.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Level {
@@ -300,11 +310,7 @@ mod tests {
     }
 
     fn priors() -> Priors {
-        Priors {
-            scales: [(0.9, 1.1), (0.9, 1.1), (0.9, 1.1)],
-            excitation: (0.25, 4.0),
-            noise: (1e-3, 0.5),
-        }
+        test_priors()
     }
 
     #[test]

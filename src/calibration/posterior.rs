@@ -220,11 +220,7 @@ mod tests {
     use super::*;
 
     fn priors() -> Priors {
-        Priors {
-            scales: [(0.9, 1.1), (0.9, 1.1), (0.9, 1.1)],
-            excitation: (0.25, 4.0),
-            noise: (1e-3, 0.5),
-        }
+        crate::calibration::likelihood::test_priors()
     }
 
     #[test]

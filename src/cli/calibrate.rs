@@ -13,7 +13,7 @@ use clap::Args;
 use serde::Serialize;
 
 use super::common::{load_config, output_dir, write_file};
-use super::recording::{read_recording, resolve_input, Format, TopicArgs};
+use super::recording::{open_recording, Format, TopicArgs};
 use crate::calibration::data::pair_samples;
 use crate::calibration::inference::{BinFit, Fit, Regime, SamplerReport};
 use crate::calibration::{
@@ -254,13 +254,7 @@ fn print_table(o: &Outcome) {
 
 /// Runs `calibrate`.
 pub fn run(args: &CalibrateArgs) -> anyhow::Result<()> {
-    let input = resolve_input(&args.input)?;
-    let format = match args.format {
-        Some(f) => f,
-        None => Format::from_path(&input)?,
-    };
-    let rec = read_recording(&input, format, &args.topics)?;
-    println!("{}: {}", input.display(), rec.summary());
+    let (input, rec) = open_recording(&args.input, args.format, &args.topics)?;
     let cfg = load_config(args.config.as_deref())?;
     let cfg_text = match &args.config {
         Some(p) => std::fs::read_to_string(p)?,

@@ -74,6 +74,23 @@ pub fn write_recording(
     std::fs::write(path, bytes).with_context(|| format!("cannot write {}", path.display()))
 }
 
+/// Resolves `input` (a bag folder stands for its `.mcap`), reads it in `format` (from the
+/// extension without one) and prints what was read: the file and its recording.
+pub fn open_recording(
+    input: &Path,
+    format: Option<Format>,
+    topics: &TopicArgs,
+) -> anyhow::Result<(PathBuf, Recording)> {
+    let input = resolve_input(input)?;
+    let format = match format {
+        Some(f) => f,
+        None => Format::from_path(&input)?,
+    };
+    let rec = read_recording(&input, format, topics)?;
+    println!("{}: {}", input.display(), rec.summary());
+    Ok((input, rec))
+}
+
 /// Reads a recording; errors name the file and the line or message.
 pub fn read_recording(
     path: &Path,

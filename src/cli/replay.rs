@@ -12,7 +12,7 @@ use std::sync::Arc;
 use super::bands::{band_builder, node_builder, BandChoice};
 use super::calibrate::{calibrate_samples, findings};
 use super::common::{calibration_path, load_config, output_dir, read_store, write_file};
-use super::recording::{read_recording, resolve_input, Format, TopicArgs};
+use super::recording::{open_recording, Format, TopicArgs};
 use crate::calibration::StoredCalibration;
 use crate::config::Config;
 use crate::node::band::{BandModel, BandModelBuilder};
@@ -79,13 +79,7 @@ fn speed_span(rec: &Recording) -> anyhow::Result<(f64, f64)> {
 
 /// Runs `replay`.
 pub fn run(args: &ReplayArgs) -> anyhow::Result<()> {
-    let input = resolve_input(&args.input)?;
-    let format = match args.format {
-        Some(f) => f,
-        None => Format::from_path(&input)?,
-    };
-    let rec = read_recording(&input, format, &args.topics)?;
-    println!("{}: {}", input.display(), rec.summary());
+    let (input, rec) = open_recording(&args.input, args.format, &args.topics)?;
     let cfg = load_config(args.config.as_deref())?;
     let calibrating =
         args.calibrate_until.is_some() || args.calibrate_on.is_some() || args.commission;
@@ -168,9 +162,7 @@ fn replay_calibrated(args: &ReplayArgs, cfg: &Config, rec: &Recording) -> anyhow
             commissioning: None,
         }
     } else if let Some(other) = &args.calibrate_on {
-        let other = resolve_input(other)?;
-        let f = Format::from_path(&other)?;
-        let healthy = read_recording(&other, f, &args.topics)?;
+        let (other, healthy) = open_recording(other, None, &args.topics)?;
         let stored = calibrate(&healthy.samples, &other.display().to_string())?;
         ReplayBands::fixed(calibrated(&stored, 2)?)
     } else if args.commission {

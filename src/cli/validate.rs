@@ -149,14 +149,7 @@ pub fn run(args: &ValidateArgs) -> anyhow::Result<()> {
             bearing_stiffness: case.truth[2],
             bearing_damping: case.truth[3],
         };
-        let samples = bench.simulate(&Run {
-            truth,
-            profile: paper,
-            rate,
-            noise,
-            fault: None,
-            seed: case.seed ^ 0x5eed,
-        })?;
+        let samples = bench.simulate(&Run::healthy(truth, paper, case.seed ^ 0x5eed))?;
         let o = bench.calibrate(&samples, case.seed)?;
         let band = bench.calibrated(&o.stored)?;
         let count = healthy_alarms(
@@ -193,14 +186,7 @@ pub fn run(args: &ValidateArgs) -> anyhow::Result<()> {
     for excitation in [1.0, 1.3] {
         let mut truth = draw_truth(&bench, (excitation, excitation), &mut rng);
         truth.excitation = excitation;
-        let samples = bench.simulate(&Run {
-            truth,
-            profile: paper,
-            rate,
-            noise,
-            fault: None,
-            seed: 4242,
-        })?;
+        let samples = bench.simulate(&Run::healthy(truth, paper, 4242))?;
         let o = bench.calibrate(&samples, 4242)?;
         let band = bench.calibrated(&o.stored)?;
         for (kind, levels) in [
@@ -270,14 +256,7 @@ pub fn run(args: &ValidateArgs) -> anyhow::Result<()> {
         let b = Bench::new(&cfg, &plant_cfg, extra, wide.low * 0.98, wide.high * 1.02)?;
         let mut truth = draw_truth(&b, (1.2, 1.2), &mut rng);
         truth.excitation = 1.2;
-        let samples = b.simulate(&Run {
-            truth,
-            profile: wide,
-            rate,
-            noise,
-            fault: None,
-            seed: 99,
-        })?;
+        let samples = b.simulate(&Run::healthy(truth, wide, 99))?;
         let t = Instant::now();
         let o = b.calibrate(&samples, 99)?;
         println!(

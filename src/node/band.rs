@@ -197,24 +197,30 @@ impl SurrogateSlot {
     }
 }
 
+/// Parameters with every scale `scale` (ξ 0.1) and the known excitation, for tests.
+#[cfg(test)]
+pub(crate) fn test_params(scale: f64) -> UncertainParams {
+    let s = ParamSetting {
+        scale,
+        deviation: 0.1,
+    };
+    UncertainParams {
+        excitation: ParamSetting {
+            scale: 1.0,
+            deviation: 0.0,
+        },
+        mesh_stiffness: s,
+        bearing_stiffness: s,
+        bearing_damping: s,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
     fn params(scale: f64) -> UncertainParams {
-        let s = ParamSetting {
-            scale,
-            deviation: 0.1,
-        };
-        UncertainParams {
-            excitation: ParamSetting {
-                scale: 1.0,
-                deviation: 0.0,
-            },
-            mesh_stiffness: s,
-            bearing_stiffness: s,
-            bearing_damping: s,
-        }
+        test_params(scale)
     }
 
     #[test]

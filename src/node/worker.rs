@@ -376,7 +376,7 @@ fn worker(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::node::band::{Band, BandModel, BoundKind, ParamSetting};
+    use crate::node::band::{Band, BandModel, BoundKind};
     use std::sync::atomic::{AtomicUsize, Ordering};
 
     struct Flat {
@@ -421,19 +421,7 @@ mod tests {
     }
 
     fn params(scale: f64) -> UncertainParams {
-        let s = ParamSetting {
-            scale,
-            deviation: 0.1,
-        };
-        UncertainParams {
-            excitation: ParamSetting {
-                scale: 1.0,
-                deviation: 0.0,
-            },
-            mesh_stiffness: s,
-            bearing_stiffness: s,
-            bearing_damping: s,
-        }
+        crate::node::band::test_params(scale)
     }
 
     #[test]

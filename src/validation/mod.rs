@@ -50,6 +50,30 @@ pub struct Run {
     pub seed: u64,
 }
 
+impl Run {
+    /// A healthy run of `truth` over `profile`: 25 Hz, 2 % noise, noise seed `seed`.
+    pub fn healthy(truth: TrueParameters, profile: SpeedProfile, seed: u64) -> Self {
+        Run {
+            truth,
+            profile,
+            rate: 25.0,
+            noise: 0.02,
+            fault: None,
+            seed,
+        }
+    }
+}
+
+/// The paper's range, 5600–6100 r/min, as one up-and-down cycle of `duration` [s].
+pub fn paper_profile(duration: f64) -> SpeedProfile {
+    SpeedProfile {
+        low: crate::units::rpm(5600.0),
+        high: crate::units::rpm(6100.0),
+        duration,
+        cycles: 1,
+    }
+}
+
 /// The node's model and settings, and a plant's model (the same, or another config's), over a
 /// speed span.
 pub struct Bench {

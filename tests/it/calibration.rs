@@ -30,12 +30,7 @@ fn tmp(name: &str) -> std::path::PathBuf {
 
 /// The paper's range, one 40 s run-up and run-down at 25 Hz: 1001 samples.
 fn paper() -> SpeedProfile {
-    SpeedProfile {
-        low: units::rpm(5600.0),
-        high: units::rpm(6100.0),
-        duration: 40.0,
-        cycles: 1,
-    }
+    gearbox_monitor::validation::paper_profile(40.0)
 }
 
 fn bench() -> &'static Bench {
@@ -156,16 +151,7 @@ fn calibration_lowers_the_detection_limit() {
     let b = bench();
     // A plant inside the prior, so that the uncalibrated band is a fair comparison.
     let t = truth(1.0, 1.05, 0.95);
-    let samples = b
-        .simulate(&Run {
-            truth: t,
-            profile: paper(),
-            rate: 25.0,
-            noise: 0.02,
-            fault: None,
-            seed: 21,
-        })
-        .unwrap();
+    let samples = b.simulate(&Run::healthy(t, paper(), 21)).unwrap();
     let o = b.calibrate(&samples, 5).unwrap();
     let band = b.calibrated(&o.stored).unwrap();
     let levels = [0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.4, 0.5];

@@ -494,6 +494,42 @@ fn rclpy_interop() {
     assert!(from_rclpy > 0, "no prediction for rclpy's speed samples");
 }
 
+/// Runs an rclpy peer script (FastDDS, with the Python classes of our messages) on `domain` and
+/// returns the last line it printed (one JSON object), failing the test if the peer failed.
+pub fn rclpy_json(script: &str, domain: u16, extra: &[(&str, String)]) -> String {
+    let python = std::env::var("GEARBOX_RCLPY_PYTHON").unwrap_or_else(|_| "python3".into());
+    let prefix = std::env::var("GEARBOX_MSGS_PREFIX").unwrap_or_else(|_| {
+        format!(
+            "{}/.cache/gearbox_monitor/msgs",
+            std::env::var("HOME").unwrap_or_default()
+        )
+    });
+    let out = std::process::Command::new(&python)
+        .arg(script)
+        .env("ROS_DOMAIN_ID", domain.to_string())
+        .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        .env("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
+        .env("GM_NODE", "/gearbox_monitor")
+        .envs(extra.iter().map(|(k, v)| (*k, v.as_str())))
+        .env(
+            "PYTHONPATH",
+            format!("{prefix}/lib/python3.11/site-packages"),
+        )
+        .env("LD_LIBRARY_PATH", format!("{prefix}/lib"))
+        .output()
+        .unwrap_or_else(|e| panic!("cannot start {python}: {e}"));
+    assert!(
+        out.status.success(),
+        "rclpy peer failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    text.lines()
+        .last()
+        .expect("no output from the rclpy peer")
+        .to_string()
+}
+
 // ---- The node with the real rotor surrogate ----
 
 use gearbox_monitor::config::Config;
@@ -631,13 +667,6 @@ fn rotor_surrogate_rebuilds_on_update_and_refuses_bad_messages() {
 #[test]
 #[ignore = "needs the ros-jazzy wheels, tests/interop/build_msgs.sh and DDS: run tests/interop/node.sh"]
 fn rclpy_receives_rotor_predictions() {
-    let python = std::env::var("GEARBOX_RCLPY_PYTHON").unwrap_or_else(|_| "python3".into());
-    let prefix = std::env::var("GEARBOX_MSGS_PREFIX").unwrap_or_else(|_| {
-        format!(
-            "{}/.cache/gearbox_monitor/msgs",
-            std::env::var("HOME").unwrap_or_default()
-        )
-    });
     let b = rotor_builder();
     let s = rotor_settings(&b);
     let direct = b.build(&s.uncertain_params().intervals()).unwrap();
@@ -648,27 +677,8 @@ fn rclpy_receives_rotor_predictions() {
         env!("CARGO_MANIFEST_DIR"),
         "/tests/interop/rclpy_prediction.py"
     );
-    let out = std::process::Command::new(&python)
-        .arg(script)
-        .env("ROS_DOMAIN_ID", domain.to_string())
-        .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-        .env("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
-        .env("GM_NODE", "/gearbox_monitor")
-        .env("GM_SPEED", w.to_string())
-        .env(
-            "PYTHONPATH",
-            format!("{prefix}/lib/python3.11/site-packages"),
-        )
-        .env("LD_LIBRARY_PATH", format!("{prefix}/lib"))
-        .output()
-        .unwrap_or_else(|e| panic!("cannot start {python}: {e}"));
-    assert!(
-        out.status.success(),
-        "rclpy peer failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let text = String::from_utf8_lossy(&out.stdout);
-    let line = text.lines().last().expect("no output from the rclpy peer");
+    let out = rclpy_json(script, domain, &[("GM_SPEED", w.to_string())]);
+    let line = out.as_str();
     let p: serde_json::Value = serde_json::from_str(line).unwrap();
     let e = direct.query(w).unwrap();
     let f = |k: &str| p[k].as_f64().unwrap_or_else(|| panic!("{k} in {line}"));

@@ -17,10 +17,10 @@ use gearbox_monitor::node::rotor::RotorNodeBuilder;
 use gearbox_monitor::node::settings::{Commissioning, NodeSettings, UncalibratedAlarm};
 use gearbox_monitor::ros_args::{DiscoveryRange, RosArgs, RosEnv};
 use gearbox_monitor::surrogate::RotorBandBuilder;
-use gearbox_monitor::telemetry::plant::{SpeedProfile, TrueParameters};
+use gearbox_monitor::telemetry::plant::TrueParameters;
 use gearbox_monitor::telemetry::{Sample, Signal};
 use gearbox_monitor::units;
-use gearbox_monitor::validation::{Bench, Run};
+use gearbox_monitor::validation::{paper_profile, Bench, Run};
 use ros2_client::{
     Client, Context, Name, NodeName, NodeOptions, Publisher, ServiceMapping, ServiceTypeName,
     Subscription,
@@ -191,24 +191,16 @@ impl CalPeer {
 fn healthy_run(seed: u64) -> Vec<Sample> {
     let cfg = Config::default_builtin();
     let b = Bench::new(&cfg, &cfg, None, units::rpm(5500.0), units::rpm(6200.0)).unwrap();
-    b.simulate(&Run {
-        truth: TrueParameters {
+    b.simulate(&Run::healthy(
+        TrueParameters {
             excitation: 1.3,
             mesh_stiffness: 1.02,
             bearing_stiffness: 0.97,
             bearing_damping: 1.03,
         },
-        profile: SpeedProfile {
-            low: units::rpm(5600.0),
-            high: units::rpm(6100.0),
-            duration: 16.0,
-            cycles: 1,
-        },
-        rate: 25.0,
-        noise: 0.02,
-        fault: None,
+        paper_profile(16.0),
         seed,
-    })
+    ))
     .unwrap()
 }
 
@@ -332,13 +324,6 @@ fn commissions_calibrates_persists_starts_over_and_restores() {
 #[test]
 #[ignore = "needs the ros-jazzy wheels, tests/interop/build_msgs.sh and DDS: run tests/interop/node.sh"]
 fn rclpy_reads_the_calibration_and_starts_a_new_one() {
-    let python = std::env::var("GEARBOX_RCLPY_PYTHON").unwrap_or_else(|_| "python3".into());
-    let prefix = std::env::var("GEARBOX_MSGS_PREFIX").unwrap_or_else(|_| {
-        format!(
-            "{}/.cache/gearbox_monitor/msgs",
-            std::env::var("HOME").unwrap_or_default()
-        )
-    });
     // A calibration made offline (as `calibrate` makes it), served from the node's start.
     let cfg = config();
     let b = Bench::new(&cfg, &cfg, None, units::rpm(5500.0), units::rpm(6200.0)).unwrap();
@@ -362,26 +347,8 @@ fn rclpy_reads_the_calibration_and_starts_a_new_one() {
         env!("CARGO_MANIFEST_DIR"),
         "/tests/interop/rclpy_calibration.py"
     );
-    let out = std::process::Command::new(&python)
-        .arg(script)
-        .env("ROS_DOMAIN_ID", domain.to_string())
-        .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-        .env("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
-        .env("GM_NODE", "/gearbox_monitor")
-        .env(
-            "PYTHONPATH",
-            format!("{prefix}/lib/python3.11/site-packages"),
-        )
-        .env("LD_LIBRARY_PATH", format!("{prefix}/lib"))
-        .output()
-        .unwrap_or_else(|e| panic!("cannot start {python}: {e}"));
-    assert!(
-        out.status.success(),
-        "rclpy peer failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let text = String::from_utf8_lossy(&out.stdout);
-    let line = text.lines().last().expect("no output from the rclpy peer");
+    let out = super::rclpy_json(script, domain, &[]);
+    let line = out.as_str();
     let v: serde_json::Value = serde_json::from_str(line).unwrap();
     assert_eq!(
         v["unknowns"],
