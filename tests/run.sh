@@ -9,7 +9,7 @@ export RUST_LOG="${RUST_LOG:-error}" # RustDDS is very noisy at warn level
 
 START=$(date +%s)
 step() { printf '\n==> [%4ds] %s\n' "$(($(date +%s) - START))" "$*"; }
-trap 'printf "\n==> [%4ds] done (rc %s)\n" "$(($(date +%s) - START))" "$?"' EXIT
+trap 'rc=$?; printf "\n==> [%4ds] done (rc %s)\n" "$(($(date +%s) - START))" "$rc"' EXIT
 
 step "toolchain components"
 rustup component add rustfmt clippy >/dev/null 2>&1 || true
