@@ -17,12 +17,12 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use gearbox_monitor::calibration::CalibrationOptions;
+use gearbox_monitor::config::node::{Commissioning, NodeSettings};
 use gearbox_monitor::config::Config;
 use gearbox_monitor::msgs::{Calibration, Float64, Header, Prediction, UncertainParameter};
 use gearbox_monitor::node::launch::launch;
 use gearbox_monitor::node::ros::{self, types};
 use gearbox_monitor::node::rotor::RotorNodeBuilder;
-use gearbox_monitor::node::settings::{Commissioning, NodeSettings};
 use gearbox_monitor::ros_args::{DiscoveryRange, RosArgs, RosEnv};
 use gearbox_monitor::surrogate::RotorBandBuilder;
 use gearbox_monitor::telemetry::plant::TrueParameters;

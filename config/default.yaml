@@ -88,7 +88,7 @@ model:
   max_element_length_mm: 100.0
 
 response:
-  # Assumption (DESIGN §1): the paper's critical speeds and its sweep around 5929 r/min read most
+  # Assumption (docs/design.md §Model): the paper's critical speeds and its sweep around 5929 r/min read most
   # simply as order 1 — once per pinion revolution, e.g. runout-induced transmission error.
   excitation:
     transmission_error:
@@ -101,7 +101,7 @@ response:
   # The whole operating range, through all the paper's critical speeds up to 12135 r/min.
   operating_range_rpm: { start: 500, stop: 15000, count: 1451 }
 
-# The speed-indexed surrogate the node serves (DESIGN §4): one PCE of the monitored amplitude per
+# The speed-indexed surrogate the node serves (docs/design.md §Surrogate and node): one PCE of the monitored amplitude per
 # grid speed, interpolated between speeds (monotone cubic in log-amplitude); the grid is bisected
 # where interpolation would err, which puts the extra speeds around the resonances.
 surrogate:
@@ -110,7 +110,7 @@ surrogate:
   tolerance: 0.005     # relative error allowed at an interval's midpoint (mean, lower, upper)
   max_count: 400
   degree: 6            # the paper's order
-  oversampling: 3.0    # samples = 3 × terms (DESIGN §3: 2× misses bounds near resonance)
+  oversampling: 3.0    # samples = 3 × terms (docs/design.md §Uncertainty: 2× misses bounds near resonance)
   fit: amplitude       # or reciprocal_square (fit 1/|X|², nearly polynomial near a resonance)
   bounds: interval     # or { quantile: { lo: 0.025, hi: 0.975, draws: 4000 } }
   seed: 20240601

@@ -14,6 +14,7 @@ pub mod node;
 pub mod plot;
 pub mod response;
 pub mod ros_args;
+pub mod sample;
 pub mod study;
 pub mod surrogate;
 pub mod telemetry;

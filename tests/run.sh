@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Every test of gearbox_monitor, exactly as CI runs it. Safe on a fresh machine: it installs what is
 # missing first (Rust components; the Python peers of the interop tests, from PyPI). Anything that
-# starts DDS runs inside a private network namespace whose only interface is loopback (DESIGN §5),
+# starts DDS runs inside a private network namespace whose only interface is loopback (docs/design.md §DDS),
 # so no discovery traffic leaves the machine.
 set -euo pipefail
 cd "$(dirname "$0")/.."

@@ -1,8 +1,7 @@
-//! Healthy telemetry reduced to what the likelihood needs (DESIGN-calibration §2 in
-//! `docs/calibration.md`): pairs of (shaft speed, measured amplitude), binned by speed. Each fine
-//! bin keeps its count, mean speed and the mean and spread of the residual
-//! r = ln(measured) − ln(reference), the reference being one fixed amplitude curve of the model
-//! (the prior band's mean). Subtracting it removes the model's own slope inside a bin, so the
+//! Healthy telemetry reduced to what the likelihood needs (docs/calibration.md §2): pairs of
+//! (shaft speed, measured amplitude), binned by speed. Each fine bin keeps its count, mean speed
+//! and the mean and spread of the residual r = ln(measured) − ln(reference), the reference being
+//! one fixed amplitude curve of the model (the prior band's mean). Subtracting it removes the model's own slope inside a bin, so the
 //! likelihood evaluated at a bin's mean speed stays exact to second order however wide the bin.
 //! Memory is the fixed number of bins, whatever the length of the recording.
 //!
@@ -13,7 +12,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::telemetry::{Sample, Signal};
+use crate::sample::{Sample, Signal};
 
 /// Sufficient statistics of one fine speed bin.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]

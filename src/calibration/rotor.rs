@@ -13,20 +13,10 @@ use super::likelihood::{Forward, Priors};
 use super::stored::{StoredCalibration, FORMAT};
 use super::CalibrationError;
 use crate::config::calibration::CalibrationConfig;
+pub use crate::config::calibration::ForwardKind;
 use crate::surrogate::grid::linspace;
 use crate::surrogate::{ParameterInterval, RotorBandBuilder};
 use crate::units;
-
-/// Which forward model the likelihood evaluates.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum ForwardKind {
-    /// A PCE of ln |X| per bin over the prior box, checked against the exact model at the
-    /// posterior draws; the exact model is used instead where the check fails.
-    Pce,
-    /// The exact low-rank solve at every evaluation.
-    Exact,
-}
 
 /// Largest accepted surrogate error, as a fraction of the model-free noise [-].
 pub const SURROGATE_TOLERANCE: f64 = 0.05;

@@ -3,6 +3,7 @@
 
 use std::str::FromStr;
 
+use crate::model::assembly::{Dof, Rotor};
 use crate::units;
 
 /// A speed sweep given on the command line as `START:STOP:COUNT` in r/min, e.g. `5600:6100:501`.
@@ -93,6 +94,67 @@ mod tests {
         ] {
             let e = bad.parse::<SpeedRangeRpm>().unwrap_err();
             assert!(e.contains(bad), "{e}");
+        }
+    }
+}
+
+/// A DOF named on the command line.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DofSpec {
+    /// Global node index, or `None` for the monitored point.
+    pub node: Option<usize>,
+    /// Direction.
+    pub dof: Dof,
+}
+
+impl FromStr for DofSpec {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let (node, dir) = s
+            .split_once(':')
+            .ok_or_else(|| format!("DOF `{s}`: expected NODE:DIR, e.g. monitored:x or 12:y"))?;
+        let dof = match dir.trim() {
+            "x" => Dof::X,
+            "y" => Dof::Y,
+            "z" => Dof::Z,
+            "tx" => Dof::ThetaX,
+            "ty" => Dof::ThetaY,
+            "tz" => Dof::ThetaZ,
+            other => {
+                return Err(format!(
+                    "DOF `{s}`: direction `{other}` is not one of x, y, z, tx, ty, tz"
+                ))
+            }
+        };
+        let node = match node.trim() {
+            "monitored" => None,
+            n => Some(n.parse().map_err(|_| {
+                format!("DOF `{s}`: node `{n}` is neither `monitored` nor a node index")
+            })?),
+        };
+        Ok(Self { node, dof })
+    }
+}
+
+impl DofSpec {
+    /// The direction as written on the command line.
+    pub fn dir(&self) -> &'static str {
+        match self.dof {
+            Dof::X => "x",
+            Dof::Y => "y",
+            Dof::Z => "z",
+            Dof::ThetaX => "tx",
+            Dof::ThetaY => "ty",
+            Dof::ThetaZ => "tz",
+        }
+    }
+
+    pub fn label(&self, rotor: &Rotor) -> String {
+        let dir = self.dir();
+        match self.node {
+            None => format!("{} {dir}", rotor.monitored.label),
+            Some(n) => format!("node {n} {dir}"),
         }
     }
 }

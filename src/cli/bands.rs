@@ -8,12 +8,12 @@ use anyhow::{bail, Context};
 use clap::ValueEnum;
 
 use crate::calibration::CalibrationOptions;
+use crate::config::node::Direction;
 use crate::config::response::Direction as ModelDirection;
 use crate::config::Config;
 use crate::model::assembly::Rotor;
 use crate::node::band::BandModelBuilder;
 use crate::node::rotor::RotorNodeBuilder;
-use crate::node::settings::Direction;
 use crate::node::NodeSettings;
 use crate::response::rotor::RotorSetup;
 use crate::response::LowRankSweep;

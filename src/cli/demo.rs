@@ -18,13 +18,13 @@ use ros2_client::{Name, NodeName, NodeOptions, Publisher, Subscription};
 
 use super::bands::{band_builder, BandChoice};
 use super::common::{output_dir, write_file};
+use super::plant::{describe_fault, describe_truth, PlantArgs, PlantDefaults};
 use super::recording::{write_recording, Format};
-use super::simulate::{PlantArgs, PlantDefaults};
 use crate::alarm::State;
+use crate::config::node::{Commissioning, UncalibratedAlarm};
 use crate::msgs::{AlarmState, Calibration, Float64, Prediction};
 use crate::node::launch::launch;
 use crate::node::ros::{self, types};
-use crate::node::settings::{Commissioning, UncalibratedAlarm};
 use crate::plot::replay::{PlotPoint, ReplayPlot};
 use crate::ros_args::RosArgs;
 use crate::telemetry::bag::Topics;
@@ -126,10 +126,10 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
         args.plant.high_rpm,
         args.plant.low_rpm,
         args.plant.rate,
-        super::simulate::describe_truth(&truth)
+        describe_truth(&truth)
     );
     if let Some(f) = fault {
-        println!("{}", super::simulate::describe_fault(&f));
+        println!("{}", describe_fault(&f));
     }
 
     let mut vars: HashMap<String, String> = std::env::vars().collect();

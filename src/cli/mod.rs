@@ -4,10 +4,12 @@ pub mod args;
 pub mod bands;
 pub mod bench;
 pub mod calibrate;
+pub mod calibration;
 pub mod campbell;
 pub mod common;
 #[cfg(feature = "ros")]
 pub mod demo;
+pub mod plant;
 pub mod recording;
 pub mod replay;
 pub mod response;

@@ -10,14 +10,14 @@ use clap::Args;
 use std::sync::Arc;
 
 use super::bands::{band_builder, node_builder, BandChoice};
-use super::calibrate::{calibrate_samples, findings};
+use super::calibration::{calibrate_samples, findings};
 use super::common::{calibration_path, load_config, output_dir, read_store, write_file};
 use super::recording::{open_recording, Format, TopicArgs};
 use crate::calibration::StoredCalibration;
+use crate::config::node::{Commissioning, UncalibratedAlarm};
 use crate::config::Config;
 use crate::node::band::{BandModel, BandModelBuilder};
 use crate::node::commissioning::Commissioner;
-use crate::node::settings::{Commissioning, UncalibratedAlarm};
 use crate::plot::replay::ReplayPlot;
 use crate::telemetry::replay::{replay, replay_with, Replay, ReplayBands};
 use crate::telemetry::{Recording, Sample, Signal};

@@ -11,9 +11,9 @@ use rand::rngs::StdRng;
 use rand::SeedableRng;
 use serde_json::{json, Value};
 
+use super::args::DofSpec;
 use super::args::SpeedRangeRpm;
 use super::common::{load_config, output_dir, rotor_setup, write_file};
-use super::response::DofSpec;
 use crate::plot::amplitude::{AmplitudeChart, Band, Curve};
 use crate::response::rotor::RotorSetup;
 use crate::response::LowRankSweep;

@@ -5,8 +5,18 @@
 use serde::Deserialize;
 
 use super::ConfigError;
-use crate::calibration::rotor::ForwardKind;
 use crate::units;
+
+/// Which forward model the likelihood evaluates.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ForwardKind {
+    /// A PCE of ln |X| per bin over the prior box, checked against the exact model at the
+    /// posterior draws; the exact model is used instead where the check fails.
+    Pce,
+    /// The exact low-rank solve at every evaluation.
+    Exact,
+}
 
 /// Settings of the calibration.
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]

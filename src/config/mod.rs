@@ -6,8 +6,10 @@
 
 pub mod calibration;
 pub mod model;
+pub mod node;
 pub mod response;
 pub mod surrogate;
+pub mod uncertain;
 
 use serde::Deserialize;
 
@@ -16,7 +18,7 @@ pub use model::ModelConfig;
 pub use response::ResponseConfig;
 pub use surrogate::SurrogateConfig;
 
-use crate::node::settings::{NodeSettings, SettingsError};
+pub use node::{NodeSettings, SettingsError};
 
 /// The built-in default configuration (the paper's system), `config/default.yaml`.
 pub const DEFAULT_YAML: &str = include_str!("../../config/default.yaml");

@@ -1,5 +1,5 @@
 //! Journal bearings as massless 2×2 stiffness and damping on (x, y), cross-coupling included
-//! (DESIGN §1, paper §2.3, Table 2).
+//! (docs/design.md §Model, paper §2.3, Table 2).
 
 use nalgebra::Matrix2;
 

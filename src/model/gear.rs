@@ -1,4 +1,4 @@
-//! Involute helical gear-pair geometry (DESIGN §1, paper Table 1).
+//! Involute helical gear-pair geometry (docs/design.md §Model, paper Table 1).
 
 use crate::config::model::GearPairConfig;
 use crate::units;
@@ -76,7 +76,7 @@ mod tests {
     use super::*;
     use crate::config::Config;
 
-    /// DESIGN §1's worked numbers.
+    /// docs/design.md §Model's worked numbers.
     #[test]
     fn paper_geometry() {
         let cfg = Config::default_builtin().model;

@@ -1,4 +1,4 @@
-//! The tooth mesh as a spring-damper along the line of action (DESIGN §1, paper §2.2).
+//! The tooth mesh as a spring-damper along the line of action (docs/design.md §Model, paper §2.2).
 //!
 //! The mesh deflection is δ = V·q on the 12 DOFs `[pinion node (x y z θx θy θz), gear node (…)]` with
 //! V = [n, ρ_p×n, −n, −ρ_g×n]: n is the unit normal along the line of action and ρ the contact point

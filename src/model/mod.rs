@@ -1,4 +1,4 @@
-//! The rotordynamic model of the herringbone gear-shaft-bearing system (DESIGN §1).
+//! The rotordynamic model of the herringbone gear-shaft-bearing system (docs/design.md §Model).
 //!
 //! Concepts, one per file: [`material`], the Timoshenko shaft [`element`], the refined [`shaft`]
 //! layout, gear [`gear`] geometry, the line-of-action [`mesh`] coupling, [`bearing`] coefficients, the

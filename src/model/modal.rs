@@ -1,4 +1,4 @@
-//! Damped modal analysis at one pinion speed (DESIGN §1).
+//! Damped modal analysis at one pinion speed (docs/design.md §Model).
 //!
 //! The state-space form of `M q̈ + (C(Ω) + ΩG) q̇ + K(Ω) q = 0` has 2·ndof eigenvalues λ; a mode's
 //! damped natural frequency is Im λ, its damping ratio ζ = −Re λ/|λ| and its logarithmic decrement
@@ -169,7 +169,7 @@ fn project(phi: &Mat<f64>, a: &Mat<f64>) -> Mat<f64> {
 
 impl ModalBasis {
     /// The Ritz basis spanned by the lowest `opts.basis_modes` modes of (sym K(reference_speed), M)
-    /// and as many modes with the bearings clamped (DESIGN's reduced basis, enriched).
+    /// and as many modes with the bearings clamped (the reduced basis of docs/design.md §Model, enriched).
     ///
     /// Table 2's bearing damping is so large (c·ω ≈ k near 100 Hz) that the damped modes lie between
     /// the free-bearing and the clamped-bearing shapes; the free modes alone miss the heavily damped

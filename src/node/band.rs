@@ -6,7 +6,7 @@ use std::sync::{Arc, RwLock};
 
 use crate::calibration::{SpeedBins, StoredCalibration};
 
-pub use crate::surrogate::UncertainParameter;
+pub use crate::config::uncertain::{ParamError, ParamSetting, UncertainParameter, UncertainParams};
 /// How a band's bounds were obtained (interval or quantile); `Prediction.bounds_kind` numbers them.
 pub use crate::uq::BoundKind;
 
@@ -36,83 +36,6 @@ pub trait BandModel: Send + Sync {
     /// prior band (the configured parameter boxes).
     fn calibration_id(&self) -> u64 {
         0
-    }
-}
-
-/// One uncertain parameter: uniform on [s·k₀(1 − ξ), s·k₀(1 + ξ)] around the configured nominal k₀.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ParamSetting {
-    /// Multiplies the configured nominal, > 0 [-].
-    pub scale: f64,
-    /// Deviation coefficient ξ, 0 < ξ < 1 (0 ≤ ξ for the excitation: a known load) [-].
-    pub deviation: f64,
-}
-
-impl ParamSetting {
-    /// Checks the domain; the error names the parameter, the field and the value.
-    pub fn validate(&self, which: UncertainParameter) -> Result<(), ParamError> {
-        let bad = |field: &'static str, value: f64, reason: &'static str| ParamError {
-            which,
-            field,
-            value,
-            reason,
-        };
-        if !(self.scale.is_finite() && self.scale > 0.0) {
-            return Err(bad("scale", self.scale, "must be finite and > 0"));
-        }
-        if which == UncertainParameter::Excitation {
-            if !(self.deviation >= 0.0 && self.deviation < 1.0) {
-                return Err(bad("deviation", self.deviation, "must satisfy 0 ≤ ξ < 1"));
-            }
-        } else if !(self.deviation > 0.0 && self.deviation < 1.0) {
-            return Err(bad("deviation", self.deviation, "must satisfy 0 < ξ < 1"));
-        }
-        Ok(())
-    }
-}
-
-/// An uncertain-parameter setting out of its domain.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("{}.{field} = {value}: {reason}", which.name())]
-pub struct ParamError {
-    pub which: UncertainParameter,
-    pub field: &'static str,
-    pub value: f64,
-    pub reason: &'static str,
-}
-
-/// The uncertain parameters a surrogate is built for: the excitation level and the three scales.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct UncertainParams {
-    pub excitation: ParamSetting,
-    pub mesh_stiffness: ParamSetting,
-    pub bearing_stiffness: ParamSetting,
-    pub bearing_damping: ParamSetting,
-}
-
-impl UncertainParams {
-    pub fn get(&self, k: UncertainParameter) -> ParamSetting {
-        match k {
-            UncertainParameter::Excitation => self.excitation,
-            UncertainParameter::MeshStiffness => self.mesh_stiffness,
-            UncertainParameter::BearingStiffness => self.bearing_stiffness,
-            UncertainParameter::BearingDamping => self.bearing_damping,
-        }
-    }
-
-    pub fn get_mut(&mut self, k: UncertainParameter) -> &mut ParamSetting {
-        match k {
-            UncertainParameter::Excitation => &mut self.excitation,
-            UncertainParameter::MeshStiffness => &mut self.mesh_stiffness,
-            UncertainParameter::BearingStiffness => &mut self.bearing_stiffness,
-            UncertainParameter::BearingDamping => &mut self.bearing_damping,
-        }
-    }
-
-    pub fn validate(&self) -> Result<(), ParamError> {
-        UncertainParameter::NODE
-            .iter()
-            .try_for_each(|&k| self.get(k).validate(k))
     }
 }
 

@@ -11,10 +11,10 @@ use crate::calibration::posterior::Edge;
 use crate::calibration::{
     CalibrationStore, Identification, Regime, Requirements, SpeedBins, StoredCalibration, Unknown,
 };
+use crate::config::node::Commissioning;
 use crate::config::CalibrationConfig;
 use crate::msgs::{Calibration, Header, PosteriorSummary};
 use crate::node::band::{BandModel, CalibrationJob, UncertainParameter, UncertainParams};
-use crate::node::settings::Commissioning;
 use crate::node::worker::{Job, WorkerEvent};
 use crate::units;
 

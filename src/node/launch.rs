@@ -4,8 +4,8 @@
 
 use std::collections::HashMap;
 
+use crate::config::node::{NodeSettings, SettingsError};
 use crate::config::{CalibrationConfig, Config};
-use crate::node::settings::{NodeSettings, SettingsError};
 use crate::ros_args::{parse_params_file, NameResolver, RosArgs, RosArgsError, RosEnv};
 
 /// Everything the node needs to start, resolved.

@@ -1,6 +1,6 @@
 //! The condition-monitoring node. The logic is DDS-free and testable on its own:
 //! [`band`] (the surrogate trait, the atomic slot and the coalescing rebuild worker),
-//! [`settings`] (config section and declared parameters), [`monitor`] (input checks, alarm,
+//! [`NodeSettings`] (its config section and declared parameters, in [`crate::config::node`]), [`monitor`] (input checks, alarm,
 //! staleness, the published messages). [`ros`] (feature `ros`) wires these to ros2-client.
 
 pub mod band;
@@ -8,7 +8,6 @@ pub mod commissioning;
 pub mod launch;
 pub mod monitor;
 pub mod rotor;
-pub mod settings;
 pub mod worker;
 
 #[cfg(feature = "ros")]
@@ -16,7 +15,7 @@ pub mod ros;
 #[cfg(feature = "ros")]
 pub mod ros_calibration;
 
+pub use crate::config::node::NodeSettings;
 pub use band::{
     Band, BandModel, BandModelBuilder, BoundKind, ParamSetting, UncertainParameter, UncertainParams,
 };
-pub use settings::NodeSettings;

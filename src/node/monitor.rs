@@ -2,9 +2,9 @@
 //! messages it publishes. The DDS layer (`node::ros`) only moves messages in and out of this.
 
 use crate::alarm::{Alarm, BandInput, Decision, Freshness, State, Verdict};
+use crate::config::node::{Direction, Effect, NodeSettings, SettingsError, UncalibratedAlarm};
 use crate::msgs::{AlarmState, DiagnosticArray, DiagnosticStatus, Header, KeyValue, Prediction};
 use crate::node::band::{Band, BandModel, BoundKind, ParamSetting, UncertainParameter};
-use crate::node::settings::{Direction, Effect, NodeSettings, SettingsError, UncalibratedAlarm};
 use crate::node::worker::RebuildStatus;
 use crate::ros_args::ParamValue;
 

@@ -34,6 +34,7 @@ use ros2_client::{
 use serde::{de::DeserializeOwned, Serialize};
 use tokio::sync::mpsc;
 
+use crate::config::node::{Effect, MeasurementType};
 use crate::msgs::{
     AlarmState, Calibration as CalibrationMsg, DiagnosticArray, Empty, Float64, Header,
     Measurement, Prediction, Time, TriggerResponse, UncertainParameter as UncertainParameterMsg,
@@ -45,7 +46,6 @@ use crate::node::monitor::Monitor;
 use crate::node::ros_calibration::{
     read_store, serve_trigger, write_store, CalibrationCommand, CommandRequest, Echoes,
 };
-use crate::node::settings::{Effect, MeasurementType};
 use crate::node::worker::{Rebuilder, WorkerEvent};
 use crate::ros_args::{ParamValue, RosEnv};
 use crate::surrogate::UncertainParameter;

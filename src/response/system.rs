@@ -2,7 +2,7 @@
 //! does not.
 //!
 //! A(ω; θ) = −ω²M + iω(C + ΩG) + K, with the mesh and bearing contributions kept apart as low-rank
-//! terms, because only they depend on the uncertain scales θ (DESIGN §2):
+//! terms, because only they depend on the uncertain scales θ (docs/design.md §Parametric solves):
 //! - each mesh j adds k_j·vⱼvⱼᵀ + iω c_j·vⱼvⱼᵀ on its 12 DOFs (rank 1);
 //! - each bearing b adds K_b(Ω) + iω C_b(Ω) on its (x, y) DOFs (rank 2).
 //!

@@ -20,7 +20,7 @@ pub enum Remedy {
     HigherDegree { max: usize },
     /// More design points: `factor` × the number of terms.
     Oversampling { factor: f64 },
-    /// Fit 1/|X|², nearly polynomial near a resonance (DESIGN §3), with ≥ 3× oversampling and the
+    /// Fit 1/|X|², nearly polynomial near a resonance (docs/design.md §Uncertainty), with ≥ 3× oversampling and the
     /// degree chosen per speed by corrected LOO up to `max_degree`.
     ReciprocalSquare { max_degree: usize },
 }
@@ -213,7 +213,7 @@ pub fn fit_pce(
 }
 
 /// The baseline expansion of `case` and, when its worst corrected LOO error exceeds the tolerance,
-/// the remedied one (DESIGN §3).
+/// the remedied one (docs/design.md §Uncertainty).
 pub fn run_pce(
     sweep: &LowRankSweep,
     output: usize,

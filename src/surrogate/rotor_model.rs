@@ -3,60 +3,9 @@
 
 use faer::{Mat, MatRef};
 
+pub use crate::config::uncertain::UncertainParameter;
 use crate::response::{LowRankSweep, Scales};
 use crate::uq::{Input, IntervalShape, Model, ModelError, UqError};
-
-/// An uncertain parameter: a factor on a configured nominal (dimensionless, 1 = as configured).
-/// The three scales of the paper's study are the PCE inputs; the excitation level multiplies the
-/// response, which is linear in the load, so the surrogate applies it in closed form.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum UncertainParameter {
-    /// The configured load (transmission-error amplitude or unbalance moment).
-    Excitation,
-    /// Mesh stiffness k_m of every mesh (mesh damping follows it when it is derived from it).
-    MeshStiffness,
-    /// All four 2×2 stiffness entries of every bearing.
-    BearingStiffness,
-    /// All four 2×2 damping entries of every bearing.
-    BearingDamping,
-}
-
-impl UncertainParameter {
-    /// The scales of the system, in the paper's order: the inputs of every PCE.
-    pub const ALL: [Self; 3] = [
-        Self::MeshStiffness,
-        Self::BearingStiffness,
-        Self::BearingDamping,
-    ];
-
-    /// Every parameter the node serves and calibrates: the excitation level, then the scales.
-    pub const NODE: [Self; 4] = [
-        Self::Excitation,
-        Self::MeshStiffness,
-        Self::BearingStiffness,
-        Self::BearingDamping,
-    ];
-
-    /// Snake-case name, for reports and messages.
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Excitation => "excitation",
-            Self::MeshStiffness => "mesh_stiffness",
-            Self::BearingStiffness => "bearing_stiffness",
-            Self::BearingDamping => "bearing_damping",
-        }
-    }
-
-    /// The paper's symbol for its deviation coefficient.
-    pub fn xi_symbol(self) -> &'static str {
-        match self {
-            Self::Excitation => "ξ_e",
-            Self::MeshStiffness => "ξ_km",
-            Self::BearingStiffness => "ξ_kb",
-            Self::BearingDamping => "ξ_cb",
-        }
-    }
-}
 
 /// One uncertain parameter with its interval [s(1 − ξ), s(1 + ξ)] on the scale factor.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -10,11 +10,11 @@ use std::sync::Arc;
 
 use super::{Sample, Signal};
 use crate::alarm::State;
+use crate::config::node::{NodeSettings, SpeedUnit};
 use crate::msgs::{Header, Time};
 use crate::node::band::{BandModel, BandModelBuilder, SurrogateSlot};
 use crate::node::commissioning::Commissioner;
 use crate::node::monitor::{Counters, Monitor};
-use crate::node::settings::{NodeSettings, SpeedUnit};
 use crate::node::worker::{run_job, WorkerEvent};
 use crate::units;
 

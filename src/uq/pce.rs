@@ -1,4 +1,4 @@
-//! Building and querying a polynomial chaos expansion (paper §3, DESIGN §3).
+//! Building and querying a polynomial chaos expansion (paper §3, docs/design.md §Uncertainty).
 //!
 //! Build: draw a design in standard space (Latin hypercube by default), map it to physical space,
 //! evaluate the model once for all samples, and fit every output at once by QR least squares.
@@ -40,7 +40,7 @@ pub enum OutputTransform {
     /// Fit y itself.
     Identity,
     /// Fit g = 1/y² and predict y = 1/√g: near a resonance an amplitude is a rational function of
-    /// stiffness and damping while 1/|X|² is nearly polynomial (DESIGN §3). Outputs must be > 0.
+    /// stiffness and damping while 1/|X|² is nearly polynomial (docs/design.md §Uncertainty). Outputs must be > 0.
     /// Predictions clamp g at a quarter of the smallest fitted sample of g (so y never exceeds twice
     /// the largest sampled y), which keeps a surrogate whose g dips below zero finite. Moments and
     /// Sobol indices then come from surrogate sampling ([`StatsSource::SurrogateSampling`]), and

@@ -115,7 +115,7 @@ impl Bench {
                 s,
             )
         };
-        settings.speed_unit = crate::node::settings::SpeedUnit::RadPerS;
+        settings.speed_unit = crate::config::node::SpeedUnit::RadPerS;
         let prior = settings.uncertain_params();
         let prior_band = node.build(&prior, 1).map_err(ValidationError::Band)?;
         let count = ((crate::units::to_rpm(high - low) * PLANT_SPEEDS_PER_RPM) as usize).max(21);

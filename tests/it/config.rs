@@ -30,7 +30,7 @@ fn default_holds_the_paper_tables() {
     assert_eq!(m.mesh.stiffness_n_per_mm, 2.28e7);
     assert_eq!(m.bearings.len(), 4);
     assert_eq!(m.material.youngs_modulus_gpa, 210.0);
-    // c_xy := c_yx (Table 2's ×10⁵ typo, DESIGN §1).
+    // c_xy := c_yx (Table 2's ×10⁵ typo, docs/design.md §Model).
     use gearbox_monitor::config::model::BearingCoefficientsConfig::Constant;
     let Constant(b1) = &m.bearings[0].coefficients else {
         panic!()

@@ -3,6 +3,7 @@
 mod calibration;
 mod cli;
 mod config;
+mod layering;
 mod model;
 mod msgs_cdr;
 #[cfg(feature = "ros")]

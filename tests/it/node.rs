@@ -14,11 +14,11 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
+use gearbox_monitor::config::node::NodeSettings;
 use gearbox_monitor::msgs::*;
 use gearbox_monitor::node::band::{Band, BandModel, BandModelBuilder, BoundKind, UncertainParams};
 use gearbox_monitor::node::launch::launch;
 use gearbox_monitor::node::ros::{self, types};
-use gearbox_monitor::node::settings::NodeSettings;
 use gearbox_monitor::ros_args::{RosArgs, RosEnv};
 use ros2_client::{Context, Name, NodeName, NodeOptions, Publisher, QosProfile, Subscription};
 

@@ -9,12 +9,12 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use gearbox_monitor::calibration::{CalibrationOptions, CalibrationStore};
+use gearbox_monitor::config::node::{Commissioning, NodeSettings, UncalibratedAlarm};
 use gearbox_monitor::config::Config;
 use gearbox_monitor::msgs::*;
 use gearbox_monitor::node::launch::launch;
 use gearbox_monitor::node::ros::{self, types};
 use gearbox_monitor::node::rotor::RotorNodeBuilder;
-use gearbox_monitor::node::settings::{Commissioning, NodeSettings, UncalibratedAlarm};
 use gearbox_monitor::ros_args::{DiscoveryRange, RosArgs, RosEnv};
 use gearbox_monitor::surrogate::RotorBandBuilder;
 use gearbox_monitor::telemetry::plant::TrueParameters;

@@ -4,8 +4,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::uncertain::{ParamSetting, UncertainParameter, UncertainParams};
 use crate::alarm::AlarmConfig;
-use crate::node::band::{ParamSetting, UncertainParameter, UncertainParams};
 use crate::ros_args::ParamValue;
 
 /// Unit of the incoming `shaft_speed` (REP 103 says rad/s; some plants publish r/min).

@@ -1,0 +1,273 @@
+//! The architecture of docs/design.md §Layers, checked on the source: each top-level module uses
+//! only the modules below it, and the numerical core touches no file, clock, environment, network,
+//! terminal or global RNG. A new upward `use crate::…` or a `std::fs` in the core fails here.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::{Path, PathBuf};
+
+/// Each top-level module of `src/` and the crate modules it may use (docs/design.md §Layers).
+const ALLOWED: &[(&str, &[&str])] = &[
+    ("units", &[]),
+    ("uq", &[]),
+    ("alarm", &[]),
+    ("ros_args", &[]),
+    ("sample", &[]),
+    ("msgs", &[]),
+    ("config", &["units", "alarm", "ros_args"]),
+    ("model", &["config", "units"]),
+    ("response", &["model", "config", "units"]),
+    ("surrogate", &["response", "model", "config", "uq", "units"]),
+    (
+        "study",
+        &["surrogate", "response", "model", "config", "uq", "units"],
+    ),
+    (
+        "calibration",
+        &[
+            "surrogate",
+            "response",
+            "model",
+            "config",
+            "uq",
+            "units",
+            "sample",
+        ],
+    ),
+    (
+        "node",
+        &[
+            "calibration",
+            "surrogate",
+            "response",
+            "model",
+            "config",
+            "uq",
+            "units",
+            "sample",
+            "msgs",
+            "alarm",
+            "ros_args",
+        ],
+    ),
+    (
+        "telemetry",
+        &[
+            "node",
+            "calibration",
+            "surrogate",
+            "response",
+            "model",
+            "config",
+            "uq",
+            "units",
+            "sample",
+            "msgs",
+            "alarm",
+        ],
+    ),
+    ("plot", &["telemetry", "model", "units"]),
+    (
+        "validation",
+        &[
+            "telemetry",
+            "node",
+            "calibration",
+            "surrogate",
+            "response",
+            "model",
+            "config",
+            "uq",
+            "units",
+            "sample",
+            "alarm",
+        ],
+    ),
+];
+
+/// The pure numerical core: no I/O of any kind, no clock, no global RNG (seeds are arguments).
+const PURE: &[&str] = &[
+    "units",
+    "uq",
+    "sample",
+    "config",
+    "model",
+    "response",
+    "surrogate",
+    "study",
+    "calibration",
+];
+
+/// Tokens that would make a core module impure.
+const IMPURE: &[&str] = &[
+    "std::fs",
+    "std::env",
+    "std::net",
+    "std::time::Instant",
+    "SystemTime",
+    "Instant::now",
+    "thread_rng",
+    "rand::rng()",
+    "from_entropy",
+    "from_os_rng",
+    "println!",
+    "eprintln!",
+    "std::io::stdout",
+    "std::process",
+];
+
+fn src() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("src")
+}
+
+/// Every `.rs` file under `dir`.
+fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.is_dir() {
+            rust_files(&p, out);
+        } else if p.extension().is_some_and(|x| x == "rs") {
+            out.push(p);
+        }
+    }
+}
+
+/// The source of top-level module `m` (its file or its folder), comments removed.
+fn module_code(m: &str) -> Vec<(PathBuf, String)> {
+    let mut files = Vec::new();
+    let single = src().join(format!("{m}.rs"));
+    if single.exists() {
+        files.push(single);
+    }
+    let dir = src().join(m);
+    if dir.is_dir() {
+        rust_files(&dir, &mut files);
+    }
+    assert!(!files.is_empty(), "module {m} not found under src/");
+    files
+        .into_iter()
+        .map(|p| {
+            let code: String = std::fs::read_to_string(&p)
+                .unwrap()
+                .lines()
+                .filter(|l| !l.trim_start().starts_with("//"))
+                .map(|l| format!("{l}\n"))
+                .collect();
+            (p, code)
+        })
+        .collect()
+}
+
+/// The crate modules named as `crate::NAME` in `code`.
+fn crate_uses(code: &str) -> BTreeSet<String> {
+    let mut out = BTreeSet::new();
+    for (i, _) in code.match_indices("crate::") {
+        if i > 0 && code[..i].ends_with(|c: char| c.is_alphanumeric() || c == '_') {
+            continue; // `gearbox_monitor_crate::` and the like
+        }
+        let rest = &code[i + "crate::".len()..];
+        let name: String = rest
+            .chars()
+            .take_while(|c| c.is_ascii_alphanumeric() || *c == '_')
+            .collect();
+        if !name.is_empty() {
+            out.insert(name);
+        }
+    }
+    out
+}
+
+fn top_level_modules() -> BTreeSet<String> {
+    let lib = std::fs::read_to_string(src().join("lib.rs")).unwrap();
+    lib.lines()
+        .filter_map(|l| l.trim().strip_prefix("pub mod "))
+        .map(|l| l.trim_end_matches(';').to_string())
+        .collect()
+}
+
+#[test]
+fn every_module_has_a_place_in_the_layers() {
+    let listed: BTreeSet<String> = ALLOWED.iter().map(|(m, _)| m.to_string()).collect();
+    let mut missing: Vec<String> = top_level_modules()
+        .difference(&listed)
+        .filter(|m| *m != "cli") // the top: it may use everything
+        .cloned()
+        .collect();
+    missing.sort();
+    assert!(
+        missing.is_empty(),
+        "modules without a layer in docs/design.md §Layers and tests/it/layering.rs: {missing:?}"
+    );
+}
+
+#[test]
+fn dependencies_point_one_way() {
+    let allowed: BTreeMap<&str, &[&str]> = ALLOWED.iter().copied().collect();
+    let mut upward = Vec::new();
+    for (m, ok) in &allowed {
+        for (path, code) in module_code(m) {
+            for used in crate_uses(&code) {
+                if used != *m && !ok.contains(&used.as_str()) {
+                    upward.push(format!(
+                        "{} uses crate::{used}",
+                        path.strip_prefix(src()).unwrap().display()
+                    ));
+                }
+            }
+        }
+    }
+    assert!(
+        upward.is_empty(),
+        "dependencies against docs/design.md §Layers:\n{}",
+        upward.join("\n")
+    );
+    // The table itself has no cycle: every allowed use is of a module listed earlier.
+    let order: Vec<&str> = ALLOWED.iter().map(|(m, _)| *m).collect();
+    for (i, (m, ok)) in ALLOWED.iter().enumerate() {
+        for d in *ok {
+            let j = order.iter().position(|x| x == d);
+            assert!(
+                j.is_some_and(|j| j < i),
+                "{m} may use {d}, which is not below it"
+            );
+        }
+    }
+}
+
+#[test]
+fn the_numerical_core_is_pure() {
+    let mut found = Vec::new();
+    for m in PURE {
+        for (path, code) in module_code(m) {
+            // Unit tests may read fixtures; only the library code counts.
+            let lib = code.split("#[cfg(test)]").next().unwrap_or("");
+            for t in IMPURE {
+                if lib.contains(t) {
+                    found.push(format!(
+                        "{}: {t}",
+                        path.strip_prefix(src()).unwrap().display()
+                    ));
+                }
+            }
+        }
+    }
+    assert!(
+        found.is_empty(),
+        "impure code in the core:\n{}",
+        found.join("\n")
+    );
+}
+
+#[test]
+fn the_checker_sees_an_upward_use() {
+    let code = "use crate::node::band::Band;\nlet x = crate::units::to_rpm(1.0);\n// crate::cli\n";
+    let uses: Vec<String> = crate_uses(
+        &code
+            .lines()
+            .filter(|l| !l.trim_start().starts_with("//"))
+            .collect::<Vec<_>>()
+            .join("\n"),
+    )
+    .into_iter()
+    .collect();
+    assert_eq!(uses, ["node", "units"]);
+}
