@@ -38,6 +38,9 @@ model:
   mesh:
     # Herringbone = two opposite-hand helical meshes, one at each helix centre, each with half of k and c.
     model: herringbone
+    # Nodes are added at the helix centres and the meshes attach there; `nearest` adds none and
+    # attaches each mesh at the nearest existing node through a rigid arm (a plain shaft layout, as ROSS).
+    contact_nodes: helix_centres
     # Paper §2.2.2: mean normal mesh stiffness over the mesh cycle (Fig. 5).
     stiffness_n_per_mm: 2.28e7
     # Assumption: mesh damping is not in the paper; damping ratio 0.05 on the equivalent torsional mass

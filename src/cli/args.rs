@@ -7,6 +7,8 @@ use crate::model::assembly::{Dof, Rotor};
 use crate::units;
 
 /// A speed sweep given on the command line as `START:STOP:COUNT` in r/min, e.g. `5600:6100:501`.
+/// START may be 0 (a Campbell diagram starts at standstill); commands that need a running shaft
+/// check [`SpeedRangeRpm::require_running`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SpeedRangeRpm {
     /// First speed [r/min].
@@ -50,15 +52,20 @@ impl FromStr for SpeedRangeRpm {
                 .trim()
                 .parse()
                 .map_err(|_| format!("speed range `{s}`: {name} `{v}` is not a number"))?;
-            if !x.is_finite() || x <= 0.0 {
+            if !x.is_finite() || x < 0.0 {
                 return Err(format!(
-                    "speed range `{s}`: {name} = {v} r/min must be finite and > 0"
+                    "speed range `{s}`: {name} = {v} r/min must be finite and ≥ 0"
                 ));
             }
             Ok(x)
         };
         let start = num("START", a)?;
         let stop = num("STOP", b)?;
+        if stop == 0.0 && count_is_not_one(n) {
+            return Err(format!(
+                "speed range `{s}`: STOP = 0 r/min leaves nothing to sweep"
+            ));
+        }
         if stop < start {
             return Err(format!(
                 "speed range `{s}`: STOP = {stop} r/min is below START = {start} r/min"
@@ -77,6 +84,25 @@ impl FromStr for SpeedRangeRpm {
     }
 }
 
+/// Whether COUNT is anything but a literal 1 (a one-point range at 0 r/min is allowed).
+fn count_is_not_one(n: &str) -> bool {
+    n.trim() != "1"
+}
+
+impl SpeedRangeRpm {
+    /// Refuses a range that starts at standstill, for commands that need Ω > 0 (a forced
+    /// response at ω = order·Ω = 0 is a static deflection, not a vibration).
+    pub fn require_running(&self, flag: &str) -> Result<(), String> {
+        if self.start > 0.0 {
+            return Ok(());
+        }
+        Err(format!(
+            "{flag} {}:{}:{}: START = 0 r/min; this command needs a running shaft (> 0 r/min)",
+            self.start, self.stop, self.count
+        ))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -90,11 +116,17 @@ mod tests {
         assert!((units::to_rpm(w[500]) - 6100.0).abs() < 1e-9);
         assert!((units::to_rpm(w[250]) - 5850.0).abs() < 1e-9);
         for bad in [
-            "", "1:2", "0:10:5", "-1:10:5", "10:5:3", "1:2:0", "1:2:x", "nan:3:4", "1:2:1",
+            "", "1:2", "0:0:5", "-1:10:5", "10:5:3", "1:2:0", "1:2:x", "nan:3:4", "1:2:1",
         ] {
             let e = bad.parse::<SpeedRangeRpm>().unwrap_err();
             assert!(e.contains(bad), "{e}");
         }
+        // A Campbell diagram starts at standstill; a forced response does not.
+        let z: SpeedRangeRpm = "0:10:5".parse().unwrap();
+        assert_eq!(z.speeds_rad_s()[0], 0.0);
+        let e = z.require_running("--speed-range").unwrap_err();
+        assert!(e.contains("0:10:5") && e.contains("START = 0"), "{e}");
+        assert!(r.require_running("--speed-range").is_ok());
     }
 }
 

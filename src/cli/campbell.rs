@@ -9,6 +9,7 @@ use clap::Args;
 use super::args::SpeedRangeRpm;
 use super::common::load_config;
 use crate::model::campbell::{campbell, Campbell, CampbellOptions, CriticalSpeed};
+use crate::model::modal::ModeKind;
 use crate::model::Rotor;
 use crate::plot::campbell::campbell_svg;
 use crate::units;
@@ -88,38 +89,51 @@ pub fn run(args: &CampbellArgs) -> anyhow::Result<()> {
 
 /// Long-format Campbell table: one row per (speed, mode).
 pub fn campbell_csv(c: &Campbell) -> String {
-    let mut s = String::from("speed_rpm,mode,frequency_hz,damping_ratio,log_decrement,whirl\n");
+    let mut s = String::from(
+        "speed_rpm,mode,frequency_hz,damping_ratio,log_decrement,whirl,kind,lateral_share,torsional_share,axial_share\n",
+    );
     for (k, &speed) in c.speeds.iter().enumerate() {
         for (m, curve) in c.curves.iter().enumerate() {
             let (w, z) = (curve.frequency[k], curve.damping_ratio[k]);
             let logdec = 2.0 * std::f64::consts::PI * z / (1.0 - z * z).sqrt();
+            let sh = curve.shares[k];
             let _ = writeln!(
                 s,
-                "{:.3},{m},{:.6},{:.6},{:.6},{}",
+                "{:.3},{m},{:.6},{:.6},{:.6},{},{},{:.4},{:.4},{:.4}",
                 units::to_rpm(speed),
                 units::to_hz(w),
                 z,
                 logdec,
-                curve.whirl[k]
+                curve.whirl[k],
+                kind_name(curve.kind(k)),
+                sh.lateral,
+                sh.torsional,
+                sh.axial
             );
         }
     }
     s
 }
 
+/// `lateral`, `torsional`, `axial`, or `none` where a curve found no mode.
+fn kind_name(k: Option<ModeKind>) -> String {
+    k.map_or_else(|| "none".into(), |k| k.to_string())
+}
+
 /// Critical speeds table.
 pub fn criticals_csv(cs: &[CriticalSpeed]) -> String {
-    let mut s = String::from("order,mode,speed_rpm,frequency_hz,damping_ratio,whirl\n");
+    let mut s = String::from("order,mode,speed_rpm,frequency_hz,damping_ratio,whirl,kind\n");
     for c in cs {
         let _ = writeln!(
             s,
-            "{},{},{:.3},{:.6},{:.6},{}",
+            "{},{},{:.3},{:.6},{:.6},{},{}",
             c.order,
             c.mode,
             units::to_rpm(c.speed),
             units::to_hz(c.frequency),
             c.damping_ratio,
-            c.whirl
+            c.whirl,
+            kind_name(c.kind)
         );
     }
     s
@@ -137,8 +151,8 @@ pub fn critical_table(cs: &[CriticalSpeed]) -> String {
         let _ = writeln!(s, "\ncritical speeds, order {order}:");
         let _ = writeln!(
             s,
-            "{:>3} {:>11} {:>10} {:>7} {:>9}  {:>11} {:>9}",
-            "#", "n [r/min]", "f [Hz]", "zeta", "whirl", "paper", "diff"
+            "{:>3} {:>11} {:>10} {:>7} {:>9} {:>10}  {:>11} {:>9}",
+            "#", "n [r/min]", "f [Hz]", "zeta", "whirl", "kind", "paper", "diff"
         );
         for (i, c) in cs.iter().filter(|c| c.order == order).enumerate() {
             let n = units::to_rpm(c.speed);
@@ -153,12 +167,13 @@ pub fn critical_table(cs: &[CriticalSpeed]) -> String {
             };
             let _ = writeln!(
                 s,
-                "{:>3} {:>11.0} {:>10.2} {:>7.3} {:>9}  {:>11} {:>9}",
+                "{:>3} {:>11.0} {:>10.2} {:>7.3} {:>9} {:>10}  {:>11} {:>9}",
                 i + 1,
                 n,
                 units::to_hz(c.frequency),
                 c.damping_ratio,
                 c.whirl.to_string(),
+                kind_name(c.kind),
                 p,
                 d
             );

@@ -46,6 +46,10 @@ fn range_speeds(r: &RangeRpm) -> SpeedRangeRpm {
 
 /// Runs `response`.
 pub fn run(args: ResponseArgs) -> anyhow::Result<()> {
+    if let Some(r) = &args.speed_range {
+        r.require_running("--speed-range")
+            .map_err(anyhow::Error::msg)?;
+    }
     let cfg = load_config(args.config.as_deref())?;
     let RotorSetup {
         rotor,

@@ -102,12 +102,28 @@ pub enum MeshModel {
     SingleHelical,
 }
 
+/// Where a mesh attaches to its shafts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ContactNodes {
+    /// Nodes are added at the helix centres (and their midpoint) and the meshes attach there.
+    #[default]
+    HelixCentres,
+    /// No node is added: each mesh attaches at the existing node nearest its contact point
+    /// (segment boundaries, bearings, the monitored point, refinement), through a rigid arm to the
+    /// contact point. A plain shaft layout, as ROSS builds it, is reproduced node for node.
+    Nearest,
+}
+
 /// The tooth mesh.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MeshConfig {
     /// Herringbone (two meshes) or a single helical mesh.
     pub model: MeshModel,
+    /// Where the meshes attach: added helix-centre nodes (default) or the nearest existing node.
+    #[serde(default)]
+    pub contact_nodes: ContactNodes,
     /// Total normal mesh stiffness [N/mm].
     pub stiffness_n_per_mm: f64,
     /// Mesh damping, given or derived.

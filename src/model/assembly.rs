@@ -16,7 +16,7 @@ use super::material::Material;
 use super::mesh::{equivalent_mass, Hand, MeshArrangement};
 use super::shaft::{Segment, ShaftMesh};
 use crate::config::model::{
-    MeshDampingConfig, MeshModel, ModelConfig, Rotation, ShaftConfig, ShaftName,
+    ContactNodes, MeshDampingConfig, MeshModel, ModelConfig, Rotation, ShaftConfig, ShaftName,
 };
 use crate::config::ConfigError;
 use crate::units;
@@ -181,7 +181,10 @@ impl Rotor {
         let max_len = units::mm(cfg.max_element_length_mm);
 
         let required = |name: ShaftName, sc: &ShaftConfig| {
-            let mut r: Vec<f64> = helix_positions(sc).to_vec();
+            let mut r: Vec<f64> = match cfg.mesh.contact_nodes {
+                ContactNodes::HelixCentres => helix_positions(sc).to_vec(),
+                ContactNodes::Nearest => Vec::new(),
+            };
             r.extend(
                 cfg.bearings
                     .iter()
@@ -224,6 +227,18 @@ impl Rotor {
                 ShaftName::Pinion => pinion_shaft.node_at(z).expect("required node exists"),
                 ShaftName::Gear => np + gear_shaft.node_at(z).expect("required node exists"),
             }
+        };
+        // The node a mesh attaches to on a shaft, for a contact point at `z`, and the node's z.
+        let contact = |shaft: ShaftName, z: f64| -> (usize, f64) {
+            let (mesh, first) = match shaft {
+                ShaftName::Pinion => (&pinion_shaft, 0),
+                ShaftName::Gear => (&gear_shaft, np),
+            };
+            let i = match cfg.mesh.contact_nodes {
+                ContactNodes::HelixCentres => mesh.node_at(z).expect("helix node exists"),
+                ContactNodes::Nearest => mesh.nearest_node(z),
+            };
+            (first + i, mesh.node_z[i])
         };
 
         // Shaft matrices.
@@ -274,9 +289,10 @@ impl Rotor {
         let meshes = contacts
             .into_iter()
             .map(|(which, hand, share)| {
-                let (zp, zg) = (hp[which], hg[which]);
-                let (a, b) = (global(ShaftName::Pinion, zp), global(ShaftName::Gear, zg));
-                let zc = 0.5 * (zp + zg + gear_axial_offset); // contact plane, pinion axial coordinate
+                let (a, zp) = contact(ShaftName::Pinion, hp[which]);
+                let (b, zg) = contact(ShaftName::Gear, hg[which]);
+                // Contact plane in the pinion's axial coordinate; the arms from the nodes to it.
+                let zc = 0.5 * (hp[which] + hg[which] + gear_axial_offset);
                 let v =
                     arrangement.line_of_action(&pair, hand, zc - zp, zc - (zg + gear_axial_offset));
                 let mut dofs = [0; 12];

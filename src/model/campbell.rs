@@ -1,10 +1,15 @@
 //! Campbell diagram: damped natural frequencies over pinion speed, modes tracked between speeds by
-//! the modal assurance criterion, and critical speeds where a mode meets an excitation order line.
+//! the modal assurance criterion on the whole mode shape (all six DOFs per node, weighted by the
+//! mass matrix so that translations and rotations count by their kinetic energy), and critical
+//! speeds where a mode meets an excitation order line. A torsional or axial mode, which has no
+//! lateral motion when a shaft is decoupled, is tracked like any other.
 
 use faer::c64;
 
 use super::assembly::Rotor;
-use super::modal::{ModalBasis, ModalError, ModalOptions, Mode, Whirl};
+use super::modal::{
+    EnergyShares, MassOperator, ModalBasis, ModalError, ModalOptions, Mode, ModeKind, Whirl,
+};
 
 /// Options of a Campbell computation.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -36,6 +41,16 @@ pub struct ModeCurve {
     pub damping_ratio: Vec<f64>,
     /// Whirl direction at each speed.
     pub whirl: Vec<Whirl>,
+    /// Energy shares by kind of DOF at each speed (NaN where the curve found no mode).
+    pub shares: Vec<EnergyShares>,
+}
+
+impl ModeCurve {
+    /// Lateral, torsional or axial at speed index `k`; `None` where the curve found no mode.
+    pub fn kind(&self, k: usize) -> Option<ModeKind> {
+        let s = self.shares.get(k)?;
+        s.lateral.is_finite().then(|| s.kind())
+    }
 }
 
 /// A Campbell diagram.
@@ -62,11 +77,8 @@ pub struct CriticalSpeed {
     pub damping_ratio: f64,
     /// Whirl at the nearer grid speed.
     pub whirl: Whirl,
-}
-
-/// Lateral (x, y) part of a mode shape, for the MAC.
-fn lateral(m: &Mode) -> Vec<c64> {
-    m.shape.chunks(6).flat_map(|n| [n[0], n[1]]).collect()
+    /// Kind of the mode at the nearer grid speed.
+    pub kind: Option<ModeKind>,
 }
 
 /// Modal assurance criterion |aᴴb|² / (|a|²|b|²) [-].
@@ -75,6 +87,36 @@ pub fn mac(a: &[c64], b: &[c64]) -> f64 {
     let aa: f64 = a.iter().map(|x| x.norm_sqr()).sum();
     let bb: f64 = b.iter().map(|x| x.norm_sqr()).sum();
     ab.norm_sqr() / (aa * bb)
+}
+
+/// A whole mode shape with M times it, for M-weighted MACs.
+#[derive(Debug, Clone)]
+struct Tracked {
+    shape: Vec<c64>,
+    mass_shape: Vec<c64>,
+}
+
+impl Tracked {
+    fn new(m: &Mode, mass: &MassOperator) -> Self {
+        Self {
+            mass_shape: mass.apply(&m.shape),
+            shape: m.shape.clone(),
+        }
+    }
+
+    /// M-weighted MAC |aᴴMb|² / ((aᴴMa)(bᴴMb)) [-]; 0 for a null shape.
+    fn mac(&self, other: &Tracked) -> f64 {
+        let dot =
+            |x: &[c64], y: &[c64]| -> c64 { x.iter().zip(y).map(|(a, b)| a.conj() * b).sum() };
+        let ab = dot(&self.shape, &other.mass_shape);
+        let aa = dot(&self.shape, &self.mass_shape).re;
+        let bb = dot(&other.shape, &other.mass_shape).re;
+        if aa > 0.0 && bb > 0.0 {
+            ab.norm_sqr() / (aa * bb)
+        } else {
+            0.0
+        }
+    }
 }
 
 /// Computes the Campbell diagram over `speeds` [rad/s] (increasing). The reduced basis is built once,
@@ -92,10 +134,11 @@ pub fn campbell(
             frequency: Vec::with_capacity(speeds.len()),
             damping_ratio: Vec::with_capacity(speeds.len()),
             whirl: Vec::with_capacity(speeds.len()),
+            shares: Vec::with_capacity(speeds.len()),
         };
         n
     ];
-    let mut previous: Vec<Vec<c64>> = Vec::new();
+    let mut previous: Vec<Tracked> = Vec::new();
     for &speed in speeds {
         let result = basis.analyse(rotor, speed, &opts.modal)?;
         let candidates: Vec<&Mode> = result
@@ -103,7 +146,10 @@ pub fn campbell(
             .iter()
             .take(n + opts.candidate_margin)
             .collect();
-        let shapes: Vec<Vec<c64>> = candidates.iter().map(|m| lateral(m)).collect();
+        let shapes: Vec<Tracked> = candidates
+            .iter()
+            .map(|m| Tracked::new(m, &basis.mass))
+            .collect();
         let assignment: Vec<Option<usize>> = if previous.is_empty() {
             (0..n)
                 .map(|i| (i < candidates.len()).then_some(i))
@@ -119,6 +165,7 @@ pub fn campbell(
                     curve.frequency.push(m.frequency());
                     curve.damping_ratio.push(m.damping_ratio());
                     curve.whirl.push(m.whirl);
+                    curve.shares.push(m.shares);
                     if c < next.len() {
                         next[c] = shapes[j].clone();
                     } else {
@@ -129,6 +176,7 @@ pub fn campbell(
                     curve.frequency.push(f64::NAN);
                     curve.damping_ratio.push(f64::NAN);
                     curve.whirl.push(Whirl::Mixed);
+                    curve.shares.push(EnergyShares::NAN);
                 }
             }
         }
@@ -141,11 +189,11 @@ pub fn campbell(
 }
 
 /// Greedy MAC assignment: repeatedly pair the (previous, candidate) with the largest MAC.
-fn assign(previous: &[Vec<c64>], candidates: &[Vec<c64>]) -> Vec<Option<usize>> {
+fn assign(previous: &[Tracked], candidates: &[Tracked]) -> Vec<Option<usize>> {
     let mut pairs: Vec<(f64, usize, usize)> = Vec::new();
     for (i, p) in previous.iter().enumerate() {
         for (j, c) in candidates.iter().enumerate() {
-            pairs.push((mac(p, c), i, j));
+            pairs.push((p.mac(c), i, j));
         }
     }
     pairs.sort_by(|a, b| b.0.total_cmp(&a.0));
@@ -187,6 +235,7 @@ impl Campbell {
                         damping_ratio: c.damping_ratio[k]
                             + t * (c.damping_ratio[k + 1] - c.damping_ratio[k]),
                         whirl: if t < 0.5 { c.whirl[k] } else { c.whirl[k + 1] },
+                        kind: c.kind(if t < 0.5 { k } else { k + 1 }),
                     });
                 }
             }
@@ -213,6 +262,14 @@ mod tests {
             frequency: speeds.iter().map(|&s| f(s)).collect(),
             damping_ratio: vec![0.1; speeds.len()],
             whirl: vec![Whirl::Forward; speeds.len()],
+            shares: vec![
+                EnergyShares {
+                    lateral: 1.0,
+                    torsional: 0.0,
+                    axial: 0.0
+                };
+                speeds.len()
+            ],
         };
         let c = Campbell {
             speeds: speeds.clone(),

@@ -15,6 +15,12 @@
 //! nearly real with a small gyroscopic imaginary part). Kept: Im λ > 0, |λ| above the rigid-body
 //! tolerance, ζ below the overdamping threshold.
 //!
+//! **Kind.** A mode is lateral, torsional or axial by where its kinetic energy lies: the shares of
+//! φᴴMφ in the lateral (x, y, θx, θy), torsional (θz) and axial (z) DOFs. The shaft elements'
+//! mass does not couple these kinds, so the shares are non-negative and sum to 1; the tooth mesh
+//! couples them through the stiffness, which is why a mode can be, say, 70 % torsional (ROSS
+//! classifies its modes the same way).
+//!
 //! **Whirl.** At every node with a lateral amplitude above 10 % of the largest, the orbit of (x, y)
 //! turns counter-clockwise iff Im(x̄·y) < 0. It is forward when it turns with *that node's shaft's* spin
 //! (the gear turns against the pinion, so a forward whirl of the gear shaft is clockwise for a
@@ -33,7 +39,8 @@ pub enum Whirl {
     Forward,
     /// Orbits turn against the shaft's spin everywhere.
     Backward,
-    /// Some nodes forward, some backward (or straight-line orbits).
+    /// Some nodes forward, some backward, straight-line orbits, or a mode with under 1 % of its
+    /// energy in lateral motion (torsional or axial), whose orbits mean nothing.
     Mixed,
 }
 
@@ -44,6 +51,117 @@ impl std::fmt::Display for Whirl {
             Whirl::Backward => "backward",
             Whirl::Mixed => "mixed",
         })
+    }
+}
+
+/// What a mode mostly moves.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ModeKind {
+    /// Bending: x, y and the tilts θx, θy.
+    Lateral,
+    /// Twist about the shaft axis, θz.
+    Torsional,
+    /// Motion along the shaft axis, z.
+    Axial,
+}
+
+impl std::fmt::Display for ModeKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            ModeKind::Lateral => "lateral",
+            ModeKind::Torsional => "torsional",
+            ModeKind::Axial => "axial",
+        })
+    }
+}
+
+/// Shares of a mode's kinetic energy φᴴMφ by kind of DOF; they sum to 1 [-].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EnergyShares {
+    /// In x, y, θx, θy [-].
+    pub lateral: f64,
+    /// In θz [-].
+    pub torsional: f64,
+    /// In z [-].
+    pub axial: f64,
+}
+
+impl EnergyShares {
+    /// No mode: every share NaN.
+    pub const NAN: Self = Self {
+        lateral: f64::NAN,
+        torsional: f64::NAN,
+        axial: f64::NAN,
+    };
+
+    /// The kind with the largest share (ties go lateral, then torsional).
+    pub fn kind(&self) -> ModeKind {
+        if self.lateral >= self.torsional && self.lateral >= self.axial {
+            ModeKind::Lateral
+        } else if self.torsional >= self.axial {
+            ModeKind::Torsional
+        } else {
+            ModeKind::Axial
+        }
+    }
+}
+
+/// The mass matrix as its non-zeros, for the M-weighted products of mode shapes (energy shares,
+/// the tracker's MAC): a few thousand entries instead of ndof².
+#[derive(Debug, Clone)]
+pub struct MassOperator {
+    entries: Vec<(usize, usize, f64)>,
+    ndof: usize,
+}
+
+impl MassOperator {
+    /// The non-zeros of `mass` [kg | kg·m | kg·m²].
+    pub fn new(mass: &Mat<f64>) -> Self {
+        let mut entries = Vec::new();
+        for j in 0..mass.ncols() {
+            for i in 0..mass.nrows() {
+                let v = mass[(i, j)];
+                if v != 0.0 {
+                    entries.push((i, j, v));
+                }
+            }
+        }
+        Self {
+            entries,
+            ndof: mass.nrows(),
+        }
+    }
+
+    /// M·x.
+    pub fn apply(&self, x: &[c64]) -> Vec<c64> {
+        let mut y = vec![c64::new(0.0, 0.0); self.ndof];
+        for &(i, j, v) in &self.entries {
+            y[i] += x[j] * v;
+        }
+        y
+    }
+
+    /// The energy shares of shape φ by kind of DOF.
+    pub fn shares(&self, phi: &[c64]) -> EnergyShares {
+        let mphi = self.apply(phi);
+        let mut e = [0.0; 3]; // lateral, torsional, axial
+        for (d, (x, mx)) in phi.iter().zip(&mphi).enumerate() {
+            let k = match d % 6 {
+                2 => 2,
+                5 => 1,
+                _ => 0,
+            };
+            e[k] += (x.conj() * mx).re;
+        }
+        let total = e[0] + e[1] + e[2];
+        if total.is_nan() || total <= 0.0 {
+            return EnergyShares::NAN;
+        }
+        EnergyShares {
+            lateral: e[0] / total,
+            torsional: e[1] / total,
+            axial: e[2] / total,
+        }
     }
 }
 
@@ -101,8 +219,11 @@ pub struct Mode {
     pub shape: Vec<c64>,
     /// Whirl direction.
     pub whirl: Whirl,
-    /// Node with the largest lateral amplitude.
+    /// Node with the largest lateral amplitude (the largest amplitude of any kind when the mode
+    /// has no lateral motion).
     pub dominant_node: usize,
+    /// Shares of its kinetic energy by kind of DOF.
+    pub shares: EnergyShares,
 }
 
 impl Mode {
@@ -124,6 +245,11 @@ impl Mode {
     /// Logarithmic decrement δ = −2π Re λ / Im λ [-].
     pub fn log_decrement(&self) -> f64 {
         -2.0 * std::f64::consts::PI * self.eigenvalue.re / self.eigenvalue.im
+    }
+
+    /// Lateral, torsional or axial, by the largest energy share.
+    pub fn kind(&self) -> ModeKind {
+        self.shares.kind()
     }
 }
 
@@ -157,6 +283,8 @@ pub struct ModalBasis {
     pub omega: Vec<f64>,
     /// Speed at which the bearings entered the basis [rad/s].
     pub reference_speed: f64,
+    /// The physical mass matrix, for energy shares and M-weighted MACs.
+    pub mass: MassOperator,
     k_structural: Mat<f64>,
     c_structural: Mat<f64>,
     gyroscopic: Mat<f64>,
@@ -259,6 +387,7 @@ impl ModalBasis {
             phi,
             omega,
             reference_speed,
+            mass: MassOperator::new(&rotor.mass),
         })
     }
 
@@ -326,7 +455,7 @@ impl ModalBasis {
             let shape: Vec<c64> = (0..rotor.ndof)
                 .map(|dof| (0..m).map(|j| u[(j, idx)] * self.phi[(dof, j)]).sum())
                 .collect();
-            modes.push(make_mode(rotor, lambda, shape));
+            modes.push(make_mode(rotor, &self.mass, lambda, shape));
         }
         Ok(finish(speed, modes))
     }
@@ -368,15 +497,26 @@ fn finish(speed: f64, mut modes: Vec<Mode>) -> ModalResult {
     ModalResult { speed, modes }
 }
 
-fn make_mode(rotor: &Rotor, eigenvalue: c64, mut shape: Vec<c64>) -> Mode {
+/// Below this lateral energy share a mode's orbits are too small to call its whirl [-].
+const WHIRL_MIN_LATERAL_SHARE: f64 = 0.01;
+
+fn make_mode(rotor: &Rotor, mass: &MassOperator, eigenvalue: c64, mut shape: Vec<c64>) -> Mode {
     let nn = rotor.nodes.len();
+    let shares = mass.shares(&shape);
     let amp = |n: usize| shape[6 * n].norm_sqr() + shape[6 * n + 1].norm_sqr();
-    let dominant_node = (0..nn)
+    let any = |n: usize| (0..6).map(|i| shape[6 * n + i].norm_sqr()).sum::<f64>();
+    let mut dominant_node = (0..nn)
         .max_by(|&a, &b| amp(a).total_cmp(&amp(b)))
         .unwrap_or(0);
     let peak = amp(dominant_node);
+    let lateral = peak > 0.0 && shares.lateral >= WHIRL_MIN_LATERAL_SHARE;
+    if peak == 0.0 {
+        dominant_node = (0..nn)
+            .max_by(|&a, &b| any(a).total_cmp(&any(b)))
+            .unwrap_or(0);
+    }
     let (mut fwd, mut bwd) = (0, 0);
-    for n in 0..nn {
+    for n in (0..nn).filter(|_| lateral) {
         if amp(n) < 0.01 * peak {
             continue; // below 10 % in amplitude
         }
@@ -394,9 +534,21 @@ fn make_mode(rotor: &Rotor, eigenvalue: c64, mut shape: Vec<c64>) -> Mode {
         (0, _) if bwd > 0 => Whirl::Backward,
         _ => Whirl::Mixed,
     };
-    // Scale so the dominant lateral entry is real and its larger component has modulus 1.
-    let (x, y) = (shape[6 * dominant_node], shape[6 * dominant_node + 1]);
-    let r = if x.norm() >= y.norm() { x } else { y };
+    // Scale so the dominant lateral entry is real and its larger component has modulus 1 (the
+    // largest entry of the dominant node when there is no lateral motion).
+    let r = if peak > 0.0 {
+        let (x, y) = (shape[6 * dominant_node], shape[6 * dominant_node + 1]);
+        if x.norm() >= y.norm() {
+            x
+        } else {
+            y
+        }
+    } else {
+        (0..6)
+            .map(|i| shape[6 * dominant_node + i])
+            .max_by(|a, b| a.norm().total_cmp(&b.norm()))
+            .unwrap_or(c64::new(0.0, 0.0))
+    };
     if r.norm() > 0.0 {
         let inv = r.inv();
         for v in &mut shape {
@@ -408,6 +560,7 @@ fn make_mode(rotor: &Rotor, eigenvalue: c64, mut shape: Vec<c64>) -> Mode {
         shape,
         whirl,
         dominant_node,
+        shares,
     }
 }
 
@@ -457,6 +610,7 @@ pub fn analyse_full(
         size: 2 * n,
     })?;
     let (s, u) = (evd.S().column_vector(), evd.U());
+    let mass = MassOperator::new(&rotor.mass);
     let mut modes = Vec::new();
     for idx in 0..2 * n {
         let lambda = s[idx];
@@ -473,7 +627,7 @@ pub fn analyse_full(
         });
         l.transpose().solve_upper_triangular_in_place(p.as_mut());
         let shape = (0..n).map(|i| c64::new(p[(i, 0)], p[(i, 1)])).collect();
-        modes.push(make_mode(rotor, lambda, shape));
+        modes.push(make_mode(rotor, &mass, lambda, shape));
     }
     Ok(finish(speed, modes))
 }

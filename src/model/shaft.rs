@@ -83,6 +83,17 @@ impl ShaftMesh {
             .position(|&n| (n - z).abs() < SAME_NODE * 10.0)
     }
 
+    /// The node nearest position `z` (the left one of two equally near).
+    pub fn nearest_node(&self, z: f64) -> usize {
+        (0..self.node_z.len())
+            .min_by(|&a, &b| {
+                (self.node_z[a] - z)
+                    .abs()
+                    .total_cmp(&(self.node_z[b] - z).abs())
+            })
+            .unwrap_or(0)
+    }
+
     /// Centre of segment `i` (0-based) [m].
     pub fn segment_centre(&self, i: usize) -> f64 {
         0.5 * (self.segment_bounds[i] + self.segment_bounds[i + 1])

@@ -1,11 +1,12 @@
 //! The Campbell diagram as SVG: frequency [Hz] over pinion speed [r/min], one line per tracked mode,
-//! markers coloured by whirl (forward red, backward blue, mixed grey), excitation-order lines dashed
-//! grey, critical speeds circled.
+//! markers coloured by whirl (forward red, backward blue, mixed grey) and shaped by mode kind
+//! (circle lateral, triangle torsional, square axial), excitation-order lines dashed grey, critical
+//! speeds circled.
 
 use plotters::prelude::*;
 
 use crate::model::campbell::{Campbell, CriticalSpeed};
-use crate::model::modal::Whirl;
+use crate::model::modal::{ModeKind, Whirl};
 use crate::units;
 
 /// Why the plot could not be drawn.
@@ -50,7 +51,7 @@ pub fn campbell_svg(
         let fmax = if fmax > 0.0 { fmax } else { 1.0 };
         let mut chart = ChartBuilder::on(&root)
             .caption(
-                "Campbell diagram (markers: red forward, blue backward, grey mixed whirl)",
+                "Campbell diagram (red forward, blue backward, grey mixed whirl; ● lateral, ▲ torsional, ■ axial)",
                 ("sans-serif", 18),
             )
             .margin(15)
@@ -93,16 +94,30 @@ pub fn campbell_svg(
             chart
                 .draw_series(LineSeries::new(pts, RGBColor(60, 60, 60).stroke_width(1)))
                 .map_err(err)?;
+            // Markers: colour by whirl, shape by kind (circle lateral, triangle torsional,
+            // square axial).
+            let points = |kind: ModeKind| {
+                rpm.iter()
+                    .zip(&curve.frequency)
+                    .zip(&curve.whirl)
+                    .enumerate()
+                    .filter(move |(k, ((_, f), _))| {
+                        f.is_finite() && curve.kind(*k).unwrap_or(ModeKind::Lateral) == kind
+                    })
+                    .map(|(_, ((&n, &f), &w))| ((n, units::to_hz(f)), whirl_colour(w)))
+            };
+            chart
+                .draw_series(points(ModeKind::Lateral).map(|(p, c)| Circle::new(p, 3, c.filled())))
+                .map_err(err)?;
             chart
                 .draw_series(
-                    rpm.iter()
-                        .zip(&curve.frequency)
-                        .zip(&curve.whirl)
-                        .filter(|((_, f), _)| f.is_finite())
-                        .map(|((&n, &f), &w)| {
-                            Circle::new((n, units::to_hz(f)), 3, whirl_colour(w).filled())
-                        }),
+                    points(ModeKind::Torsional).map(|(p, c)| TriangleMarker::new(p, 4, c.filled())),
                 )
+                .map_err(err)?;
+            chart
+                .draw_series(points(ModeKind::Axial).map(|(p, c)| {
+                    EmptyElement::at(p) + Rectangle::new([(-3, -3), (3, 3)], c.filled())
+                }))
                 .map_err(err)?;
         }
         chart

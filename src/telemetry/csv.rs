@@ -3,6 +3,10 @@
 //! Accepted columns (any order, case-insensitive, other columns ignored and reported):
 //! time `time_s`; speed `speed_rad_s` or `speed_rpm`; measured amplitude `measured_m`,
 //! `measured_mm` or `measured_um`. Blank lines and lines starting with `#` are skipped.
+//!
+//! Read with the `csv` crate: a UTF-8 byte-order mark, fields and header names in double quotes
+//! (`"time_s"`, `"1.5"`, `""` for a quote inside) and CRLF line ends are accepted; whitespace
+//! around a field is dropped. Lines are counted by their `\n`.
 
 use std::fmt::Write as _;
 
@@ -54,13 +58,19 @@ fn column(name: &str) -> Result<Option<(Quantity, ToSi)>, TelemetryError> {
 
 /// Reads CSV telemetry. Errors name the line (1-based, counting every line) and the value.
 pub fn read(text: &str) -> Result<Recording, TelemetryError> {
-    let mut lines = text
-        .lines()
-        .enumerate()
-        .map(|(i, l)| (i + 1, l))
-        .filter(|(_, l)| !l.trim().is_empty() && !l.trim_start().starts_with('#'));
-    let (_, header) = lines.next().ok_or(TelemetryError::NoHeader)?;
-    let names: Vec<&str> = header.split(',').map(str::trim).collect();
+    // No header row for the crate: the header is the first record that is neither blank nor a
+    // comment, found below like the data records.
+    let mut records = Records {
+        text,
+        reader: ::csv::ReaderBuilder::new()
+            .has_headers(false)
+            .flexible(true) // field counts are checked here, with the line
+            .comment(Some(b'#'))
+            .from_reader(text.as_bytes()),
+        record: ::csv::StringRecord::new(),
+    };
+    let (_, header) = records.next_record().ok_or(TelemetryError::NoHeader)?;
+    let names: Vec<String> = header.into_iter().map(str::to_string).collect();
     let mut slots: [Option<(usize, ToSi)>; 3] = [None; 3];
     let mut ignored = Vec::new();
     for (i, name) in names.iter().enumerate() {
@@ -70,20 +80,20 @@ pub fn read(text: &str) -> Result<Recording, TelemetryError> {
                 if let Some((j, _)) = slot {
                     return Err(TelemetryError::DuplicateColumn {
                         quantity: quantity_name(q),
-                        first: names[*j].to_string(),
-                        second: name.to_string(),
+                        first: names[*j].clone(),
+                        second: name.clone(),
                     });
                 }
                 *slot = Some((i, f));
             }
-            None => ignored.push(name.to_string()),
+            None => ignored.push(name.clone()),
         }
     }
     let need = |q: Quantity, accepted| {
         slots[q as usize].ok_or_else(|| TelemetryError::MissingColumn {
             quantity: quantity_name(q),
             accepted,
-            header: header.trim().to_string(),
+            header: names.join(","),
         })
     };
     let time = need(Quantity::Time, TIME_NAMES)?;
@@ -92,8 +102,7 @@ pub fn read(text: &str) -> Result<Recording, TelemetryError> {
 
     let mut rows = Vec::new();
     let mut previous: Option<f64> = None;
-    for (line, l) in lines {
-        let fields: Vec<&str> = l.split(',').map(str::trim).collect();
+    while let Some((line, fields)) = records.next_record() {
         if fields.len() != names.len() {
             return Err(TelemetryError::FieldCount {
                 line,
@@ -107,7 +116,7 @@ pub fn read(text: &str) -> Result<Recording, TelemetryError> {
                 .map(f)
                 .map_err(|_| TelemetryError::NotANumber {
                     line,
-                    column: names[i].to_string(),
+                    column: names[i].clone(),
                     value: fields[i].to_string(),
                 })
         };
@@ -137,6 +146,54 @@ pub fn read(text: &str) -> Result<Recording, TelemetryError> {
         ignored_columns: ignored,
         ..Default::default()
     })
+}
+
+/// The records of a CSV text that are neither blank nor comments, each with its line.
+struct Records<'a> {
+    text: &'a str,
+    reader: ::csv::Reader<&'a [u8]>,
+    record: ::csv::StringRecord,
+}
+
+impl Records<'_> {
+    /// The next record's line (1-based, where it starts) and fields (unquoted, then trimmed).
+    ///
+    /// The crate skips empty lines and lines starting with `#`; a line of blanks, or blanks then
+    /// `#`, is skipped here.
+    fn next_record(&mut self) -> Option<(usize, Vec<&str>)> {
+        loop {
+            // Reading a `&str` cannot fail: no I/O, valid UTF-8 (fields split at ASCII bytes),
+            // and `flexible` accepts any field count.
+            let more = self
+                .reader
+                .read_record(&mut self.record)
+                .expect("csv::Reader over a &str with flexible records cannot fail");
+            if !more {
+                return None;
+            }
+            let first = self.record.get(0).unwrap_or_default().trim_start();
+            if !((self.record.len() == 1 && first.is_empty()) || first.starts_with('#')) {
+                break;
+            }
+        }
+        let end = self.reader.position().byte() as usize;
+        let line = start_line(self.text, end, &self.record);
+        Some((line, self.record.iter().map(str::trim).collect()))
+    }
+}
+
+/// The line (1-based) a record starts on, from the byte offset just past it.
+///
+/// `csv::Position::line` of a record counts from before the blank and comment lines the reader
+/// skipped ahead of it, so the line is counted here: the record's last line is the one holding the
+/// byte before its terminator, and it spans one line more per newline inside its (quoted) fields.
+fn start_line(text: &str, end: usize, record: &::csv::StringRecord) -> usize {
+    let head = &text.as_bytes()[..end];
+    let head = head.strip_suffix(b"\n").unwrap_or(head);
+    let head = head.strip_suffix(b"\r").unwrap_or(head);
+    let newlines = |b: &[u8]| b.iter().filter(|&&c| c == b'\n').count();
+    let inside: usize = record.iter().map(|f| newlines(f.as_bytes())).sum();
+    1 + newlines(head) - inside
 }
 
 fn quantity_name(q: Quantity) -> &'static str {
@@ -225,5 +282,108 @@ mod tests {
             }
         ));
         assert_eq!(read("").unwrap_err(), TelemetryError::NoHeader);
+    }
+
+    /// Two rows at 600 and 601 rad/s, 1 and 2 µm: what every spelling below must read as.
+    fn two_rows() -> Vec<crate::telemetry::Sample> {
+        crate::telemetry::rows_to_samples(&[
+            Row {
+                time: 0.0,
+                speed: 600.0,
+                measured: 1e-6,
+            },
+            Row {
+                time: 0.1,
+                speed: 601.0,
+                measured: 2e-6,
+            },
+        ])
+    }
+
+    #[test]
+    fn byte_order_mark_is_dropped() {
+        // Spreadsheets save "CSV UTF-8" with a BOM; it is not part of the first column's name.
+        let r = read(&format!("\u{feff}{HEADER}\n0,600,1e-6\n0.1,601,2e-6\n")).unwrap();
+        assert_eq!(r.samples, two_rows());
+        assert!(r.ignored_columns.is_empty(), "{:?}", r.ignored_columns);
+        // Before a comment too.
+        let r = read(&format!(
+            "\u{feff}# exported\n{HEADER}\n0,600,1e-6\n0.1,601,2e-6\n"
+        ))
+        .unwrap();
+        assert_eq!(r.samples, two_rows());
+    }
+
+    #[test]
+    fn quoted_header_names() {
+        let r = read(
+            "\"time_s\",\"speed_rad_s\",\"measured_m\",\"note\"\n0,600,1e-6,a\n0.1,601,2e-6,b\n",
+        )
+        .unwrap();
+        assert_eq!(r.samples, two_rows());
+        assert_eq!(r.ignored_columns, vec!["note".to_string()]);
+    }
+
+    #[test]
+    fn crlf_line_ends() {
+        let text = format!("# exported\r\n{HEADER}\r\n0,600,1e-6\r\n\r\n0.1,601,2e-6\r\n");
+        let r = read(&text).unwrap();
+        assert_eq!(r.samples, two_rows());
+        assert_eq!(r.records, 2);
+        // Lines are still counted right: the bad value is on line 5.
+        let e = read(&text.replace("601", "x")).unwrap_err();
+        assert_eq!(
+            e,
+            TelemetryError::NotANumber {
+                line: 5,
+                column: "speed_rad_s".into(),
+                value: "x".into()
+            }
+        );
+    }
+
+    #[test]
+    fn quoted_values() {
+        // Quoted numbers, and a quoted note holding a comma, a doubled quote and a line break.
+        let text = "time_s,speed_rad_s,measured_m,note\n\
+             \"0\",\"600\",\" 1e-6 \",\"start, \"\"cold\"\"\nsecond line\"\n\
+             0.1,601,2e-6,\n";
+        let r = read(text).unwrap();
+        assert_eq!(r.samples, two_rows());
+        assert_eq!(r.records, 2);
+        // The record after the two-line note starts on line 4.
+        let e = read(&text.replace("0.1,601", "0.1,x")).unwrap_err();
+        assert!(
+            e.to_string()
+                .starts_with("line 4, column `speed_rad_s`: `x` is not a number"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn blank_and_comment_lines_anywhere_keep_line_numbers() {
+        // As before the `csv` crate: blank lines, blanks-only lines and indented comments are
+        // skipped wherever they are, and every line is counted.
+        let text = format!("\n# a\n   \n{HEADER}\n  # b, c\n0,600,1e-6\n\t\n#\n0.1,601,2e-6\n");
+        let r = read(&text).unwrap();
+        assert_eq!((r.records, r.samples), (2, two_rows()));
+        let e = read(&text.replace("0.1,601,2e-6", "0.1,601")).unwrap_err();
+        assert_eq!(
+            e,
+            TelemetryError::FieldCount {
+                line: 9,
+                found: 2,
+                expected: 3
+            }
+        );
+        // A row of empty fields is a row, not a blank line.
+        let e = read(&format!("{HEADER}\n,,\n")).unwrap_err();
+        assert!(
+            e.to_string()
+                .starts_with("line 2, column `time_s`: `` is not a number"),
+            "{e}"
+        );
+        let e = read("# only a comment\n\n").unwrap_err();
+        assert_eq!(e, TelemetryError::NoHeader);
     }
 }

@@ -239,7 +239,12 @@ fn mesh_deflections(r: &Rotor, q: &[f64]) -> Vec<f64> {
 fn mesh_rigid_motions_give_zero_deflection() {
     let base = Config::default_builtin().model;
     for (angle, rotation) in [(90.0, "ccw"), (90.0, "cw"), (0.0, "ccw"), (217.0, "cw")] {
-        for model in ["herringbone", "single_helical"] {
+        for (model, contact) in [
+            ("herringbone", "helix_centres"),
+            ("single_helical", "helix_centres"),
+            ("herringbone", "nearest"),
+            ("single_helical", "nearest"),
+        ] {
             let yaml = gearbox_monitor::config::DEFAULT_YAML
                 .replace(
                     "centre_line_angle_deg: 90.0",
@@ -249,7 +254,10 @@ fn mesh_rigid_motions_give_zero_deflection() {
                     "pinion_rotation: ccw",
                     &format!("pinion_rotation: {rotation}"),
                 )
-                .replace("model: herringbone", &format!("model: {model}"));
+                .replace(
+                    "model: herringbone",
+                    &format!("model: {model}\n    contact_nodes: {contact}"),
+                );
             let cfg = Config::from_yaml_str(&yaml).unwrap().model;
             assert_eq!(cfg.gear_pair.centre_line_angle_deg, angle);
             let r = Rotor::from_config(&cfg).unwrap();
@@ -457,5 +465,156 @@ fn monitored_point_stays_at_its_physical_position_under_refinement() {
             assert_eq!(r.dof(b.node, Dof::X), b.dofs[0]);
         }
         assert!(r.shaft_elements().all(|e| e.length <= max * 1e-3 + 1e-12));
+    }
+}
+
+// ---------------------------------------------------------------- mode kinds and Campbell tracking
+
+use gearbox_monitor::model::campbell::{campbell, CampbellOptions};
+use gearbox_monitor::model::modal::ModeKind;
+
+/// The decoupled disk rotors (no mesh to speak of): every mode is purely lateral, torsional or
+/// axial, since the shaft mass couples none of them; the energy shares say so exactly.
+#[test]
+fn decoupled_modes_are_classified_purely_by_their_energy() {
+    let r = Rotor::from_config(&Config::from_yaml_str(&disk_rotors_yaml()).unwrap().model).unwrap();
+    let res = analyse_full(&r, units::rpm(3000.0), &ModalOptions::default()).unwrap();
+    let mut seen = std::collections::BTreeSet::new();
+    // The lowest 30 modes (up to tens of kHz); far above, the eigenvectors of near-coincident
+    // modes of the two shafts mix at the level of the solver's accuracy.
+    for m in res.modes.iter().take(30) {
+        let s = m.shares;
+        assert!(
+            (s.lateral + s.torsional + s.axial - 1.0).abs() < 1e-9,
+            "{s:?}"
+        );
+        let top = s.lateral.max(s.torsional).max(s.axial);
+        assert!(top > 0.999, "{} Hz: {s:?}", m.frequency_hz());
+        if m.kind() != ModeKind::Lateral {
+            // No lateral motion: no whirl to call.
+            assert_eq!(
+                m.whirl,
+                Whirl::Mixed,
+                "{} Hz {:?}",
+                m.frequency_hz(),
+                m.kind()
+            );
+        }
+        seen.insert(format!("{}", m.kind()));
+    }
+    assert!(
+        seen.contains("lateral") && seen.contains("torsional") && seen.contains("axial"),
+        "{seen:?}"
+    );
+}
+
+/// Torsional and axial modes do not depend on speed (no gyroscopic term in twist or stretch): on
+/// the decoupled rotors their Campbell curves must be flat and keep their kind at every speed. A
+/// tracker that matched on x and y alone got 0/0 for them and filled their curves with whatever
+/// mode was left.
+#[test]
+fn campbell_tracks_torsional_and_axial_modes_on_the_whole_shape() {
+    let r = Rotor::from_config(&Config::from_yaml_str(&disk_rotors_yaml()).unwrap().model).unwrap();
+    let speeds: Vec<f64> = (0..=12).map(|i| units::rpm(1000.0 * i as f64)).collect();
+    let opts = CampbellOptions {
+        tracked_modes: 24,
+        ..CampbellOptions::default()
+    };
+    let c = campbell(&r, &speeds, &opts).unwrap();
+    assert_eq!(speeds[0], 0.0, "a Campbell diagram starts at standstill");
+    let mut flat = 0;
+    for (i, curve) in c.curves.iter().enumerate() {
+        let kind0 = curve.kind(0).unwrap();
+        if kind0 == ModeKind::Lateral {
+            continue;
+        }
+        for (k, speed) in speeds.iter().enumerate() {
+            assert_eq!(curve.kind(k), Some(kind0), "curve {i} at speed {k}");
+            let rel = (curve.frequency[k] / curve.frequency[0] - 1.0).abs();
+            assert!(
+                rel < 1e-6,
+                "curve {i} ({kind0}): {} Hz at rest, {} Hz at {} r/min",
+                units::to_hz(curve.frequency[0]),
+                units::to_hz(curve.frequency[k]),
+                units::to_rpm(*speed)
+            );
+        }
+        flat += 1;
+    }
+    assert!(
+        flat >= 2,
+        "expected torsional/axial curves among the tracked modes"
+    );
+}
+
+/// On the coupled default system, the tracked curves are continuous: the M-weighted MAC between
+/// the shapes a curve picks at neighbouring speeds stays high, so no curve jumps to another mode.
+#[test]
+fn default_campbell_curves_keep_their_kind() {
+    let r = default_rotor();
+    let speeds: Vec<f64> = (0..=15).map(|i| units::rpm(1000.0 * i as f64)).collect();
+    let c = campbell(&r, &speeds, &CampbellOptions::default()).unwrap();
+    for (i, curve) in c.curves.iter().enumerate() {
+        let kinds: Vec<_> = (0..speeds.len()).filter_map(|k| curve.kind(k)).collect();
+        assert_eq!(kinds.len(), speeds.len(), "curve {i} lost its mode");
+        let lateral = kinds.iter().filter(|k| **k == ModeKind::Lateral).count();
+        assert!(
+            lateral == 0 || lateral == kinds.len(),
+            "curve {i} changes kind: {kinds:?}"
+        );
+    }
+}
+
+/// `mesh.contact_nodes: nearest` adds no node for the meshes: the node layout is the plain one
+/// (segment boundaries, bearings, monitored point, refinement), as ROSS builds a shaft, and the
+/// meshes attach at the nearest of those nodes through rigid arms. The physics barely moves: the
+/// first eight frequencies stay within 3 % of the helix-centre model.
+#[test]
+fn meshes_can_attach_at_existing_nodes() {
+    let yaml = gearbox_monitor::config::DEFAULT_YAML.replace(
+        "model: herringbone",
+        "model: herringbone\n    contact_nodes: nearest",
+    );
+    let cfg = Config::from_yaml_str(&yaml).unwrap().model;
+    let plain = Rotor::from_config(&cfg).unwrap();
+    let with_helix = default_rotor();
+    // The helix centres and their midpoints are nodes of the default model only.
+    let centre = |r: &Rotor, shaft: ShaftId, z_mm: f64| {
+        r.nodes
+            .iter()
+            .any(|n| n.shaft == shaft && (n.z - units::mm(z_mm)).abs() < 1e-9)
+    };
+    // The pinion's helix centres, from the config's segments.
+    let seg_centre = |lengths: &[f64], seg: usize| {
+        let start: f64 = lengths[..seg - 1].iter().sum();
+        start + 0.5 * lengths[seg - 1]
+    };
+    let p = &cfg.pinion;
+    let zp = [
+        seg_centre(&p.lengths_mm, p.helix_segments[0]),
+        seg_centre(&p.lengths_mm, p.helix_segments[1]),
+    ];
+    for z in zp {
+        assert!(
+            centre(&with_helix, ShaftId::Pinion, z),
+            "default: node at {z} mm"
+        );
+        assert!(
+            !centre(&plain, ShaftId::Pinion, z),
+            "nearest: no node at {z} mm"
+        );
+    }
+    assert!(plain.nodes.len() < with_helix.nodes.len());
+    assert_eq!(plain.meshes.len(), 2);
+    let a = analyse(&plain, units::rpm(6000.0)).unwrap();
+    let b = analyse(&with_helix, units::rpm(6000.0)).unwrap();
+    for (x, y) in a.modes.iter().zip(&b.modes).take(8) {
+        let d = (x.frequency() / y.frequency() - 1.0).abs();
+        assert!(
+            d < 0.03,
+            "{} Hz vs {} Hz",
+            x.frequency_hz(),
+            y.frequency_hz()
+        );
     }
 }
