@@ -23,7 +23,7 @@ use crate::study::{
 };
 use crate::surrogate::UncertainParameter;
 use crate::units;
-use crate::uq::{DegreeChoice, OutputTransform, PceOptions, SampleStats};
+use crate::uq::{BoundWarning, DegreeChoice, OutputTransform, PceOptions, SampleStats};
 
 /// An uncertain parameter on the command line.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -375,6 +375,29 @@ fn print_case(r: &CaseRun, args: &UqArgs) {
     );
     if let Some(rem) = &r.remedied {
         println!("{:<40} {}", "", line("remedied", rem));
+    }
+    for (tag, s) in std::iter::once(("paper fit", &r.baseline))
+        .chain(r.remedied.as_ref().map(|x| ("remedied", x)))
+    {
+        for w in &s.fit_warnings {
+            println!("{:<40} warning ({tag}): {w}", "");
+        }
+        if let Some(low) = s
+            .bound_warnings
+            .iter()
+            .map(|w| match w {
+                BoundWarning::NegativeLowerBound { lower, .. } => *lower,
+            })
+            .reduce(f64::min)
+        {
+            println!(
+                "{:<40} warning ({tag}): the lower bound of the amplitude is below 0 at {} of {} speeds (lowest {:.3} µm): the polynomial undershoots (not clamped); fit: reciprocal_square avoids it",
+                "",
+                s.bound_warnings.len(),
+                s.lower.len(),
+                units::to_um(low)
+            );
+        }
     }
 }
 

@@ -7,8 +7,8 @@ use super::StudyError;
 use crate::response::{LowRankSweep, Scales};
 use crate::surrogate::RotorResponseModel;
 use crate::uq::{
-    build_pce, monte_carlo, DegreeChoice, Input, IntervalShape, OutputTransform, PceOptions,
-    SampleStats, StatsSource,
+    build_pce, monte_carlo, BoundWarning, DegreeChoice, FitWarning, Input, IntervalShape,
+    OutputDomain, OutputTransform, PceOptions, SampleStats, StatsSource,
 };
 
 /// What to do when the LOO error says the expansion is not good enough.
@@ -122,6 +122,10 @@ pub struct PceSummary {
     pub sobol_total: Vec<Vec<f64>>,
     /// Whether moments and Sobol indices are analytic or from surrogate sampling.
     pub stats_source: StatsSource,
+    /// Designs that barely support the basis (LOO correction factor, conditioning).
+    pub fit_warnings: Vec<FitWarning>,
+    /// Speeds (outputs) whose lower bound of the amplitude is below zero.
+    pub bound_warnings: Vec<BoundWarning>,
 }
 
 impl PceSummary {
@@ -190,8 +194,14 @@ pub fn fit_pce(
         case: case.name.clone(),
         source,
     };
-    let pce = build_pce(&model, &inputs, fit, rng).map_err(uq)?;
+    // An amplitude is never negative: a bound below zero is reported (never clamped).
+    let declared = PceOptions {
+        domain: OutputDomain::NonNegative,
+        ..*fit
+    };
+    let pce = build_pce(&model, &inputs, &declared, rng).map_err(uq)?;
     let bounds = pce.interval_bounds();
+    let bound_warnings = pce.bound_warnings(&bounds);
     let rows = |m: faer::MatRef<'_, f64>| -> Vec<Vec<f64>> {
         (0..m.nrows())
             .map(|k| (0..m.ncols()).map(|j| m[(k, j)]).collect())
@@ -209,6 +219,8 @@ pub fn fit_pce(
         sobol_first: rows(pce.sobol_first()),
         sobol_total: rows(pce.sobol_total()),
         stats_source: pce.stats_source(),
+        fit_warnings: pce.warnings(),
+        bound_warnings,
     })
 }
 

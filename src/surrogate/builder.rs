@@ -33,7 +33,7 @@ use crate::uq::design::{open_unit, standard_design};
 use crate::uq::stats::quantile_sorted;
 use crate::uq::{
     build_pce, BoundKind, Bounds, DegreeChoice, DesignKind, IntervalShape, Model, ModelError,
-    OutputTransform, PceOptions, UqError,
+    OutputDomain, OutputTransform, PceOptions, UqError,
 };
 
 /// Which bounds a band carries.
@@ -82,6 +82,8 @@ impl SurrogateOptions {
                     FitConfig::Amplitude => OutputTransform::Identity,
                     FitConfig::ReciprocalSquare => OutputTransform::ReciprocalSquare,
                 },
+                // Amplitudes: a negative sample is refused, a negative bound reported.
+                domain: OutputDomain::NonNegative,
                 ..PceOptions::default()
             },
             bounds: match c.bounds {

@@ -2,6 +2,8 @@
 
 use thiserror::Error;
 
+use super::poly::Family;
+
 /// A failure reported by a [`crate::uq::Model`] while evaluating a batch of samples.
 ///
 /// The engine does not know what went wrong inside the model; it keeps the model's own error as the
@@ -71,6 +73,58 @@ pub enum UqError {
         output: usize,
         value: f64,
         inputs: Vec<f64>,
+    },
+
+    #[error("output {output} is declared non-negative but is {value} at sample {sample} (inputs {inputs:?})")]
+    NegativeOutput {
+        sample: usize,
+        output: usize,
+        value: f64,
+        inputs: Vec<f64>,
+    },
+
+    #[error("the design has {points} points but the outputs have {outputs} rows")]
+    DesignRows { points: usize, outputs: usize },
+
+    #[error("parameter `{name}`: design point {sample} has the non-finite value {value}")]
+    NonFinitePoint {
+        name: String,
+        sample: usize,
+        value: f64,
+    },
+
+    #[error("parameter `{name}`: design point {sample} has value {value}, outside the support [{lo}, {hi}] of its uniform law")]
+    PointOutsideSupport {
+        name: String,
+        sample: usize,
+        value: f64,
+        lo: f64,
+        hi: f64,
+    },
+
+    #[error("the basis has {basis} dimensions but {inputs} input laws were given")]
+    BasisDimension { basis: usize, inputs: usize },
+
+    #[error("parameter `{name}`: its law needs the {expected:?} family, the basis has {got:?} in dimension {dim}")]
+    FamilyMismatch {
+        name: String,
+        dim: usize,
+        expected: Family,
+        got: Family,
+    },
+
+    #[error("fit field `{field}` has {got} entries, expected {expected}")]
+    FitShape {
+        field: &'static str,
+        expected: usize,
+        got: usize,
+    },
+
+    #[error("fit coefficient of term {term}, output {output} is {value}")]
+    NonFiniteCoefficient {
+        term: usize,
+        output: usize,
+        value: f64,
     },
 
     #[error("least squares needs more samples than terms: {samples} samples for {terms} terms (raise the oversampling factor or lower the degree)")]

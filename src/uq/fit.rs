@@ -7,13 +7,16 @@
 //! formed: they square the condition number.
 //!
 //! Corrected LOO (Blatman & Sudret 2011, J. Comput. Phys. 230, Eq. 20): ε* = ε·T(P, N),
-//! T = N/(N − P)·(1 + tr(C_emp⁻¹)/N), C_emp = ΨᵀΨ/N, and tr(C_emp⁻¹)/N = ‖R⁻¹‖²_F.
+//! T = N/(N − P)·(1 + tr(C_emp⁻¹)/N), C_emp = ΨᵀΨ/N, and tr(C_emp⁻¹)/N = ‖R⁻¹‖²_F. T and the
+//! condition number κ(C_emp) = (σ_max(R)/σ_min(R))² are each fit's [`FitDiagnostics`]
+//! (thresholds and warnings in [`super::diagnostics`]).
 
 use faer::linalg::matmul::matmul;
 use faer::linalg::triangular_inverse::invert_upper_triangular;
 use faer::linalg::triangular_solve::solve_upper_triangular_in_place;
 use faer::{Accum, Mat, MatRef, Par};
 
+use super::diagnostics::FitDiagnostics;
 use super::error::UqError;
 
 /// Reciprocal condition estimate (min |R_kk| / max |R_kk|) below which the design is rejected.
@@ -28,13 +31,34 @@ pub struct LeastSquaresFit {
     pub loo: Vec<f64>,
     /// Corrected relative leave-one-out error per output (Blatman & Sudret 2011).
     pub corrected_loo: Vec<f64>,
-    /// The correction factor T(P, N) shared by all outputs.
+    /// The correction factor T(P, N) shared by all outputs [-].
     pub correction: f64,
-    /// Reciprocal condition estimate of Ψ from the diagonal of R.
+    /// Reciprocal condition estimate of Ψ from the diagonal of R [-].
     pub rcond: f64,
+    /// 2-norm condition number of the information matrix ΨᵀΨ/N, (σ_max(R)/σ_min(R))² [-].
+    pub condition: f64,
+    /// The degree the fit was labelled with.
+    pub degree: usize,
+    /// Number of samples N.
+    pub samples: usize,
 }
 
-/// Fit Y ≈ ΨC (Ψ: N × P, Y: N × m) by one QR factorization of Ψ. `degree` only labels errors.
+impl LeastSquaresFit {
+    /// T, κ and the sizes of this fit.
+    pub fn diagnostics(&self) -> FitDiagnostics {
+        FitDiagnostics {
+            degree: self.degree,
+            terms: self.coefficients.nrows(),
+            samples: self.samples,
+            correction: self.correction,
+            condition: self.condition,
+            rcond: self.rcond,
+        }
+    }
+}
+
+/// Fit Y ≈ ΨC (Ψ: N × P, Y: N × m) by one QR factorization of Ψ. `degree` only labels errors and
+/// the diagnostics.
 pub fn least_squares(
     psi: MatRef<'_, f64>,
     y: MatRef<'_, f64>,
@@ -93,6 +117,7 @@ pub fn least_squares(
         }
     }
     let correction = n as f64 / (n - p) as f64 * (1.0 + tr);
+    let condition = information_condition(r);
 
     let mut loo = Vec::with_capacity(y.ncols());
     for k in 0..y.ncols() {
@@ -112,7 +137,21 @@ pub fn least_squares(
         corrected_loo,
         correction,
         rcond,
+        condition,
+        degree,
+        samples: n,
     })
+}
+
+/// κ₂(RᵀR) = (σ_max(R)/σ_min(R))² from the singular values of the upper triangle of `r` (the
+/// storage below the diagonal is not relied on); ∞ when R is singular or the SVD fails.
+fn information_condition(r: MatRef<'_, f64>) -> f64 {
+    let p = r.ncols();
+    let upper = Mat::from_fn(p, p, |i, j| if i <= j { r[(i, j)] } else { 0.0 });
+    match upper.singular_values() {
+        Ok(s) if s[p - 1] > 0.0 => (s[0] / s[p - 1]).powi(2),
+        _ => f64::INFINITY,
+    }
 }
 
 /// One candidate degree for degree selection: its degree and the columns of the full basis that
@@ -136,6 +175,25 @@ pub struct SelectedFit {
     pub corrected_loo: Vec<f64>,
     /// Chosen degree per output.
     pub degrees: Vec<usize>,
+    /// Diagnostics of the chosen degree's fit, per output.
+    pub diagnostics: Vec<FitDiagnostics>,
+    /// Number of samples N.
+    pub samples: usize,
+}
+
+impl From<LeastSquaresFit> for SelectedFit {
+    /// A single fit as a selection of its one degree for every output.
+    fn from(fit: LeastSquaresFit) -> Self {
+        let m = fit.coefficients.ncols();
+        Self {
+            diagnostics: vec![fit.diagnostics(); m],
+            degrees: vec![fit.degree; m],
+            samples: fit.samples,
+            coefficients: fit.coefficients,
+            loo: fit.loo,
+            corrected_loo: fit.corrected_loo,
+        }
+    }
 }
 
 /// Fit every candidate on the same samples (one QR per candidate, all outputs at once) and keep, per
@@ -166,12 +224,15 @@ pub fn select_by_corrected_loo(
             loo: vec![f64::INFINITY; m],
             corrected_loo: vec![f64::INFINITY; m],
             degrees: vec![cand.degree; m],
+            diagnostics: vec![fit.diagnostics(); m],
+            samples: psi_full.nrows(),
         });
         for k in 0..m {
             if fit.corrected_loo[k] < sel.corrected_loo[k] {
                 sel.corrected_loo[k] = fit.corrected_loo[k];
                 sel.loo[k] = fit.loo[k];
                 sel.degrees[k] = cand.degree;
+                sel.diagnostics[k] = fit.diagnostics();
                 for t in 0..psi_full.ncols() {
                     sel.coefficients[(t, k)] = 0.0;
                 }

@@ -4,13 +4,16 @@
 //!
 //! ```text
 //! Input (law) ──► design (LHS / MC, seeded RNG) ──► Model::evaluate ──► QR least squares
-//!      └────────── Basis (Legendre / Hermite × multi-indices) ──────────────┘      │
-//!                                       Pce: evaluate, mean, variance, Sobol, LOO, bounds
+//!      │          or a given design + outputs (fit_pce) ─────────────────────┘  │  (or Pce::from_fit)
+//!      └────────── Basis (Legendre / Hermite × multi-indices) ──────────────────┘
+//!                   Pce: evaluate, mean, variance, Sobol, LOO, bounds, diagnostics (T, κ), warnings
 //! ```
 
 pub mod basis;
 pub mod bounds;
+pub mod build;
 pub mod design;
+pub mod diagnostics;
 pub mod error;
 pub mod fit;
 pub mod law;
@@ -22,12 +25,14 @@ pub mod poly;
 pub mod stats;
 
 pub use bounds::{BoundKind, Bounds};
+pub use build::{build_pce, fit_pce};
 pub use design::DesignKind;
+pub use diagnostics::{BoundWarning, FitDiagnostics, FitWarning, CONDITION_WARN, CORRECTION_WARN};
 pub use error::{ModelError, UqError};
 pub use law::{Input, IntervalShape, Law};
 pub use model::{FnModel, Model};
 pub use montecarlo::monte_carlo;
 pub use multi_index::Truncation;
-pub use pce::{build_pce, DegreeChoice, OutputTransform, Pce, PceOptions};
+pub use pce::{DegreeChoice, OutputDomain, OutputTransform, Pce, PceOptions};
 pub use poly::Family;
 pub use stats::{Moments, SampleStats, StatsSource};

@@ -80,8 +80,19 @@ pub(crate) fn evaluate_checked(
             got_cols: y.ncols(),
         });
     }
-    for k in 0..m {
-        if let Some(i) = y.col_as_slice(k).iter().position(|v| !v.is_finite()) {
+    check_finite_outputs(y.as_ref(), x, first_sample)?;
+    Ok(y)
+}
+
+/// Every output `y` (n × m) at the physical points `x` (n × d) must be finite; the error names the
+/// output, the value, the sample (counted from `first_sample`) and its inputs.
+pub(crate) fn check_finite_outputs(
+    y: MatRef<'_, f64>,
+    x: MatRef<'_, f64>,
+    first_sample: usize,
+) -> Result<(), UqError> {
+    for k in 0..y.ncols() {
+        if let Some(i) = (0..y.nrows()).find(|&i| !y[(i, k)].is_finite()) {
             return Err(UqError::NonFiniteOutput {
                 sample: first_sample + i,
                 output: k,
@@ -90,7 +101,7 @@ pub(crate) fn evaluate_checked(
             });
         }
     }
-    Ok(y)
+    Ok(())
 }
 
 /// Check that `model` and `inputs` agree and that there is something to do.

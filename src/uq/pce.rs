@@ -1,9 +1,9 @@
-//! Building and querying a polynomial chaos expansion (paper §3, docs/design.md §Uncertainty).
+//! A polynomial chaos expansion and its queries (paper §3, docs/design.md §Uncertainty).
 //!
-//! Build: draw a design in standard space (Latin hypercube by default), map it to physical space,
-//! evaluate the model once for all samples, and fit every output at once by QR least squares.
-//! Query: evaluation at new points (basis matrix × coefficients, in blocks), analytic statistics,
-//! LOO errors, interval and quantile bounds.
+//! Built by [`super::build::build_pce`] (drawn design), [`super::build::fit_pce`] (given design) or
+//! [`Pce::from_fit`] (a fit made with [`super::fit`]). Query: evaluation at new points (basis
+//! matrix × coefficients, in blocks), analytic statistics, LOO errors, interval and quantile
+//! bounds, and the diagnostics of the fit ([`super::diagnostics`]).
 
 use faer::linalg::matmul::matmul;
 use faer::reborrow::{Reborrow, ReborrowMut};
@@ -13,11 +13,11 @@ use rand::Rng;
 use super::basis::Basis;
 use super::bounds::{polynomial_extremes, BoundKind, Bounds};
 use super::design::{standard_design, DesignKind};
+use super::diagnostics::{fit_warnings, BoundWarning, FitDiagnostics, FitWarning};
 use super::error::UqError;
-use super::fit::{least_squares, select_by_corrected_loo, Candidate};
-use super::law::{to_physical, to_standard, Input};
-use super::model::{check_model, evaluate_checked, Model};
-use super::multi_index::{MultiIndexSet, Truncation};
+use super::fit::SelectedFit;
+use super::law::{to_standard, Input};
+use super::multi_index::Truncation;
 use super::stats::{
     analytic_moments, check_levels, pick_freeze_moments, quantile_sorted, Moments, SampleStats,
     StatsSource,
@@ -48,6 +48,17 @@ pub enum OutputTransform {
     ReciprocalSquare,
 }
 
+/// The values an output can take, so that a bound outside them is reported.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OutputDomain {
+    /// Any real value: nothing is checked.
+    Real,
+    /// y ≥ 0 (an amplitude). A fitting sample < 0 is refused ([`UqError::NegativeOutput`]); a bound
+    /// whose lower end is < 0 is reported by [`Pce::bound_warnings`], not clamped (a polynomial fit
+    /// of y can dip below zero between the samples; the reciprocal-square transform cannot).
+    NonNegative,
+}
+
 /// How to build an expansion.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PceOptions {
@@ -63,6 +74,8 @@ pub struct PceOptions {
     pub transform: OutputTransform,
     /// Surrogate draws per block for sampled statistics (only used by `ReciprocalSquare`).
     pub stats_samples: usize,
+    /// The outputs' domain (checks of the samples and of the bounds).
+    pub domain: OutputDomain,
 }
 
 impl Default for PceOptions {
@@ -75,6 +88,7 @@ impl Default for PceOptions {
             design: DesignKind::LatinHypercube,
             transform: OutputTransform::Identity,
             stats_samples: 20_000,
+            domain: OutputDomain::Real,
         }
     }
 }
@@ -94,110 +108,117 @@ pub struct Pce {
     corrected_loo: Vec<f64>,
     moments: Moments,
     n_samples: usize,
+    domain: OutputDomain,
+    /// Diagnostics of the fit each output comes from.
+    diagnostics: Vec<FitDiagnostics>,
 }
 
 /// Points evaluated per block in [`Pce::evaluate`] (bounds the basis matrix to a few MB).
 const EVAL_BLOCK: usize = 4096;
 
-/// Build an expansion of `model` over `inputs` with the options `opts`; `rng` draws the design
-/// (and, for `ReciprocalSquare`, the statistics samples).
-pub fn build_pce(
-    model: &dyn Model,
-    inputs: &[Input],
-    opts: &PceOptions,
-    rng: &mut (impl Rng + ?Sized),
-) -> Result<Pce, UqError> {
-    check_model(model, inputs.len())?;
-    if !(opts.oversampling.is_finite() && opts.oversampling > 0.0) {
-        return Err(UqError::InvalidOversampling(opts.oversampling));
-    }
-    let d = inputs.len();
-    let max_degree = match opts.degree {
-        DegreeChoice::Fixed(p) => p,
-        DegreeChoice::ByCorrectedLoo { max } if max >= 1 => max,
-        DegreeChoice::ByCorrectedLoo { max } => return Err(UqError::InvalidMaxDegree(max)),
-    };
-    let indices = MultiIndexSet::new(d, max_degree, opts.truncation)?;
-    let basis = Basis::new(inputs.iter().map(Input::family).collect(), indices);
-    let terms = basis.len();
-    let n = (opts.oversampling * terms as f64).ceil() as usize;
-    if n <= terms {
-        return Err(UqError::TooFewSamples { samples: n, terms });
-    }
-
-    let z = standard_design(inputs, n, opts.design, rng);
-    let x = to_physical(inputs, z.as_ref());
-    let mut y = evaluate_checked(model, x.as_ref(), 0)?;
-    let mut g_floor = Vec::new();
-    if opts.transform == OutputTransform::ReciprocalSquare {
-        for k in 0..y.ncols() {
-            let mut gmin = f64::INFINITY;
-            for i in 0..n {
-                let v = y[(i, k)];
-                if v <= 0.0 {
-                    return Err(UqError::NonPositiveForTransform {
-                        sample: i,
-                        output: k,
-                        value: v,
-                        inputs: (0..d).map(|j| x[(i, j)]).collect(),
-                    });
-                }
-                y[(i, k)] = 1.0 / (v * v);
-                gmin = gmin.min(y[(i, k)]);
-            }
-            g_floor.push(0.25 * gmin);
-        }
-    }
-
-    let psi = basis.matrix(z.as_ref());
-    let (coefficients, loo, corrected_loo, degrees) = match opts.degree {
-        DegreeChoice::Fixed(p) => {
-            let fit = least_squares(psi.as_ref(), y.as_ref(), p)?;
-            (
-                fit.coefficients,
-                fit.loo,
-                fit.corrected_loo,
-                vec![p; y.ncols()],
-            )
-        }
-        DegreeChoice::ByCorrectedLoo { max } => {
-            let candidates = (1..=max)
-                .map(|p| {
-                    let sub = MultiIndexSet::new(d, p, opts.truncation)?;
-                    let columns = sub
-                        .iter()
-                        .map(|a| basis.indices().position(a).expect("nested truncation"))
-                        .collect();
-                    Ok(Candidate { degree: p, columns })
-                })
-                .collect::<Result<Vec<_>, UqError>>()?;
-            let sel = select_by_corrected_loo(psi.as_ref(), y.as_ref(), &candidates)?;
-            (sel.coefficients, sel.loo, sel.corrected_loo, sel.degrees)
-        }
-    };
-
-    let mut pce = Pce {
-        inputs: inputs.to_vec(),
-        moments: analytic_moments(basis.indices(), coefficients.as_ref()),
-        basis,
-        coefficients,
-        transform: opts.transform,
-        g_floor,
-        degrees,
-        loo,
-        corrected_loo,
-        n_samples: n,
-    };
-    if opts.transform != OutputTransform::Identity {
-        let ns = opts.stats_samples.max(2);
-        let a = standard_design(inputs, ns, DesignKind::MonteCarlo, rng);
-        let b = standard_design(inputs, ns, DesignKind::MonteCarlo, rng);
-        pce.moments = pick_freeze_moments(|z| pce.evaluate_standard(z), a.as_ref(), b.as_ref());
-    }
-    Ok(pce)
-}
-
 impl Pce {
+    /// The expansion of a fit made with [`super::fit::least_squares`] (a [`super::fit::LeastSquaresFit`]
+    /// converts) or [`super::fit::select_by_corrected_loo`] in `basis`, over `inputs` (the laws
+    /// whose standard variables the basis matrix was built on, one per dimension, same families).
+    /// The fitted quantity is y itself ([`OutputTransform::Identity`]): moments and Sobol indices are
+    /// analytic, LOO errors and diagnostics those of the fit. `domain` is not checked against
+    /// samples (the fit has none); it governs [`Pce::bound_warnings`].
+    pub fn from_fit(
+        inputs: &[Input],
+        basis: Basis,
+        fit: impl Into<SelectedFit>,
+        domain: OutputDomain,
+    ) -> Result<Self, UqError> {
+        let fit = fit.into();
+        if inputs.is_empty() {
+            return Err(UqError::NoParameters);
+        }
+        if basis.dim() != inputs.len() {
+            return Err(UqError::BasisDimension {
+                basis: basis.dim(),
+                inputs: inputs.len(),
+            });
+        }
+        for (dim, (input, &got)) in inputs.iter().zip(basis.families()).enumerate() {
+            if input.family() != got {
+                return Err(UqError::FamilyMismatch {
+                    name: input.name.clone(),
+                    dim,
+                    expected: input.family(),
+                    got,
+                });
+            }
+        }
+        let (rows, m) = fit.coefficients.shape();
+        let shape = |field, expected, got| match got == expected {
+            true => Ok(()),
+            false => Err(UqError::FitShape {
+                field,
+                expected,
+                got,
+            }),
+        };
+        shape("coefficients (rows = terms)", basis.len(), rows)?;
+        if m == 0 {
+            return Err(UqError::NoOutputs(0));
+        }
+        shape("loo", m, fit.loo.len())?;
+        shape("corrected_loo", m, fit.corrected_loo.len())?;
+        shape("degrees", m, fit.degrees.len())?;
+        shape("diagnostics", m, fit.diagnostics.len())?;
+        for k in 0..m {
+            if let Some(t) = (0..rows).find(|&t| !fit.coefficients[(t, k)].is_finite()) {
+                return Err(UqError::NonFiniteCoefficient {
+                    term: t,
+                    output: k,
+                    value: fit.coefficients[(t, k)],
+                });
+            }
+        }
+        Ok(Self::assemble(
+            inputs,
+            basis,
+            fit,
+            OutputTransform::Identity,
+            domain,
+            Vec::new(),
+        ))
+    }
+
+    /// The expansion of a checked fit, with analytic moments (replaced by sampled ones for
+    /// transformed outputs by the builder).
+    pub(super) fn assemble(
+        inputs: &[Input],
+        basis: Basis,
+        fit: SelectedFit,
+        transform: OutputTransform,
+        domain: OutputDomain,
+        g_floor: Vec<f64>,
+    ) -> Self {
+        Self {
+            inputs: inputs.to_vec(),
+            moments: analytic_moments(basis.indices(), fit.coefficients.as_ref()),
+            basis,
+            coefficients: fit.coefficients,
+            transform,
+            g_floor,
+            degrees: fit.degrees,
+            loo: fit.loo,
+            corrected_loo: fit.corrected_loo,
+            n_samples: fit.samples,
+            domain,
+            diagnostics: fit.diagnostics,
+        }
+    }
+
+    /// Replace the moments by pick-freeze estimates over two blocks of `samples` draws.
+    pub(super) fn sample_moments(&mut self, samples: usize, rng: &mut (impl Rng + ?Sized)) {
+        let ns = samples.max(2);
+        let a = standard_design(&self.inputs, ns, DesignKind::MonteCarlo, rng);
+        let b = standard_design(&self.inputs, ns, DesignKind::MonteCarlo, rng);
+        self.moments = pick_freeze_moments(|z| self.evaluate_standard(z), a.as_ref(), b.as_ref());
+    }
+
     /// The inputs, in model order.
     pub fn inputs(&self) -> &[Input] {
         &self.inputs
@@ -223,9 +244,46 @@ impl Pce {
         self.coefficients.ncols()
     }
 
-    /// Number of model evaluations the fit used.
+    /// Number of model evaluations (design points) the fit used.
     pub fn n_samples(&self) -> usize {
         self.n_samples
+    }
+
+    /// The outputs' declared domain.
+    pub fn domain(&self) -> OutputDomain {
+        self.domain
+    }
+
+    /// Per output, the diagnostics (T, κ) of the fit it comes from (its chosen degree's under
+    /// degree selection; that of the fit of g for `ReciprocalSquare`, the design being the same).
+    pub fn diagnostics(&self) -> &[FitDiagnostics] {
+        &self.diagnostics
+    }
+
+    /// The fits whose T or κ exceeds its threshold ([`super::diagnostics`]), one warning per fit and
+    /// criterion with the outputs concerned; empty for a well-conditioned design.
+    pub fn warnings(&self) -> Vec<FitWarning> {
+        fit_warnings(&self.diagnostics)
+    }
+
+    /// For outputs declared [`OutputDomain::NonNegative`], one warning per output of `bounds` (from
+    /// [`Pce::interval_bounds`] or [`Pce::quantile_bounds`]) whose lower bound is below zero; empty
+    /// for [`OutputDomain::Real`]. The bounds themselves are never clamped.
+    pub fn bound_warnings(&self, bounds: &Bounds) -> Vec<BoundWarning> {
+        if self.domain != OutputDomain::NonNegative {
+            return Vec::new();
+        }
+        bounds
+            .lower
+            .iter()
+            .enumerate()
+            .filter(|(_, &lower)| lower < 0.0)
+            .map(|(output, &lower)| BoundWarning::NegativeLowerBound {
+                output,
+                kind: bounds.kind,
+                lower,
+            })
+            .collect()
     }
 
     /// Degree of each output's expansion (all equal unless chosen by corrected LOO).
@@ -322,7 +380,8 @@ impl Pce {
         self.inputs.iter().map(|i| i.box_half_width).collect()
     }
 
-    /// Minimum and maximum of the surrogate over the parameter box, per output.
+    /// Minimum and maximum of the surrogate over the parameter box, per output. Not clamped to the
+    /// output's domain: see [`Pce::bound_warnings`].
     pub fn interval_bounds(&self) -> Bounds {
         let ext = polynomial_extremes(
             &self.basis,
@@ -347,7 +406,8 @@ impl Pce {
         }
     }
 
-    /// Quantiles at levels `lo` < `hi` of the surrogate over `n` Latin-hypercube draws from the laws.
+    /// Quantiles at levels `lo` < `hi` of the surrogate over `n` Latin-hypercube draws from the laws
+    /// (not clamped: see [`Pce::bound_warnings`]).
     pub fn quantile_bounds(
         &self,
         lo: f64,

@@ -254,9 +254,10 @@ fn mesh_rigid_motions_give_zero_deflection() {
                     "pinion_rotation: ccw",
                     &format!("pinion_rotation: {rotation}"),
                 )
+                .replace("model: herringbone", &format!("model: {model}"))
                 .replace(
-                    "model: herringbone",
-                    &format!("model: {model}\n    contact_nodes: {contact}"),
+                    "contact_nodes: helix_centres",
+                    &format!("contact_nodes: {contact}"),
                 );
             let cfg = Config::from_yaml_str(&yaml).unwrap().model;
             assert_eq!(cfg.gear_pair.centre_line_angle_deg, angle);
@@ -571,10 +572,9 @@ fn default_campbell_curves_keep_their_kind() {
 /// first eight frequencies stay within 3 % of the helix-centre model.
 #[test]
 fn meshes_can_attach_at_existing_nodes() {
-    let yaml = gearbox_monitor::config::DEFAULT_YAML.replace(
-        "model: herringbone",
-        "model: herringbone\n    contact_nodes: nearest",
-    );
+    let yaml = gearbox_monitor::config::DEFAULT_YAML
+        .replace("contact_nodes: helix_centres", "contact_nodes: nearest");
+    assert!(yaml.contains("contact_nodes: nearest"));
     let cfg = Config::from_yaml_str(&yaml).unwrap().model;
     let plain = Rotor::from_config(&cfg).unwrap();
     let with_helix = default_rotor();

@@ -1,17 +1,26 @@
 //! Polynomial chaos engine: closed forms, published numbers, invariants and independent
 //! implementations (nalgebra SVD for least squares, Gauss quadrature, monomial moments).
+//! Fits on given designs and from low-level fits are in `pce/given_design.rs`; output domains and
+//! the conditioning diagnostics in `pce/domain.rs`.
 
 use faer::Mat;
+use gearbox_monitor::uq::basis::Basis;
+use gearbox_monitor::uq::design::standard_design;
 use gearbox_monitor::uq::fit::least_squares;
+use gearbox_monitor::uq::law::to_physical;
 use gearbox_monitor::uq::multi_index::{total_degree_count, MultiIndexSet};
 use gearbox_monitor::uq::{
     build_pce, monte_carlo, BoundKind, DegreeChoice, DesignKind, Family, FnModel, Input,
     IntervalShape, Law, Model, ModelError, OutputTransform, PceOptions, StatsSource, Truncation,
     UqError,
 };
+use nalgebra::DMatrix;
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 use std::f64::consts::PI;
+
+mod domain;
+mod given_design;
 
 fn rng(seed: u64) -> StdRng {
     StdRng::seed_from_u64(seed)
@@ -27,6 +36,20 @@ fn opts(degree: usize, oversampling: f64) -> PceOptions {
         oversampling,
         ..PceOptions::default()
     }
+}
+
+/// The correction factor T(P, N) = N/(N−P)·(1 + tr((ΨᵀΨ/N)⁻¹)/N) and the condition number of
+/// ΨᵀΨ/N, computed directly from the basis matrix (nalgebra inverse and SVD, no QR).
+fn correction_and_condition(psi: &Mat<f64>) -> (f64, f64) {
+    let (n, p) = psi.shape();
+    let a = DMatrix::from_fn(n, p, |i, t| psi[(i, t)]);
+    let c = a.transpose() * &a / n as f64;
+    let sv = c.singular_values();
+    let tr = c.try_inverse().unwrap().trace();
+    (
+        n as f64 / (n - p) as f64 * (1.0 + tr / n as f64),
+        sv.max() / sv.min(),
+    )
 }
 
 /// Random points inside the laws' boxes (physical space), n × d.
@@ -69,7 +92,6 @@ fn univariate_bases_are_orthonormal_under_gauss_quadrature() {
 
 #[test]
 fn multivariate_basis_is_orthonormal_under_tensor_quadrature() {
-    use gearbox_monitor::uq::basis::Basis;
     let p = 5;
     let idx = MultiIndexSet::new(2, p, Truncation::TotalDegree).unwrap();
     let basis = Basis::new(vec![Family::Legendre, Family::Hermite], idx);
@@ -312,8 +334,7 @@ fn monte_carlo_matches_ishigami_and_the_surrogate() {
 /// hat-matrix shortcut; the correction factor equals N/(N−P)·(1 + tr((ΨᵀΨ/N)⁻¹)/N) computed directly.
 #[test]
 fn hat_matrix_loo_equals_brute_force_leave_one_out() {
-    use gearbox_monitor::uq::basis::Basis;
-    use nalgebra::{DMatrix, DVector};
+    use nalgebra::DVector;
     let idx = MultiIndexSet::new(2, 3, Truncation::TotalDegree).unwrap();
     let basis = Basis::new(vec![Family::Legendre, Family::Hermite], idx);
     let inputs = vec![
@@ -321,12 +342,7 @@ fn hat_matrix_loo_equals_brute_force_leave_one_out() {
         Input::new("g", Law::Normal { mean: 0.0, sd: 1.0 }).unwrap(),
     ];
     let n = 25;
-    let z = gearbox_monitor::uq::design::standard_design(
-        &inputs,
-        n,
-        DesignKind::LatinHypercube,
-        &mut rng(3),
-    );
+    let z = standard_design(&inputs, n, DesignKind::LatinHypercube, &mut rng(3));
     let y = Mat::from_fn(n, 2, |i, k| {
         let (a, b) = (z[(i, 0)], z[(i, 1)]);
         if k == 0 {
@@ -359,10 +375,13 @@ fn hat_matrix_loo_equals_brute_force_leave_one_out() {
             fit.loo[k]
         );
     }
-    let cemp = full.transpose() * &full / n as f64;
-    let tr = cemp.try_inverse().unwrap().trace();
-    let t = n as f64 / (n - p) as f64 * (1.0 + tr / n as f64);
+    let (t, kappa) = correction_and_condition(&psi);
     assert!((fit.correction - t).abs() < 1e-9 * t);
+    assert!(
+        (fit.condition - kappa).abs() < 1e-8 * kappa,
+        "{} vs {kappa}",
+        fit.condition
+    );
     for k in 0..2 {
         assert!((fit.corrected_loo[k] - t * fit.loo[k]).abs() < 1e-12 * fit.corrected_loo[k]);
     }
@@ -391,33 +410,33 @@ fn degree_selection_keeps_the_best_corrected_loo_per_output() {
         pce.degrees()[0]
     );
     // Reproduce the selection by fitting every degree on the same design.
-    let z = gearbox_monitor::uq::design::standard_design(
+    let z = standard_design(
         &inputs,
         pce.n_samples(),
         DesignKind::LatinHypercube,
         &mut rng(11),
     );
-    let x = gearbox_monitor::uq::law::to_physical(&inputs, z.as_ref());
+    let x = to_physical(&inputs, z.as_ref());
     let y = model.evaluate(x.as_ref()).unwrap();
     for k in 0..2 {
-        let mut best = (f64::INFINITY, 0);
+        let mut best = (f64::INFINITY, 0, 0.0);
         for p in 1..=max {
             let idx = MultiIndexSet::new(2, p, Truncation::TotalDegree).unwrap();
-            let basis = gearbox_monitor::uq::basis::Basis::new(
-                vec![Family::Legendre, Family::Legendre],
-                idx,
-            );
-            let fit = least_squares(
-                basis.matrix(z.as_ref()).as_ref(),
-                y.as_ref().subcols(k, 1),
-                p,
-            )
-            .unwrap();
+            let basis = Basis::new(vec![Family::Legendre, Family::Legendre], idx);
+            let psi = basis.matrix(z.as_ref());
+            let fit = least_squares(psi.as_ref(), y.as_ref().subcols(k, 1), p).unwrap();
             if fit.corrected_loo[0] < best.0 {
-                best = (fit.corrected_loo[0], p);
+                best = (fit.corrected_loo[0], p, correction_and_condition(&psi).0);
             }
         }
         assert_eq!(pce.degrees()[k], best.1, "output {k}");
+        // Each output carries the diagnostics of its own degree's fit.
+        let diag = pce.diagnostics()[k];
+        assert_eq!(diag.degree, best.1);
+        assert!(
+            (diag.correction - best.2).abs() < 1e-9 * best.2,
+            "output {k}"
+        );
         assert!(
             (pce.corrected_loo()[k] - best.0).abs() <= 1e-8 * best.0,
             "output {k}: {} vs {}",

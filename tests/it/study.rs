@@ -109,6 +109,8 @@ fn summary(mean: &[f64], std: &[f64], lower: &[f64], upper: &[f64]) -> PceSummar
         sobol_first: vec![vec![1.0]; n],
         sobol_total: vec![vec![1.0]; n],
         stats_source: StatsSource::Analytic,
+        fit_warnings: Vec::new(),
+        bound_warnings: Vec::new(),
     }
 }
 
