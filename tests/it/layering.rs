@@ -5,8 +5,9 @@
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
-/// Each top-level module of `src/` and the crate modules it may use (docs/design.md §Layers).
-const ALLOWED: &[(&str, &[&str])] = &[
+/// Each top-level module of `src/`, bottom first, and the modules it builds on directly; it may use
+/// those and everything they may use (docs/design.md §Layers).
+const LAYERS: &[(&str, &[&str])] = &[
     ("units", &[]),
     ("uq", &[]),
     ("alarm", &[]),
@@ -14,75 +15,30 @@ const ALLOWED: &[(&str, &[&str])] = &[
     ("sample", &[]),
     ("msgs", &[]),
     ("config", &["units", "alarm", "ros_args"]),
-    ("model", &["config", "units"]),
-    ("response", &["model", "config", "units"]),
-    ("surrogate", &["response", "model", "config", "uq", "units"]),
-    (
-        "study",
-        &["surrogate", "response", "model", "config", "uq", "units"],
-    ),
-    (
-        "calibration",
-        &[
-            "surrogate",
-            "response",
-            "model",
-            "config",
-            "uq",
-            "units",
-            "sample",
-        ],
-    ),
-    (
-        "node",
-        &[
-            "calibration",
-            "surrogate",
-            "response",
-            "model",
-            "config",
-            "uq",
-            "units",
-            "sample",
-            "msgs",
-            "alarm",
-            "ros_args",
-        ],
-    ),
-    (
-        "telemetry",
-        &[
-            "node",
-            "calibration",
-            "surrogate",
-            "response",
-            "model",
-            "config",
-            "uq",
-            "units",
-            "sample",
-            "msgs",
-            "alarm",
-        ],
-    ),
-    ("plot", &["telemetry", "model", "units"]),
-    (
-        "validation",
-        &[
-            "telemetry",
-            "node",
-            "calibration",
-            "surrogate",
-            "response",
-            "model",
-            "config",
-            "uq",
-            "units",
-            "sample",
-            "alarm",
-        ],
-    ),
+    ("model", &["config"]),
+    ("response", &["model"]),
+    ("surrogate", &["response", "uq"]),
+    ("study", &["surrogate"]),
+    ("calibration", &["surrogate", "sample"]),
+    ("node", &["calibration", "msgs"]),
+    ("telemetry", &["node"]),
+    ("plot", &["telemetry"]),
+    ("validation", &["telemetry"]),
 ];
+
+/// What each module may use: its direct foundations and, transitively, theirs.
+fn allowed() -> BTreeMap<&'static str, BTreeSet<&'static str>> {
+    let mut out: BTreeMap<&str, BTreeSet<&str>> = BTreeMap::new();
+    for (m, direct) in LAYERS {
+        let mut all = BTreeSet::new();
+        for d in *direct {
+            all.insert(*d);
+            all.extend(out.get(d).into_iter().flatten().copied());
+        }
+        out.insert(m, all);
+    }
+    out
+}
 
 /// The pure numerical core: no I/O of any kind, no clock, no global RNG (seeds are arguments).
 const PURE: &[&str] = &[
@@ -186,7 +142,7 @@ fn top_level_modules() -> BTreeSet<String> {
 
 #[test]
 fn every_module_has_a_place_in_the_layers() {
-    let listed: BTreeSet<String> = ALLOWED.iter().map(|(m, _)| m.to_string()).collect();
+    let listed: BTreeSet<String> = LAYERS.iter().map(|(m, _)| m.to_string()).collect();
     let mut missing: Vec<String> = top_level_modules()
         .difference(&listed)
         .filter(|m| *m != "cli") // the top: it may use everything
@@ -201,12 +157,12 @@ fn every_module_has_a_place_in_the_layers() {
 
 #[test]
 fn dependencies_point_one_way() {
-    let allowed: BTreeMap<&str, &[&str]> = ALLOWED.iter().copied().collect();
+    let allowed = allowed();
     let mut upward = Vec::new();
     for (m, ok) in &allowed {
         for (path, code) in module_code(m) {
             for used in crate_uses(&code) {
-                if used != *m && !ok.contains(&used.as_str()) {
+                if used != *m && !ok.contains(used.as_str()) {
                     upward.push(format!(
                         "{} uses crate::{used}",
                         path.strip_prefix(src()).unwrap().display()
@@ -220,9 +176,9 @@ fn dependencies_point_one_way() {
         "dependencies against docs/design.md §Layers:\n{}",
         upward.join("\n")
     );
-    // The table itself has no cycle: every allowed use is of a module listed earlier.
-    let order: Vec<&str> = ALLOWED.iter().map(|(m, _)| *m).collect();
-    for (i, (m, ok)) in ALLOWED.iter().enumerate() {
+    // The table itself has no cycle: every foundation is a module listed earlier.
+    let order: Vec<&str> = LAYERS.iter().map(|(m, _)| *m).collect();
+    for (i, (m, ok)) in LAYERS.iter().enumerate() {
         for d in *ok {
             let j = order.iter().position(|x| x == d);
             assert!(
@@ -270,4 +226,11 @@ fn the_checker_sees_an_upward_use() {
     .into_iter()
     .collect();
     assert_eq!(uses, ["node", "units"]);
+    // The closure: the node may use the units through its foundations; nothing below it may use it.
+    let a = allowed();
+    assert!(a["node"].contains("units") && a["node"].contains("uq"));
+    assert!(a.iter().all(|(m, ok)| *m == "node"
+        || !ok.contains("node")
+        || ["telemetry", "plot", "validation"].contains(m)));
+    assert!(a["uq"].is_empty() && !a["config"].contains("model"));
 }
