@@ -274,6 +274,30 @@ impl NodeSettings {
         Ok(())
     }
 
+    /// Takes back what a failed rebuild asked for: every uncertain parameter whose setting is still
+    /// the one of the `failed` request and differs from the band `in_force` returns to the value in
+    /// force. A newer change made since the failed request is kept. Returns the parameters that
+    /// were taken back, so that what the node reports can follow.
+    pub fn revert_failed(
+        &mut self,
+        failed: &UncertainParams,
+        in_force: &UncertainParams,
+    ) -> Vec<UncertainParameter> {
+        let now = self.uncertain_params();
+        let mut reverted = Vec::new();
+        for k in UncertainParameter::NODE {
+            if now.get(k) == failed.get(k) && failed.get(k) != in_force.get(k) {
+                let p = in_force.get(k);
+                *self.uncertain_mut(k) = UncertainSetting {
+                    scale: p.scale,
+                    deviation: p.deviation,
+                };
+                reverted.push(k);
+            }
+        }
+        reverted
+    }
+
     /// Checks every field; the error names the first bad one and its value.
     pub fn validate(&self) -> Result<(), SettingsError> {
         let bad = |name: &str, value: f64, reason: &str| SettingsError::Invalid {
@@ -594,5 +618,33 @@ mod tests {
             assert!(e.contains(needle) && e.contains(n), "{n}: {e}");
             assert_eq!(s, before, "{n} must leave the settings unchanged");
         }
+    }
+
+    /// A failed rebuild's own change is taken back; a newer change to another parameter stays.
+    #[test]
+    fn a_failed_rebuild_takes_back_only_its_own_change() {
+        let mut s = NodeSettings::default();
+        let in_force = s.uncertain_params();
+        let bad = ParamSetting {
+            scale: 1e300,
+            deviation: 0.1,
+        };
+        s.set_uncertain(UncertainParameter::BearingDamping, bad)
+            .unwrap();
+        let failed = s.uncertain_params();
+        // A valid mesh-stiffness change arrives while the bad build runs.
+        let mesh = ParamSetting {
+            scale: 1.05,
+            deviation: 0.1,
+        };
+        s.set_uncertain(UncertainParameter::MeshStiffness, mesh)
+            .unwrap();
+        let back = s.revert_failed(&failed, &in_force);
+        assert_eq!(back, vec![UncertainParameter::BearingDamping]);
+        let now = s.uncertain_params();
+        assert_eq!(now.bearing_damping, in_force.bearing_damping);
+        assert_eq!(now.mesh_stiffness, mesh);
+        // Nothing left to take back.
+        assert!(s.revert_failed(&failed, &in_force).is_empty());
     }
 }

@@ -251,7 +251,7 @@ impl Commissioner {
                 );
                 self.relearn_or_idle();
             }
-            WorkerEvent::Failed { job, reason } => {
+            WorkerEvent::Failed { job, reason, .. } => {
                 self.message = format!("{job} failed, nothing applied: {reason}");
                 if self.phase == Phase::Calibrating {
                     self.refused += 1;

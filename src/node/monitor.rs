@@ -79,6 +79,16 @@ impl Monitor {
         &self.settings
     }
 
+    /// Takes back the uncertain-parameter change of a failed rebuild ([`NodeSettings::revert_failed`]),
+    /// so that the settings, and what the node reports, are those of the band in force.
+    pub fn revert_failed(
+        &mut self,
+        failed: &crate::node::band::UncertainParams,
+        in_force: &crate::node::band::UncertainParams,
+    ) -> Vec<UncertainParameter> {
+        self.settings.revert_failed(failed, in_force)
+    }
+
     pub fn counters(&self) -> Counters {
         self.counters
     }

@@ -564,6 +564,17 @@ async fn run_local(
                         publish_calibration = true;
                     }
                     Event::Worker(ev) => {
+                        // A failed prior band: its change is taken back, so that a later valid
+                        // update is not built with the value that failed, and `ros2 param get`
+                        // shows the settings in force.
+                        if let (WorkerEvent::Failed { prior: Some(failed), .. }, Some(in_force)) = (&*ev, rebuilder.status().params) {
+                            for k in monitor.revert_failed(failed, &in_force) {
+                                let p = in_force.get(k);
+                                let _ = node.set_parameter(&format!("{}.scale", k.name()), ParameterValue::Double(p.scale));
+                                let _ = node.set_parameter(&format!("{}.deviation", k.name()), ParameterValue::Double(p.deviation));
+                            }
+                            requested = in_force;
+                        }
                         let changes = commissioner.on_event(&ev);
                         if changes.store {
                             save(&monitor.settings().calibration.file, &commissioner, &mut calibration_error);

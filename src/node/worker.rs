@@ -32,6 +32,14 @@ impl Job {
             Job::Apply(_) => "stored calibration",
         }
     }
+
+    /// The parameters of a prior-band job.
+    fn prior_params(&self) -> Option<UncertainParams> {
+        match self {
+            Job::Prior(p) => Some(*p),
+            _ => None,
+        }
+    }
 }
 
 /// What a job did, for whoever listens (the node's event loop).
@@ -48,8 +56,13 @@ pub enum WorkerEvent {
     },
     /// A calibration ran and was refused; nothing changed.
     CalibrationRefused { report: Box<CalibrationReport> },
-    /// A job failed; nothing changed.
-    Failed { job: &'static str, reason: String },
+    /// A job failed; nothing changed. `prior` holds the parameters of a failed prior-band job, so
+    /// that the node can take back the change that asked for it (docs/design.md §Data path).
+    Failed {
+        job: &'static str,
+        reason: String,
+        prior: Option<UncertainParams>,
+    },
 }
 
 /// What the worker did so far.
@@ -213,9 +226,14 @@ pub fn run_job(
     id: u64,
 ) -> WorkerEvent {
     let name = job.name();
+    let prior = job.prior_params();
     match run(builder, slot, job, id) {
         Done::Swapped(ev, ..) | Done::Nothing(ev) => ev,
-        Done::Failed(reason) => WorkerEvent::Failed { job: name, reason },
+        Done::Failed(reason) => WorkerEvent::Failed {
+            job: name,
+            reason,
+            prior,
+        },
     }
 }
 
@@ -330,6 +348,7 @@ fn worker(
             (j, s.next_id)
         };
         let name = job.name();
+        let prior = job.prior_params();
         let t0 = Instant::now();
         let done = match &pool {
             Some(p) => p.install(|| run(&*builder, &slot, job, id)),
@@ -360,7 +379,11 @@ fn worker(
                 Done::Failed(reason) => {
                     s.status.failures += 1;
                     s.status.last_error = Some(format!("{name}: {reason}"));
-                    WorkerEvent::Failed { job: name, reason }
+                    WorkerEvent::Failed {
+                        job: name,
+                        reason,
+                        prior,
+                    }
                 }
             };
             s.status.busy = !s.queue.is_empty();

@@ -127,6 +127,7 @@ pub struct Peer {
     pub speed: Publisher<Float64>,
     pub measured: Publisher<Float64>,
     pub mesh: Publisher<UncertainParameter>,
+    pub damping: Publisher<UncertainParameter>,
     pub ack: Publisher<Empty>,
     pub prediction: Subscription<Prediction>,
     pub alarm: Subscription<AlarmState>,
@@ -162,6 +163,11 @@ impl Peer {
             ros::latched_qos(),
         );
         let (t4, q4) = publ("/gearbox_monitor/acknowledge", types::empty(), reliable());
+        let (t8, q8) = publ(
+            "/uncertain/bearing_damping",
+            types::ours("UncertainParameter"),
+            ros::latched_qos(),
+        );
         let (t5, q5) = publ(
             "/gearbox_monitor/prediction",
             types::ours("Prediction"),
@@ -181,6 +187,7 @@ impl Peer {
             speed: node.create_publisher(&t1, Some(q1)).unwrap(),
             measured: node.create_publisher(&t2, Some(q2)).unwrap(),
             mesh: node.create_publisher(&t3, Some(q3)).unwrap(),
+            damping: node.create_publisher(&t8, Some(q8)).unwrap(),
             ack: node.create_publisher(&t4, Some(q4)).unwrap(),
             prediction: node.create_subscription(&t5, Some(q5)).unwrap(),
             alarm: node.create_subscription(&t6, Some(q6)).unwrap(),
@@ -375,6 +382,23 @@ fn parameter_update_swaps_the_surrogate_while_predictions_flow() {
     assert_eq!(value(&d, "surrogate", "surrogate_id"), "2");
     assert!(value(&d, "surrogate", "last_rebuild_error").contains("refuses"));
     assert_eq!(peer.wait_for_prediction(w, T).surrogate_id, 2);
+    // The failed change is taken back: a later valid update of another parameter builds (with
+    // the mesh stiffness in force, 1.2), instead of failing again on the mesh value that failed.
+    peer.damping
+        .publish(UncertainParameter {
+            header: Header::default(),
+            scale: 1.1,
+            deviation: 0.05,
+        })
+        .unwrap();
+    let d =
+        peer.wait_diagnostics_feeding(T, Some(w), |d| value(d, "surrogate", "surrogate_id") == "3");
+    assert_eq!(value(&d, "surrogate", "rebuild_failures"), "1");
+    p.bearing_damping.scale = 1.1;
+    p.bearing_damping.deviation = 0.05;
+    let got = peer.wait_for_prediction(w, T);
+    assert_eq!(got.surrogate_id, 3);
+    assert_eq!(got.upper, oscillator(&p, 3).predict(w).upper);
 }
 
 #[test]
