@@ -91,8 +91,9 @@ model:
   max_element_length_mm: 100.0
 
 response:
-  # Assumption (docs/design.md §Model): the paper's critical speeds and its sweep around 5929 r/min read most
-  # simply as order 1 — once per pinion revolution, e.g. runout-induced transmission error.
+  # Assumption (docs/design.md §Model): the paper's critical speeds and its sweep around 5929 r/min
+  # read most simply as order 1 — once per pinion revolution, e.g. runout-induced transmission
+  # error.
   excitation:
     transmission_error:
       amplitude_um: 10.0   # Assumption: the paper gives no transmission-error amplitude.
@@ -104,9 +105,10 @@ response:
   # The whole operating range, through all the paper's critical speeds up to 12135 r/min.
   operating_range_rpm: { start: 500, stop: 15000, count: 1451 }
 
-# The speed-indexed surrogate the node serves (docs/design.md §Surrogate and node): one PCE of the monitored amplitude per
-# grid speed, interpolated between speeds (monotone cubic in log-amplitude); the grid is bisected
-# where interpolation would err, which puts the extra speeds around the resonances.
+# The speed-indexed surrogate the node serves (docs/design.md §Surrogate and node): one PCE of the
+# monitored amplitude per grid speed, interpolated between speeds (monotone cubic in log-amplitude);
+# the grid is bisected where interpolation would err, which puts the extra speeds around the
+# resonances.
 surrogate:
   speed_range_rpm: { start: 500, stop: 15000 }   # a query outside is flagged, never extrapolated
   initial_count: 60

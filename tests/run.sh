@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Every test of gearbox_monitor, exactly as CI runs it. Safe on a fresh machine: it installs what is
 # missing first (Rust components; the Python peers of the interop tests, from PyPI). Anything that
-# starts DDS runs inside a private network namespace whose only interface is loopback (docs/design.md §DDS),
-# so no discovery traffic leaves the machine.
+# starts DDS runs inside a private network namespace whose only interface is loopback
+# (docs/design.md §DDS), so no discovery traffic leaves the machine.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export RUST_LOG="${RUST_LOG:-error}" # RustDDS is very noisy at warn level

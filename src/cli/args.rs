@@ -61,11 +61,6 @@ impl FromStr for SpeedRangeRpm {
         };
         let start = num("START", a)?;
         let stop = num("STOP", b)?;
-        if stop == 0.0 && count_is_not_one(n) {
-            return Err(format!(
-                "speed range `{s}`: STOP = 0 r/min leaves nothing to sweep"
-            ));
-        }
         if stop < start {
             return Err(format!(
                 "speed range `{s}`: STOP = {stop} r/min is below START = {start} r/min"
@@ -80,13 +75,13 @@ impl FromStr for SpeedRangeRpm {
                 "speed range `{s}`: COUNT = {count} gives an empty or degenerate range (need ≥ 2, or 1 with START = STOP)"
             ));
         }
+        if stop == 0.0 && count > 1 {
+            return Err(format!(
+                "speed range `{s}`: STOP = 0 r/min leaves nothing to sweep"
+            ));
+        }
         Ok(Self { start, stop, count })
     }
-}
-
-/// Whether COUNT is anything but a literal 1 (a one-point range at 0 r/min is allowed).
-fn count_is_not_one(n: &str) -> bool {
-    n.trim() != "1"
 }
 
 impl SpeedRangeRpm {

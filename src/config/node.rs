@@ -121,6 +121,15 @@ pub struct UncertainSetting {
     pub deviation: f64,
 }
 
+impl From<ParamSetting> for UncertainSetting {
+    fn from(s: ParamSetting) -> Self {
+        UncertainSetting {
+            scale: s.scale,
+            deviation: s.deviation,
+        }
+    }
+}
+
 impl Default for UncertainSetting {
     fn default() -> Self {
         UncertainSetting {
@@ -267,10 +276,7 @@ impl NodeSettings {
             value: e.value.to_string(),
             reason: e.reason.into(),
         })?;
-        *self.uncertain_mut(k) = UncertainSetting {
-            scale: s.scale,
-            deviation: s.deviation,
-        };
+        *self.uncertain_mut(k) = s.into();
         Ok(())
     }
 
@@ -287,11 +293,7 @@ impl NodeSettings {
         let mut reverted = Vec::new();
         for k in UncertainParameter::NODE {
             if now.get(k) == failed.get(k) && failed.get(k) != in_force.get(k) {
-                let p = in_force.get(k);
-                *self.uncertain_mut(k) = UncertainSetting {
-                    scale: p.scale,
-                    deviation: p.deviation,
-                };
+                *self.uncertain_mut(k) = in_force.get(k).into();
                 reverted.push(k);
             }
         }

@@ -1,9 +1,9 @@
 //! The assembled gear-shaft-bearing system: both shafts, the tooth mesh(es) and the bearings.
 //!
-//! Global DOF = 6·node + local (docs/design.md §Model), pinion nodes first, then gear nodes. Both shafts are
-//! parallel to z; each keeps its own axial coordinate (`Node::z`, from its left end) and the gear
-//! shaft is shifted axially by [`Rotor::gear_axial_offset`] so that the midpoint between its two helix
-//! centres faces the pinion's. The equation of motion at pinion speed Ω [rad/s] is
+//! Global DOF = 6·node + local (docs/design.md §Model), pinion nodes first, then gear nodes. Both
+//! shafts are parallel to z; each keeps its own axial coordinate (`Node::z`, from its left end) and
+//! the gear shaft is shifted axially by [`Rotor::gear_axial_offset`] so that the midpoint between
+//! its two helix centres faces the pinion's. The equation of motion at pinion speed Ω [rad/s] is
 //! `M q̈ + (C(Ω) + Ω G) q̇ + K(Ω) q = f`.
 
 use faer::Mat;

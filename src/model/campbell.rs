@@ -81,14 +81,6 @@ pub struct CriticalSpeed {
     pub kind: Option<ModeKind>,
 }
 
-/// Modal assurance criterion |aᴴb|² / (|a|²|b|²) [-].
-pub fn mac(a: &[c64], b: &[c64]) -> f64 {
-    let ab: c64 = a.iter().zip(b).map(|(x, y)| x.conj() * y).sum();
-    let aa: f64 = a.iter().map(|x| x.norm_sqr()).sum();
-    let bb: f64 = b.iter().map(|x| x.norm_sqr()).sum();
-    ab.norm_sqr() / (aa * bb)
-}
-
 /// A whole mode shape with M times it, for M-weighted MACs.
 #[derive(Debug, Clone)]
 struct Tracked {
@@ -295,10 +287,15 @@ mod tests {
 
     #[test]
     fn mac_is_one_for_scaled_shapes_and_zero_for_orthogonal() {
-        let a = [c64::new(1.0, 0.0), c64::new(0.0, 2.0)];
-        let b = [c64::new(0.0, 3.0), c64::new(-6.0, 0.0)]; // 3i·a
-        assert!((mac(&a, &b) - 1.0).abs() < 1e-12);
-        let o = [c64::new(2.0, 0.0), c64::new(0.0, -1.0)];
-        assert!(mac(&a, &o).abs() < 1e-12);
+        // With M = I the weighted MAC is the plain one, |aᴴb|² / (|a|²|b|²).
+        let unit = |v: [c64; 2]| Tracked {
+            shape: v.to_vec(),
+            mass_shape: v.to_vec(),
+        };
+        let a = unit([c64::new(1.0, 0.0), c64::new(0.0, 2.0)]);
+        let b = unit([c64::new(0.0, 3.0), c64::new(-6.0, 0.0)]); // 3i·a
+        assert!((a.mac(&b) - 1.0).abs() < 1e-12);
+        let o = unit([c64::new(2.0, 0.0), c64::new(0.0, -1.0)]);
+        assert!(a.mac(&o).abs() < 1e-12);
     }
 }

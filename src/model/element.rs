@@ -1,11 +1,12 @@
 //! The 6-DOF Timoshenko shaft element: 12×12 stiffness, consistent mass (translational + rotary),
 //! gyroscopic matrix, after Friswell, Penny, Garvey & Lees, *Dynamics of Rotating Machines* (2010), §5.
 //!
-//! Local DOFs per node `[x, y, z, θx, θy, θz]`, node 1 then node 2 (docs/design.md §Model). Bending in the x–z
-//! plane uses (x, θy) with dx/dz = +θy — the textbook (w, ψ) convention. Bending in the y–z plane
-//! uses (y, θx) with dy/dz = −θx, i.e. the textbook matrices with the signs of the rotations flipped
-//! (`S = diag(1, −1, 1, −1)`). The gyroscopic matrix follows from the kinetic-energy term
-//! ρI_p·Ω·θ̇x·θy per unit length, with the rotation shape functions of the same element.
+//! Local DOFs per node `[x, y, z, θx, θy, θz]`, node 1 then node 2 (docs/design.md §Model). Bending
+//! in the x–z plane uses (x, θy) with dx/dz = +θy — the textbook (w, ψ) convention. Bending in the
+//! y–z plane uses (y, θx) with dy/dz = −θx, i.e. the textbook matrices with the signs of the
+//! rotations flipped (`S = diag(1, −1, 1, −1)`). The gyroscopic matrix follows from the
+//! kinetic-energy term ρI_p·Ω·θ̇x·θy per unit length, with the rotation shape functions of the same
+//! element.
 
 use nalgebra::{SMatrix, SVector};
 

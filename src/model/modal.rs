@@ -297,7 +297,8 @@ fn project(phi: &Mat<f64>, a: &Mat<f64>) -> Mat<f64> {
 
 impl ModalBasis {
     /// The Ritz basis spanned by the lowest `opts.basis_modes` modes of (sym K(reference_speed), M)
-    /// and as many modes with the bearings clamped (the reduced basis of docs/design.md §Model, enriched).
+    /// and as many modes with the bearings clamped (the reduced basis of docs/design.md §Model,
+    /// enriched).
     ///
     /// Table 2's bearing damping is so large (c·ω ≈ k near 100 Hz) that the damped modes lie between
     /// the free-bearing and the clamped-bearing shapes; the free modes alone miss the heavily damped

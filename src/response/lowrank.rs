@@ -1,4 +1,5 @@
-//! Fast parametric response by a low-rank update of one factorization per speed (docs/design.md §Parametric solves).
+//! Fast parametric response by a low-rank update of one factorization per speed (docs/design.md
+//! §Parametric solves).
 //!
 //! With U the coupling basis (mesh line-of-action vectors and bearing unit vectors) and D(θ) the
 //! complex blocks of the mesh and bearing terms, A(θ) = A₀ + U ΔD(θ) Uᵀ with A₀ = A(θ = 1) and

@@ -1,5 +1,6 @@
 //! Harmonic forced response of the gear-shaft-bearing system (paper Eq. 20–23) and its fast
-//! parametric evaluation under scaled mesh and bearing coefficients (docs/design.md §Parametric solves).
+//! parametric evaluation under scaled mesh and bearing coefficients (docs/design.md §Parametric
+//! solves).
 //!
 //! - [`system`]: the linear system with the mesh and bearing terms kept apart as a low-rank part;
 //! - [`excitation`]: transmission error and unbalance load cases;

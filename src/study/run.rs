@@ -20,8 +20,8 @@ pub enum Remedy {
     HigherDegree { max: usize },
     /// More design points: `factor` × the number of terms.
     Oversampling { factor: f64 },
-    /// Fit 1/|X|², nearly polynomial near a resonance (docs/design.md §Uncertainty), with ≥ 3× oversampling and the
-    /// degree chosen per speed by corrected LOO up to `max_degree`.
+    /// Fit 1/|X|², nearly polynomial near a resonance (docs/design.md §Uncertainty), with ≥ 3×
+    /// oversampling and the degree chosen per speed by corrected LOO up to `max_degree`.
     ReciprocalSquare { max_degree: usize },
 }
 

@@ -1,5 +1,6 @@
 //! The speed-indexed surrogate of the rotor: per-speed PCE bands of the monitored amplitude over a
-//! refined speed grid (docs/design.md §Surrogate and node), and the builder that makes them from a configuration.
+//! refined speed grid (docs/design.md §Surrogate and node), and the builder that makes them from a
+//! configuration.
 //!
 //! The expensive, parameter-free part — rotor, sparse pattern, one factorization of the nominal
 //! system per grid speed — is done once by [`RotorBandBuilder::from_config`] and cached; a build

@@ -68,6 +68,8 @@ pub fn read(text: &str) -> Result<Recording, TelemetryError> {
             .comment(Some(b'#'))
             .from_reader(text.as_bytes()),
         record: ::csv::StringRecord::new(),
+        counted: 0,
+        newlines: 0,
     };
     let (_, header) = records.next_record().ok_or(TelemetryError::NoHeader)?;
     let names: Vec<String> = header.into_iter().map(str::to_string).collect();
@@ -153,6 +155,10 @@ struct Records<'a> {
     text: &'a str,
     reader: ::csv::Reader<&'a [u8]>,
     record: ::csv::StringRecord,
+    /// Bytes of `text` whose newlines are counted in `newlines` [bytes].
+    counted: usize,
+    /// Newlines in `text[..counted]`.
+    newlines: usize,
 }
 
 impl Records<'_> {
@@ -176,24 +182,31 @@ impl Records<'_> {
                 break;
             }
         }
-        let end = self.reader.position().byte() as usize;
-        let line = start_line(self.text, end, &self.record);
+        let line = self.start_line();
         Some((line, self.record.iter().map(str::trim).collect()))
     }
-}
 
-/// The line (1-based) a record starts on, from the byte offset just past it.
-///
-/// `csv::Position::line` of a record counts from before the blank and comment lines the reader
-/// skipped ahead of it, so the line is counted here: the record's last line is the one holding the
-/// byte before its terminator, and it spans one line more per newline inside its (quoted) fields.
-fn start_line(text: &str, end: usize, record: &::csv::StringRecord) -> usize {
-    let head = &text.as_bytes()[..end];
-    let head = head.strip_suffix(b"\n").unwrap_or(head);
-    let head = head.strip_suffix(b"\r").unwrap_or(head);
-    let newlines = |b: &[u8]| b.iter().filter(|&&c| c == b'\n').count();
-    let inside: usize = record.iter().map(|f| newlines(f.as_bytes())).sum();
-    1 + newlines(head) - inside
+    /// The line (1-based) the current record starts on.
+    ///
+    /// `csv::Position::line` of a record counts from before the blank and comment lines the reader
+    /// skipped ahead of it, so the line is counted here: the record's last line is the one holding
+    /// the byte before its terminator, and it spans one line more per newline inside its (quoted)
+    /// fields. Newlines are counted once, from where the previous record ended.
+    fn start_line(&mut self) -> usize {
+        let end = self.reader.position().byte() as usize;
+        let bytes = self.text.as_bytes();
+        let head = &bytes[..end];
+        let head = head.strip_suffix(b"\n").unwrap_or(head);
+        let head = head.strip_suffix(b"\r").unwrap_or(head);
+        let newlines = |b: &[u8]| b.iter().filter(|&&c| c == b'\n').count();
+        let upto = self.counted.min(head.len());
+        let last = self.newlines + newlines(&head[upto..]);
+        // Resume after this record's terminator next time.
+        self.newlines = last + newlines(&bytes[head.len()..end]);
+        self.counted = end;
+        let inside: usize = self.record.iter().map(|f| newlines(f.as_bytes())).sum();
+        1 + last - inside
+    }
 }
 
 fn quantity_name(q: Quantity) -> &'static str {

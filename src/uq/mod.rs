@@ -1,6 +1,6 @@
 //! The uncertainty engine: polynomial chaos expansions (PCE) of a model that maps a parameter vector
-//! to a vector of outputs, and a Monte Carlo reference (paper §3, docs/design.md §Uncertainty). It knows nothing of
-//! rotors; the [`Model`] trait is all it sees.
+//! to a vector of outputs, and a Monte Carlo reference (paper §3, docs/design.md §Uncertainty). It
+//! knows nothing of rotors; the [`Model`] trait is all it sees.
 //!
 //! ```text
 //! Input (law) ──► design (LHS / MC, seeded RNG) ──► Model::evaluate ──► QR least squares

@@ -40,11 +40,11 @@ pub enum OutputTransform {
     /// Fit y itself.
     Identity,
     /// Fit g = 1/y² and predict y = 1/√g: near a resonance an amplitude is a rational function of
-    /// stiffness and damping while 1/|X|² is nearly polynomial (docs/design.md §Uncertainty). Outputs must be > 0.
-    /// Predictions clamp g at a quarter of the smallest fitted sample of g (so y never exceeds twice
-    /// the largest sampled y), which keeps a surrogate whose g dips below zero finite. Moments and
-    /// Sobol indices then come from surrogate sampling ([`StatsSource::SurrogateSampling`]), and
-    /// the LOO errors are those of the fit of g.
+    /// stiffness and damping while 1/|X|² is nearly polynomial (docs/design.md §Uncertainty).
+    /// Outputs must be > 0. Predictions clamp g at a quarter of the smallest fitted sample of g (so
+    /// y never exceeds twice the largest sampled y), which keeps a surrogate whose g dips below
+    /// zero finite. Moments and Sobol indices then come from surrogate sampling
+    /// ([`StatsSource::SurrogateSampling`]), and the LOO errors are those of the fit of g.
     ReciprocalSquare,
 }
 

@@ -1,8 +1,8 @@
 #!/bin/sh
 # The node's DDS tests (tests/it/node.rs), including interop with rclpy on FastDDS, inside a
-# private network namespace whose only interface is lo (docs/design.md §DDS: DDS traffic never leaves
-# loopback). Needs root. The rclpy peers need tests/interop/setup.sh to have run first (it also
-# builds the Python classes of msg/ with tests/interop/build_msgs.sh).
+# private network namespace whose only interface is lo (docs/design.md §DDS: DDS traffic never
+# leaves loopback). Needs root. The rclpy peers need tests/interop/setup.sh to have run first (it
+# also builds the Python classes of msg/ with tests/interop/build_msgs.sh).
 set -eu
 cd "$(dirname "$0")/../.."
 export RUST_LOG="${RUST_LOG:-error}"

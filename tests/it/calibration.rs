@@ -57,7 +57,8 @@ fn posterior_intervals_hold_the_truth_about_ninety_percent_of_the_time() {
     let exc = &r.per_unknown[Unknown::Excitation.index()];
     let noise = &r.per_unknown[Unknown::Noise.index()];
     // Over the paper's range the level is identified in every plant; the scales act as a level
-    // shift there and stay near their priors (docs/design.md §Calibration), so they are not "identified".
+    // shift there and stay near their priors (docs/design.md §Calibration), so they are not
+    // "identified".
     assert_eq!(exc.identified_cases, 20, "{r:#?}");
     assert_eq!(noise.identified_cases, 20);
     // About 90 %: 20 plants give a binomial spread of ±7 % per unknown.

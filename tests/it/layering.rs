@@ -102,15 +102,23 @@ fn module_code(m: &str) -> Vec<(PathBuf, String)> {
     files
         .into_iter()
         .map(|p| {
-            let code: String = std::fs::read_to_string(&p)
-                .unwrap()
-                .lines()
-                .filter(|l| !l.trim_start().starts_with("//"))
-                .map(|l| format!("{l}\n"))
-                .collect();
+            let code = without_comments(&std::fs::read_to_string(&p).unwrap());
             (p, code)
         })
         .collect()
+}
+
+/// `text` without its comment lines.
+fn without_comments(text: &str) -> String {
+    text.lines()
+        .filter(|l| !l.trim_start().starts_with("//"))
+        .map(|l| format!("{l}\n"))
+        .collect()
+}
+
+/// `path` relative to `src/`, for messages.
+fn rel(path: &Path) -> String {
+    path.strip_prefix(src()).unwrap().display().to_string()
 }
 
 /// The crate modules named as `crate::NAME` in `code`.
@@ -163,10 +171,7 @@ fn dependencies_point_one_way() {
         for (path, code) in module_code(m) {
             for used in crate_uses(&code) {
                 if used != *m && !ok.contains(used.as_str()) {
-                    upward.push(format!(
-                        "{} uses crate::{used}",
-                        path.strip_prefix(src()).unwrap().display()
-                    ));
+                    upward.push(format!("{} uses crate::{used}", rel(&path)));
                 }
             }
         }
@@ -198,10 +203,7 @@ fn the_numerical_core_is_pure() {
             let lib = code.split("#[cfg(test)]").next().unwrap_or("");
             for t in IMPURE {
                 if lib.contains(t) {
-                    found.push(format!(
-                        "{}: {t}",
-                        path.strip_prefix(src()).unwrap().display()
-                    ));
+                    found.push(format!("{}: {t}", rel(&path)));
                 }
             }
         }
@@ -216,15 +218,7 @@ fn the_numerical_core_is_pure() {
 #[test]
 fn the_checker_sees_an_upward_use() {
     let code = "use crate::node::band::Band;\nlet x = crate::units::to_rpm(1.0);\n// crate::cli\n";
-    let uses: Vec<String> = crate_uses(
-        &code
-            .lines()
-            .filter(|l| !l.trim_start().starts_with("//"))
-            .collect::<Vec<_>>()
-            .join("\n"),
-    )
-    .into_iter()
-    .collect();
+    let uses: Vec<String> = crate_uses(&without_comments(code)).into_iter().collect();
     assert_eq!(uses, ["node", "units"]);
     // The closure: the node may use the units through its foundations; nothing below it may use it.
     let a = allowed();

@@ -7,21 +7,20 @@
 use std::path::Path;
 
 use gearbox_monitor::msgs::*;
+use gearbox_monitor::telemetry::cdr;
 use serde::{de::DeserializeOwned, Serialize};
 
 const CDR_LE: [u8; 4] = [0x00, 0x01, 0x00, 0x00];
 
+/// Our bytes: the codec the recordings use.
 fn to_cdr<T: Serialize>(v: &T) -> Vec<u8> {
-    let mut out = CDR_LE.to_vec();
-    out.extend(cdr_encoding::to_vec::<T, byteorder::LittleEndian>(v).unwrap());
-    out
+    cdr::encode(v)
 }
 
+/// Bytes read back, demanding the little-endian header rosbags writes.
 fn from_cdr<T: DeserializeOwned>(b: &[u8]) -> T {
     assert_eq!(b[..4], CDR_LE, "encapsulation header");
-    cdr_encoding::from_bytes::<T, byteorder::LittleEndian>(&b[4..])
-        .unwrap()
-        .0
+    cdr::decode(b).unwrap()
 }
 
 fn header(frame: &str) -> Header {

@@ -723,9 +723,10 @@ fn bad_input_gets_an_error_naming_it() {
     ));
 }
 
-/// docs/design.md §Uncertainty's known trouble, reproduced: a 1-DOF oscillator at resonance (ζ = 0.02, k ±10 %).
-/// The identity fit of degree 6 with 2N samples misses the lower interval bound by more than 20 %
-/// (the amplitude is a narrow rational peak), while the reciprocal-square fit is exact.
+/// docs/design.md §Uncertainty's known trouble, reproduced: a 1-DOF oscillator at resonance (ζ =
+/// 0.02, k ±10 %). The identity fit of degree 6 with 2N samples misses the lower interval bound by
+/// more than 20 % (the amplitude is a narrow rational peak), while the reciprocal-square fit is
+/// exact.
 #[test]
 fn near_resonance_identity_fit_misses_the_lower_bound_reciprocal_square_does_not() {
     let c = 0.04;
