@@ -121,6 +121,7 @@ fn main() {
     let node_builder = RotorNodeBuilder {
         builder: RotorBandBuilder::from_config(&cfg).unwrap(),
         calibration: CalibrationOptions::from_config(&cfg.calibration),
+        channels: Vec::new(),
     };
     let node_thread = ros::NodeThread::spawn(l, Arc::new(node_builder)).unwrap();
 

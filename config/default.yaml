@@ -119,6 +119,11 @@ surrogate:
   fit: amplitude       # or reciprocal_square (fit 1/|X|², nearly polynomial near a resonance)
   bounds: interval     # or { quantile: { lo: 0.025, hi: 0.975, draws: 4000 } }
   seed: 20240601
+  # Where a grid speed's fit is poor — corrected LOO error above loo_tolerance, or its RMS LOO error
+  # above bound_tolerance × the band's lower bound (near a resonance or antiresonance that the box
+  # sweeps, the mesh order's above all) — that speed is fitted again as 1/|X|² with the degree
+  # chosen by corrected LOO (docs/design.md §Uncertainty); `none` keeps the first fit.
+  remedy: { reciprocal_square: { loo_tolerance: 1.0e-4, bound_tolerance: 1.0e-3, max_degree: 12 } }
 
 # Calibration to the watched machine (docs/calibration.md): Bayesian updating of the excitation
 # level, the three scales and the noise from healthy telemetry, by `gearbox_monitor calibrate` or
@@ -145,6 +150,35 @@ calibration:
   # The calibrated band: these quantiles of the posterior predictive true amplitude, widened by
   # the model's own error.
   band: { lo: 0.005, hi: 0.995 }
+
+
+# Raw sensor signals (docs/design.md §Order tracking): the sensors whose waveforms the node reads on
+# `vibration/waveform`, the computed order tracker (shaft angle from the keyphasor pulses, else from
+# the speed), and the monitored channels: one (order, sensor) pair each, with its own surrogate,
+# band and alarm, beside the `measured` channel fed on `vibration/measured`.
+tracking:
+  # Angle-domain resampling at 256 points per revolution, a Hann-windowed DFT per 16 revolutions
+  # (order resolution 1/16, lag half a block), blocks overlapping by half; the angle from the
+  # keyphasor (`speed`: integrated shaft speed, amplitude only).
+  tracker:
+    samples_per_revolution: 256
+    revolutions_per_block: 16
+    overlap: 0.5
+    reference: keyphasor
+    reference_timeout_s: 1.0
+  sensors:
+    # Assumption: the model has no housings; both sensors watch the pinion at node 11, in x.
+    - { name: probe_x, shaft: pinion, z_mm: 1060.0, direction: x, quantity: displacement }
+    - { name: accel_x, shaft: pinion, z_mm: 1060.0, direction: x, quantity: acceleration }
+  channels:
+    # 1X: the configured load (response.excitation, order 1).
+    - { name: order1_x, sensor: probe_x, order: 1, excitation: configured }
+    # The gear mesh, z_p = 46: transmission error at 46 × the pinion speed.
+    # Assumption: 1 µm of mesh-order transmission error (ground gears: 0.5–2 µm).
+    - name: mesh_x
+      sensor: accel_x
+      order: 46
+      excitation: { transmission_error: { amplitude_um: 1.0 } }
 
 # The monitoring node (SI units, as on the wire). Every key is optional; `gearbox_monitor run`
 # takes these, then `--params-file`s, then `-p` overrides (as ROS 2 does). The monitored node and

@@ -4,6 +4,7 @@ project(gearbox_monitor_msgs)
 find_package(ament_cmake REQUIRED)
 find_package(rosidl_default_generators REQUIRED)
 find_package(std_msgs REQUIRED)
+find_package(builtin_interfaces REQUIRED)
 
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/Prediction.msg"
@@ -12,7 +13,10 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/Measurement.msg"
   "msg/PosteriorSummary.msg"
   "msg/Calibration.msg"
-  DEPENDENCIES std_msgs
+  "msg/Waveform.msg"
+  "msg/Keyphasor.msg"
+  "msg/OrderTrack.msg"
+  DEPENDENCIES std_msgs builtin_interfaces
 )
 
 ament_export_dependencies(rosidl_default_runtime)

@@ -15,6 +15,7 @@ pub mod plot;
 pub mod response;
 pub mod ros_args;
 pub mod sample;
+pub mod signal;
 pub mod study;
 pub mod surrogate;
 pub mod telemetry;

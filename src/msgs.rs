@@ -114,6 +114,12 @@ pub struct Prediction {
     pub calibration_id: u64,
     /// False: no alarm decision on this band.
     pub alarm_armed: bool,
+    /// The channel the band is for: `measured` (fed on `vibration/measured`) or a tracked channel.
+    pub channel: String,
+    /// Order of the pinion speed [-].
+    pub order: f64,
+    /// [`Waveform::QUANTITY_DISPLACEMENT`], `VELOCITY` or `ACCELERATION`: the unit of the band.
+    pub quantity: u8,
 }
 
 impl Prediction {
@@ -149,6 +155,69 @@ pub struct AlarmState {
     pub surrogate_id: u64,
     /// Calibration of the band, 0 for the prior band.
     pub calibration_id: u64,
+    /// The channel of this alarm (see [`Prediction::channel`]).
+    pub channel: String,
+    /// Its order [-].
+    pub order: f64,
+}
+
+/// `gearbox_monitor_msgs/msg/Waveform`: a block of raw samples from one vibration sensor.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct Waveform {
+    /// Stamp: the time of the first sample.
+    pub header: Header,
+    /// Sensor name in the node's configuration.
+    pub sensor: String,
+    /// Finite-element node index of the sensor location.
+    pub node: u32,
+    /// [`Waveform::DIRECTION_X`] or `DIRECTION_Y`.
+    pub direction: u8,
+    /// One of `QUANTITY_*`.
+    pub quantity: u8,
+    /// Samples per second [Hz].
+    pub sample_rate: f64,
+    /// The samples, oldest first [m | m/s | m/s²].
+    pub samples: Vec<f64>,
+}
+
+impl Waveform {
+    pub const QUANTITY_DISPLACEMENT: u8 = 0;
+    pub const QUANTITY_VELOCITY: u8 = 1;
+    pub const QUANTITY_ACCELERATION: u8 = 2;
+    pub const DIRECTION_X: u8 = 0;
+    pub const DIRECTION_Y: u8 = 1;
+}
+
+/// `gearbox_monitor_msgs/msg/Keyphasor`: once-per-revolution pulses (shaft angle 0).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct Keyphasor {
+    pub header: Header,
+    /// Pulse times since the previous message, ascending.
+    pub pulses: Vec<Time>,
+}
+
+/// `gearbox_monitor_msgs/msg/OrderTrack`: one tracked order of one sensor over one block.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct OrderTrack {
+    /// Stamp: the block's centre.
+    pub header: Header,
+    pub channel: String,
+    pub sensor: String,
+    /// Order of the pinion speed [-].
+    pub order: f64,
+    /// `Waveform::QUANTITY_*`.
+    pub quantity: u8,
+    /// Mean pinion speed over the block [rad/s].
+    pub shaft_speed: f64,
+    /// 0-to-peak amplitude [m | m/s | m/s²].
+    pub amplitude: f64,
+    pub has_phase: bool,
+    /// φ of x = A·cos(order·θ + φ), θ = 0 at a keyphasor pulse; NaN without [rad].
+    pub phase: f64,
+    /// First instant of the block [s].
+    pub block_start: f64,
+    /// Last instant of the block [s].
+    pub block_end: f64,
 }
 
 /// `gearbox_monitor_msgs/msg/UncertainParameter`: new scale and deviation of one parameter.

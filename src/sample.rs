@@ -53,3 +53,63 @@ impl Row {
 pub fn rows_to_samples(rows: &[Row]) -> Vec<Sample> {
     rows.iter().flat_map(|r| r.samples()).collect()
 }
+
+/// What a vibration sensor measures: the model's displacement X, or its first or second time
+/// derivative at the excitation frequency ω (jωX, −ω²X).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Quantity {
+    /// Displacement, e.g. a proximity probe [m].
+    Displacement,
+    /// Velocity, e.g. a velocity pickup [m/s].
+    Velocity,
+    /// Acceleration, e.g. an accelerometer [m/s²].
+    Acceleration,
+}
+
+impl Quantity {
+    /// All quantities, in wire order.
+    pub const ALL: [Quantity; 3] = [
+        Quantity::Displacement,
+        Quantity::Velocity,
+        Quantity::Acceleration,
+    ];
+
+    /// The configuration name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Quantity::Displacement => "displacement",
+            Quantity::Velocity => "velocity",
+            Quantity::Acceleration => "acceleration",
+        }
+    }
+
+    /// The SI unit of its amplitude.
+    pub fn unit(self) -> &'static str {
+        match self {
+            Quantity::Displacement => "m",
+            Quantity::Velocity => "m/s",
+            Quantity::Acceleration => "m/s²",
+        }
+    }
+
+    /// The wire code (`Waveform.QUANTITY_*`).
+    pub fn code(self) -> u8 {
+        self as u8
+    }
+
+    /// The quantity of a wire code; `None` for an unknown code.
+    pub fn from_code(code: u8) -> Option<Self> {
+        Self::ALL.get(code as usize).copied()
+    }
+
+    /// The factor ωᵏ from a displacement amplitude to this quantity's amplitude at excitation
+    /// frequency `omega`: 1, ω or ω² [1 | 1/s | 1/s²].
+    pub fn factor(self, omega: f64) -> f64 {
+        match self {
+            Quantity::Displacement => 1.0,
+            Quantity::Velocity => omega,
+            Quantity::Acceleration => omega * omega,
+        }
+    }
+}

@@ -24,3 +24,5 @@ float64 residual            # measured - threshold; NaN without a decision [m]
 float64 shaft_speed         # speed of the band [rad/s]
 uint64 surrogate_id         # surrogate that made the band
 uint64 calibration_id       # calibration of the band; 0 for the uncalibrated prior band
+string channel              # channel of this alarm (see Prediction.channel)
+float64 order               # its order [-]

@@ -16,14 +16,18 @@ std_msgs/Header header      # stamp: the speed sample's stamp (or its arrival ti
 float64 shaft_speed         # shaft speed the band is for [rad/s]
 uint32 monitored_node       # finite-element node index of the monitored point
 uint8 direction             # DIRECTION_X or DIRECTION_Y
-float64 mean                # mean amplitude [m]
-float64 std                 # standard deviation of the amplitude [m]
-float64 lower               # lower bound of the amplitude [m]
-float64 upper               # upper bound of the amplitude [m]
-float64 alarm_threshold     # upper * (1 + margin), capped by the absolute limit; NaN out of range [m]
+float64 mean                # mean amplitude [m | m/s | m/s^2, see quantity]
+float64 std                 # standard deviation of the amplitude [m | m/s | m/s^2, see quantity]
+float64 lower               # lower bound of the amplitude [m | m/s | m/s^2, see quantity]
+float64 upper               # upper bound of the amplitude [m | m/s | m/s^2, see quantity]
+float64 alarm_threshold     # upper * (1 + margin), capped by the absolute limit; NaN out of range [m | m/s | m/s^2, see quantity]
 uint8 bounds_kind           # BOUNDS_INTERVAL or BOUNDS_QUANTILE
 bool in_range               # false: speed outside the surrogate's range, band not trustworthy
 uint64 surrogate_id         # which surrogate made this prediction (bumped at every rebuild)
 uint8 band_source           # BAND_PRIOR or BAND_CALIBRATED
 uint64 calibration_id       # the calibration the band comes from; 0 for the prior band
 bool alarm_armed            # false: no alarm decision on this band (uncalibrated, configured disarmed)
+# Which monitored channel (order, location, direction, quantity) the band is for.
+string channel              # "measured" for the channel fed on vibration/measured, else tracking.channels[].name
+float64 order               # order of the pinion speed the band is for: 1 = 1X, 46 = gear mesh [-]
+uint8 quantity              # Waveform.QUANTITY_*: the mean/std/lower/upper above are then in [m | m/s | m/s^2]

@@ -49,10 +49,13 @@ pub fn node_settings(cfg: &Config, monitored_node: usize) -> anyhow::Result<Node
 pub fn node_builder(cfg: &Config) -> anyhow::Result<(RotorNodeBuilder, NodeSettings)> {
     let b = RotorBandBuilder::from_config(cfg).context("building the surrogate")?;
     let s = node_settings(cfg, b.monitored_node())?;
+    let channels =
+        RotorNodeBuilder::tracked_channels(cfg).context("building the tracked channels")?;
     Ok((
         RotorNodeBuilder {
             builder: b,
             calibration: CalibrationOptions::from_config(&cfg.calibration),
+            channels,
         },
         s,
     ))

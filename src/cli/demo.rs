@@ -162,7 +162,8 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
     }
     let l = launch(settings, &RosArgs::default(), &[], &vars)
         .context("node start-up")?
-        .with_calibration(cfg.calibration);
+        .with_calibration(cfg.calibration)
+        .with_tracking(cfg.tracking.clone());
     let env = l.env;
     let names = l.names.clone();
     println!(

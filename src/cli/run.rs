@@ -54,7 +54,9 @@ pub fn run(args: RunArgs, ros_args: &[String]) -> anyhow::Result<()> {
     if let Some(p) = calibration_path(&cfg, args.config.as_deref()) {
         settings.calibration.file = p.display().to_string();
     }
-    let l = launch(settings, &ros, &files, &env)?.with_calibration(cfg.calibration);
+    let l = launch(settings, &ros, &files, &env)?
+        .with_calibration(cfg.calibration)
+        .with_tracking(cfg.tracking.clone());
     let (lo, hi) = builder.builder.options().speed_range;
     eprintln!(
         "gearbox_monitor: node {} on domain {}{}; surrogate over {:.0}–{:.0} r/min, {} grid speeds, built in {:.2} s",

@@ -9,6 +9,7 @@ pub mod model;
 pub mod node;
 pub mod response;
 pub mod surrogate;
+pub mod tracking;
 pub mod uncertain;
 
 use serde::Deserialize;
@@ -17,6 +18,7 @@ pub use calibration::CalibrationConfig;
 pub use model::ModelConfig;
 pub use response::ResponseConfig;
 pub use surrogate::SurrogateConfig;
+pub use tracking::TrackingConfig;
 
 pub use node::{NodeSettings, SettingsError};
 
@@ -44,6 +46,10 @@ pub struct Config {
     /// Optional; keys left out take the built-in values.
     #[serde(default = "builtin_node")]
     pub node: NodeSettings,
+    /// Raw waveforms in, tracked orders out: sensors, tracker, channels. Optional; left out, the
+    /// node serves only the measured-amplitude channel.
+    #[serde(default)]
+    pub tracking: TrackingConfig,
 }
 
 /// A configuration that cannot be used, with the field and the value that broke it.
@@ -118,6 +124,7 @@ impl Config {
         self.response.validate()?;
         self.surrogate.validate()?;
         self.calibration.validate()?;
+        self.tracking.validate()?;
         self.node.validate().map_err(|e| match e {
             SettingsError::Invalid {
                 name,

@@ -28,6 +28,37 @@ pub struct SurrogateConfig {
     pub bounds: BoundsConfig,
     /// Seed of the experimental design (the same design at every speed).
     pub seed: u64,
+    /// The second fit of the speeds whose first fit is poor. Optional.
+    #[serde(default)]
+    pub remedy: RemedyConfig,
+}
+
+/// What is done at a speed whose corrected LOO error says the fit is poor (docs/design.md
+/// §Uncertainty).
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum RemedyConfig {
+    /// Keep the first fit everywhere.
+    None,
+    /// Fit 1/|X|² there, with ≥ 3× oversampling and the degree chosen by corrected LOO.
+    ReciprocalSquare {
+        /// Corrected relative LOO error above which a speed is fitted again [-].
+        loo_tolerance: f64,
+        /// RMS LOO error over the band's lower bound above which a speed is fitted again [-].
+        bound_tolerance: f64,
+        /// Highest degree tried.
+        max_degree: usize,
+    },
+}
+
+impl Default for RemedyConfig {
+    fn default() -> Self {
+        RemedyConfig::ReciprocalSquare {
+            loo_tolerance: 1e-4,
+            bound_tolerance: 1e-3,
+            max_degree: 12,
+        }
+    }
 }
 
 /// A speed span [r/min].
@@ -119,6 +150,32 @@ impl SurrogateConfig {
                 self.oversampling,
                 "must be finite and > 1 (more samples than terms)",
             ));
+        }
+        if let RemedyConfig::ReciprocalSquare {
+            loo_tolerance,
+            bound_tolerance,
+            max_degree,
+        } = self.remedy
+        {
+            for (k, v) in [
+                ("loo_tolerance", loo_tolerance),
+                ("bound_tolerance", bound_tolerance),
+            ] {
+                if !(v.is_finite() && v > 0.0) {
+                    return Err(ConfigError::invalid(
+                        format!("surrogate.remedy.reciprocal_square.{k}"),
+                        v,
+                        "must be finite and > 0",
+                    ));
+                }
+            }
+            if !(1..=16).contains(&max_degree) {
+                return Err(ConfigError::invalid(
+                    "surrogate.remedy.reciprocal_square.max_degree",
+                    max_degree,
+                    "must be in 1..=16",
+                ));
+            }
         }
         if let BoundsConfig::Quantile { lo, hi, draws } = self.bounds {
             if !(lo > 0.0 && lo < hi && hi < 1.0) {

@@ -92,6 +92,12 @@ pub trait BandModelBuilder: Send + Sync {
         let _ = (stored, id, calibration_id);
         Err("this band model cannot serve a calibration".into())
     }
+
+    /// The tracked channels' band builders, each with what its predictions say it is for, in
+    /// configuration order (docs/design.md §Order tracking); none by default.
+    fn channels(&self) -> Vec<(crate::node::monitor::ChannelInfo, Arc<dyn BandModelBuilder>)> {
+        Vec::new()
+    }
 }
 
 /// The current surrogate. Readers take a cheap snapshot (`Arc` clone under a read lock held for

@@ -5,7 +5,7 @@
 use std::collections::HashMap;
 
 use crate::config::node::{NodeSettings, SettingsError};
-use crate::config::{CalibrationConfig, Config};
+use crate::config::{CalibrationConfig, Config, TrackingConfig};
 use crate::ros_args::{parse_params_file, NameResolver, RosArgs, RosArgsError, RosEnv};
 
 /// Everything the node needs to start, resolved.
@@ -18,12 +18,21 @@ pub struct Launch {
     pub log_level: Option<String>,
     /// The numerical calibration settings (the config's `calibration:` section).
     pub calibration: CalibrationConfig,
+    /// Raw-signal input: sensors, tracker, channels (the config's `tracking:` section).
+    pub tracking: TrackingConfig,
 }
 
 impl Launch {
     /// With the calibration settings of a config.
     pub fn with_calibration(mut self, c: CalibrationConfig) -> Self {
         self.calibration = c;
+        self
+    }
+
+    /// With the raw-signal input of a config (its channels need their builders too:
+    /// [`crate::node::BandModelBuilder::channels`]).
+    pub fn with_tracking(mut self, t: TrackingConfig) -> Self {
+        self.tracking = t;
         self
     }
 }
@@ -82,6 +91,7 @@ pub fn launch(
         env: RosEnv::from_vars(env)?,
         log_level: ros_args.log_level.clone(),
         calibration: Config::default_builtin().calibration,
+        tracking: TrackingConfig::default(),
     })
 }
 

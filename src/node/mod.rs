@@ -8,12 +8,15 @@ pub mod commissioning;
 pub mod launch;
 pub mod monitor;
 pub mod rotor;
+pub mod tracked;
 pub mod worker;
 
 #[cfg(feature = "ros")]
 pub mod ros;
 #[cfg(feature = "ros")]
 pub mod ros_calibration;
+#[cfg(feature = "ros")]
+pub mod ros_tracking;
 
 pub use crate::config::node::NodeSettings;
 pub use band::{

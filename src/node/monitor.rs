@@ -3,10 +3,12 @@
 
 use crate::alarm::{Alarm, BandInput, Decision, Freshness, State, Verdict};
 use crate::config::node::{Direction, Effect, NodeSettings, SettingsError, UncalibratedAlarm};
+use crate::config::tracking::MEASURED_CHANNEL;
 use crate::msgs::{AlarmState, DiagnosticArray, DiagnosticStatus, Header, KeyValue, Prediction};
 use crate::node::band::{Band, BandModel, BoundKind, ParamSetting, UncertainParameter};
 use crate::node::worker::RebuildStatus;
 use crate::ros_args::ParamValue;
+use crate::sample::Quantity;
 
 /// Counts of what came in and what was refused.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -39,9 +41,39 @@ pub enum Rejected {
     Parameter(#[from] SettingsError),
 }
 
-/// The condition monitor.
+/// The channel a monitor watches: what its predictions and alarms say they are for.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ChannelInfo {
+    /// `measured` (fed on `vibration/measured`) or a `tracking.channels[].name`.
+    pub name: String,
+    /// Order of the pinion speed [-].
+    pub order: f64,
+    /// What the band is of.
+    pub quantity: Quantity,
+    /// Finite-element node of the monitored point.
+    pub node: u32,
+    /// Its direction.
+    pub direction: Direction,
+}
+
+impl ChannelInfo {
+    /// The measured-amplitude channel of `settings` (displacement at the configured point), at
+    /// the configured load's `order`.
+    pub fn measured(settings: &NodeSettings, order: f64) -> Self {
+        ChannelInfo {
+            name: MEASURED_CHANNEL.into(),
+            order,
+            quantity: Quantity::Displacement,
+            node: settings.monitored_node,
+            direction: settings.direction,
+        }
+    }
+}
+
+/// The condition monitor of one channel.
 pub struct Monitor {
     settings: NodeSettings,
+    channel: ChannelInfo,
     alarm: Alarm,
     fresh: Freshness,
     counters: Counters,
@@ -57,6 +89,7 @@ impl Monitor {
     /// Starts monitoring at time `now` [s] (inputs become stale `stale_timeout` after it).
     pub fn new(settings: NodeSettings, now: f64) -> Self {
         Monitor {
+            channel: ChannelInfo::measured(&settings, 1.0),
             alarm: Alarm::new(settings.alarm),
             fresh: Freshness::new(settings.stale_timeout, now),
             settings,
@@ -66,6 +99,17 @@ impl Monitor {
             calibration_id: 0,
             last_rejection: None,
         }
+    }
+
+    /// For channel `channel` (the default is the measured channel at order 1).
+    pub fn with_channel(mut self, channel: ChannelInfo) -> Self {
+        self.channel = channel;
+        self
+    }
+
+    /// The channel watched.
+    pub fn channel(&self) -> &ChannelInfo {
+        &self.channel
     }
 
     /// Whether the alarm decides on the band in force: always on a calibrated band, on the prior
@@ -131,6 +175,18 @@ impl Monitor {
                 reason,
             });
         }
+        self.on_speed_si(t, omega, model, header)
+    }
+
+    /// A speed `omega` [rad/s] already checked and in SI (a tracked channel's block speed) at
+    /// time `t` [s]: the prediction to publish, and whether the alarm state changed.
+    pub fn on_speed_si(
+        &mut self,
+        t: f64,
+        omega: f64,
+        model: &dyn BandModel,
+        header: Header,
+    ) -> Result<(Prediction, bool), Rejected> {
         self.fresh.speed(t);
         let band = model.predict(omega);
         let id = model.id();
@@ -145,8 +201,8 @@ impl Monitor {
         let msg = Prediction {
             header,
             shaft_speed: omega,
-            monitored_node: self.settings.monitored_node,
-            direction: match self.settings.direction {
+            monitored_node: self.channel.node,
+            direction: match self.channel.direction {
                 Direction::X => Prediction::DIRECTION_X,
                 Direction::Y => Prediction::DIRECTION_Y,
             },
@@ -172,6 +228,9 @@ impl Monitor {
             },
             calibration_id: self.calibration_id,
             alarm_armed: self.armed(),
+            channel: self.channel.name.clone(),
+            order: self.channel.order,
+            quantity: self.channel.quantity.code(),
         };
         Ok((msg, changed))
     }
@@ -300,6 +359,8 @@ impl Monitor {
             shaft_speed: speed,
             surrogate_id: id,
             calibration_id: self.calibration_id,
+            channel: self.channel.name.clone(),
+            order: self.channel.order,
         }
     }
 

@@ -9,10 +9,14 @@
 //! | `shaft_speed` (in) | std_msgs/Float64 [rad/s or r/min] | best-effort |
 //! | `vibration/measured` (in) | std_msgs/Float64 or gearbox_monitor_msgs/Measurement [m] | best-effort |
 //! | `uncertain/{mesh_stiffness,bearing_stiffness,bearing_damping}` (in) | gearbox_monitor_msgs/UncertainParameter | reliable, transient-local |
+//! | `vibration/waveform` (in, with tracked channels) | gearbox_monitor_msgs/Waveform [m, m/s or m/s²] | reliable |
+//! | `keyphasor` (in, with tracked channels) | gearbox_monitor_msgs/Keyphasor | reliable |
 //! | `~/acknowledge` (in) | std_msgs/Empty | reliable |
 //! | `~/prediction` (out) | gearbox_monitor_msgs/Prediction | reliable |
 //! | `~/alarm` (out) | gearbox_monitor_msgs/AlarmState | reliable, transient-local |
 //! | `~/calibration` (out) | gearbox_monitor_msgs/Calibration | reliable, transient-local |
+//! | `~/<channel>/tracked`, `~/<channel>/prediction` (out) | gearbox_monitor_msgs/OrderTrack, Prediction | reliable |
+//! | `~/<channel>/alarm` (out) | gearbox_monitor_msgs/AlarmState | reliable, transient-local |
 //! | `uncertain/*` (out, after a calibration) | gearbox_monitor_msgs/UncertainParameter | reliable, transient-local |
 //! | `~/calibration/start`, `~/calibration/restore` (services) | std_srvs/Trigger | reliable |
 //! | `/diagnostics` (out) | diagnostic_msgs/DiagnosticArray, every `diagnostics_period` | reliable |
@@ -46,6 +50,7 @@ use crate::node::monitor::Monitor;
 use crate::node::ros_calibration::{
     read_store, serve_trigger, write_store, CalibrationCommand, CommandRequest, Echoes,
 };
+use crate::node::ros_tracking::TrackingIo;
 use crate::node::worker::{Rebuilder, WorkerEvent};
 use crate::ros_args::{ParamValue, RosEnv};
 use crate::surrogate::UncertainParameter;
@@ -61,7 +66,7 @@ pub enum NodeError {
     Surrogate(String),
 }
 
-fn dds<E: std::fmt::Debug>(what: &str) -> impl FnOnce(E) -> NodeError + '_ {
+pub(crate) fn dds<E: std::fmt::Debug>(what: &str) -> impl FnOnce(E) -> NodeError + '_ {
     move |e| NodeError::Dds(format!("{what}: {e:?}"))
 }
 
@@ -82,6 +87,15 @@ pub fn telemetry_qos() -> QosProfile {
         .reliability_best_effort()
         .durability(Durability::Volatile)
         .history(History::KeepLast { depth: 100 })
+}
+
+/// QoS for waveform and keyphasor subscriptions: reliable, since a lost block is a gap that
+/// restarts the tracker; a deep history for bursts.
+pub fn waveform_qos() -> QosProfile {
+    QosProfile::subscription_default()
+        .reliability_reliable(WhenFull::DEFAULT)
+        .durability(Durability::Volatile)
+        .history(History::KeepLast { depth: 64 })
 }
 
 /// QoS of the latched topics (alarm, parameter topics): late joiners get the last value.
@@ -158,6 +172,10 @@ pub fn stamp_now() -> Time {
 enum Event {
     Speed(f64),
     Measured(f64),
+    /// A raw waveform block (tracked channels).
+    Waveform(Box<crate::msgs::Waveform>),
+    /// Keyphasor pulse times [s].
+    Pulses(Vec<f64>),
     Uncertain(UncertainParameter, UncertainParameterMsg),
     Acknowledge,
     Param(String, ParamValue),
@@ -169,7 +187,7 @@ enum Event {
     Undecodable(&'static str),
 }
 
-fn topic_name(full: &str) -> Result<Name, NodeError> {
+pub(crate) fn topic_name(full: &str) -> Result<Name, NodeError> {
     Name::parse(full).map_err(|e| NodeError::Name {
         name: full.into(),
         reason: format!("{e:?}"),
@@ -222,6 +240,7 @@ async fn run_local(
         names,
         env,
         calibration,
+        tracking: tracking_cfg,
         ..
     } = launch;
     let t0 = Instant::now();
@@ -350,6 +369,16 @@ async fn run_local(
         param_pubs.insert(k, node.create_publisher(&t, Some(q)).map_err(dds("pub"))?);
     }
 
+    // The tracked channels: their surrogates are built before the node is discovered.
+    let mut tracking = TrackingIo::create(
+        &mut node,
+        &names,
+        &tracking_cfg,
+        builder.channels(),
+        &settings,
+        now(),
+    )?;
+
     // Subscriptions, each forwarded into the event loop.
     fn sub<M: DeserializeOwned + Serialize + 'static>(
         node: &mut ros2_client::Node,
@@ -399,6 +428,26 @@ async fn run_local(
             latched_qos(),
         )?;
         forward(s, tx.clone(), "uncertain", move |m| Event::Uncertain(k, m));
+    }
+    if tracking.is_some() {
+        let s: Subscription<crate::msgs::Waveform> = sub(
+            &mut node,
+            &names.resolve("vibration/waveform"),
+            types::ours("Waveform"),
+            waveform_qos(),
+        )?;
+        forward(s, tx.clone(), "vibration/waveform", |m| {
+            Event::Waveform(Box::new(m))
+        });
+        let s: Subscription<crate::msgs::Keyphasor> = sub(
+            &mut node,
+            &names.resolve("keyphasor"),
+            types::ours("Keyphasor"),
+            waveform_qos(),
+        )?;
+        forward(s, tx.clone(), "keyphasor", |m| {
+            Event::Pulses(m.pulses.iter().map(Time::as_secs_f64).collect())
+        });
     }
     let s: Subscription<Empty> = sub(
         &mut node,
@@ -465,8 +514,14 @@ async fn run_local(
                     });
                 }
                 d.status.push(calibration_status(&commissioner, &fqn, &settings.hardware_id, calibration_error.as_deref()));
+                if let Some(tr) = &tracking {
+                    d.status.extend(tr.statuses(now(), &fqn));
+                }
                 let _ = diag_pub.async_publish(d).await;
                 let _ = alarm_pub.async_publish(monitor.alarm_msg(header())).await;
+                if let Some(tr) = &tracking {
+                    tr.publish_alarms().await;
+                }
                 if commissioner.phase() == Phase::Learning {
                     let _ = cal_pub.async_publish(commissioner.to_msg(header(), model.id())).await;
                 }
@@ -481,6 +536,9 @@ async fn run_local(
                         let t = now();
                         if let Ok((p, changed)) = monitor.on_speed(t, raw, &*model, header()) {
                             commissioner.on_speed(t, p.shaft_speed);
+                            if let Some(tr) = &mut tracking {
+                                tr.on_speed(unix_now(), p.shaft_speed);
+                            }
                             let _ = pred_pub.async_publish(p).await;
                             alarm_changed = changed;
                         }
@@ -497,7 +555,22 @@ async fn run_local(
                             }
                         }
                     }
-                    Event::Acknowledge => alarm_changed = monitor.acknowledge(),
+                    Event::Waveform(w) => {
+                        if let Some(tr) = &mut tracking {
+                            tr.on_waveform(now(), &w).await;
+                        }
+                    }
+                    Event::Pulses(p) => {
+                        if let Some(tr) = &mut tracking {
+                            tr.on_pulses(&p);
+                        }
+                    }
+                    Event::Acknowledge => {
+                        alarm_changed = monitor.acknowledge();
+                        if let Some(tr) = &mut tracking {
+                            tr.acknowledge().await;
+                        }
+                    }
                     Event::Uncertain(k, u) => {
                         if echoes.is_echo(k, u.scale, u.deviation) {
                             // Our own publication of a calibration: not a new prior.
@@ -598,6 +671,9 @@ async fn run_local(
                 if want != requested && commissioner.serves_prior() {
                     requested = want;
                     rebuilder.request(want);
+                }
+                if let Some(tr) = &mut tracking {
+                    tr.request(want);
                 }
                 if publish_calibration {
                     let _ = cal_pub.async_publish(commissioner.to_msg(header(), slot.snapshot().id())).await;

@@ -11,6 +11,8 @@ use crate::calibration::{CalibrationOptions, RotorCalibrator, StoredCalibration}
 use crate::node::band::{
     Band, BandModel, BandModelBuilder, CalibrationJob, CalibrationReport, UncertainParams,
 };
+use crate::node::monitor::ChannelInfo;
+use crate::node::tracked::channel_info;
 use crate::surrogate::{intervals, ParameterInterval, RotorBandBuilder, SpeedSurrogate};
 use crate::uq::BoundKind;
 
@@ -113,6 +115,35 @@ impl BandModelBuilder for RotorBandBuilder {
 pub struct RotorNodeBuilder {
     pub builder: RotorBandBuilder,
     pub calibration: CalibrationOptions,
+    /// The tracked channels' surrogates (prior bands only), with their infos.
+    pub channels: Vec<(ChannelInfo, Arc<RotorBandBuilder>)>,
+}
+
+impl RotorNodeBuilder {
+    /// The builders of every channel of `cfg.tracking` (each factorizes its own grid).
+    pub fn tracked_channels(
+        cfg: &crate::config::Config,
+    ) -> Result<Vec<(ChannelInfo, Arc<RotorBandBuilder>)>, crate::surrogate::SurrogateError> {
+        cfg.tracking
+            .channels
+            .iter()
+            .map(|ch| {
+                let b = RotorBandBuilder::for_channel(cfg, ch)?;
+                let direction = cfg
+                    .tracking
+                    .sensor(&ch.sensor)
+                    .map_or(crate::config::tracking::SensorDirection::X, |s| s.direction);
+                let info = channel_info(
+                    &ch.name,
+                    b.order(),
+                    b.quantity(),
+                    b.monitored_node(),
+                    direction,
+                );
+                Ok((info, Arc::new(b)))
+            })
+            .collect()
+    }
 }
 
 impl RotorNodeBuilder {
@@ -175,5 +206,12 @@ impl BandModelBuilder for RotorNodeBuilder {
         calibration_id: u64,
     ) -> Result<Arc<dyn BandModel>, String> {
         Ok(Arc::new(self.calibrated(stored, id, calibration_id)?))
+    }
+
+    fn channels(&self) -> Vec<(ChannelInfo, Arc<dyn BandModelBuilder>)> {
+        self.channels
+            .iter()
+            .map(|(i, b)| (i.clone(), b.clone() as Arc<dyn BandModelBuilder>))
+            .collect()
     }
 }

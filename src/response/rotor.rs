@@ -4,7 +4,9 @@ use std::sync::Arc;
 
 use crate::config::model::{MeshDampingConfig, ShaftName};
 use crate::config::response::{Direction, ExcitationConfig};
+use crate::config::tracking::{ChannelConfig, ChannelExcitation, SensorDirection};
 use crate::model::assembly::{Dof, Rotor};
+use crate::sample::Quantity;
 use crate::units;
 
 use super::excitation::Excitation;
@@ -137,6 +139,62 @@ impl RotorSetup {
         })
     }
 
+    /// The rotor of `cfg` with the load and output of the tracked channel `channel`: the global
+    /// node of its sensor and what the sensor measures.
+    pub fn for_channel(
+        cfg: &crate::config::Config,
+        channel: &ChannelConfig,
+    ) -> Result<(Self, usize, Quantity), ChannelSetupError> {
+        let field = |k: &str| format!("tracking.channels[{}].{k}", channel.name);
+        let sensor = cfg
+            .tracking
+            .sensor(&channel.sensor)
+            .ok_or_else(|| ChannelSetupError {
+                field: field("sensor"),
+                value: channel.sensor.clone(),
+                reason: "is not one of tracking.sensors".into(),
+            })?;
+        let mut setup = Self::from_config(cfg).map_err(|e| ChannelSetupError {
+            field: "model".into(),
+            value: String::new(),
+            reason: e.to_string(),
+        })?;
+        setup.excitation = match channel.excitation {
+            ChannelExcitation::Configured => setup.excitation,
+            ChannelExcitation::TransmissionError { amplitude_um } => {
+                Excitation::TransmissionError {
+                    amplitude: units::um(amplitude_um),
+                    order: channel.order,
+                }
+            }
+        };
+        let order = setup.excitation.frequency(&setup.system, 1.0);
+        if (order - channel.order).abs() > 1e-9 * channel.order.max(1.0) {
+            return Err(ChannelSetupError {
+                field: field("order"),
+                value: channel.order.to_string(),
+                reason: format!(
+                    "its excitation (`configured`: response.excitation) is at order {order}"
+                ),
+            });
+        }
+        setup
+            .excitation
+            .validate(&setup.system)
+            .map_err(|e| ChannelSetupError {
+                field: field("excitation"),
+                value: String::new(),
+                reason: e.to_string(),
+            })?;
+        let node = nearest_node(&setup.rotor, sensor.shaft, units::mm(sensor.z_mm));
+        let dof = match sensor.direction {
+            SensorDirection::X => Dof::X,
+            SensorDirection::Y => Dof::Y,
+        };
+        setup.monitored_dof = setup.rotor.dof(node, dof);
+        Ok((setup, node, sensor.quantity))
+    }
+
     /// Sets the order of a transmission-error load (ω = order·Ω); an unbalance is synchronous and
     /// takes none.
     pub fn with_order(mut self, order: f64) -> Result<Self, super::ResponseError> {
@@ -149,4 +207,16 @@ impl RotorSetup {
         self.excitation.validate(&self.system)?;
         Ok(self)
     }
+}
+
+/// A tracked channel that the model cannot serve, with the field and the value.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("`{field}` = {value}: {reason}")]
+pub struct ChannelSetupError {
+    /// Dotted path of the field, e.g. `tracking.channels[mesh].order`.
+    pub field: String,
+    /// The value as written.
+    pub value: String,
+    /// What is wrong with it.
+    pub reason: String,
 }

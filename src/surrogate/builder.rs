@@ -14,28 +14,22 @@
 use std::collections::BTreeMap;
 use std::sync::{Arc, Mutex};
 
-use faer::{Mat, MatRef};
-use rand::rngs::StdRng;
-use rand::seq::SliceRandom;
-use rand::SeedableRng;
 use rayon::prelude::*;
 
+use super::bands::{bands_at, known_excitation, FitReport, RemedyOptions};
 use super::grid::{linspace, refine, RefineError, RefineOptions};
 use super::rotor_model::{ParameterInterval, UncertainParameter};
 use super::table::{BandPoint, BandTable, TableError};
-use crate::config::surrogate::{BoundsConfig, FitConfig, SurrogateConfig};
+use crate::config::surrogate::{BoundsConfig, FitConfig, RemedyConfig, SurrogateConfig};
+use crate::config::tracking::ChannelConfig;
 use crate::config::Config;
 use crate::model::ModelError as RotorModelError;
-use crate::response::rotor::RotorSetup;
+use crate::response::rotor::{ChannelSetupError, RotorSetup};
 use crate::response::sparse::SparseAssembly;
-use crate::response::{Excitation, LowRankPoint, ParametricSystem, ResponseError, Scales};
+use crate::response::{Excitation, LowRankPoint, ParametricSystem, ResponseError};
+use crate::sample::Quantity;
 use crate::units;
-use crate::uq::design::{open_unit, standard_design};
-use crate::uq::stats::quantile_sorted;
-use crate::uq::{
-    build_pce, BoundKind, Bounds, DegreeChoice, DesignKind, IntervalShape, Model, ModelError,
-    OutputDomain, OutputTransform, PceOptions, UqError,
-};
+use crate::uq::{BoundKind, DegreeChoice, OutputDomain, OutputTransform, PceOptions, UqError};
 
 /// Which bounds a band carries.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -61,11 +55,24 @@ pub struct SurrogateOptions {
     pub bounds: BandBounds,
     /// Seed of every design.
     pub seed: u64,
+    /// The second fit of poorly fitted speeds; `None` keeps the first fit.
+    pub remedy: Option<RemedyOptions>,
 }
 
 impl SurrogateOptions {
     /// The options of a (validated) `surrogate` config section.
     pub fn from_config(c: &SurrogateConfig) -> Self {
+        let pce = PceOptions {
+            degree: DegreeChoice::Fixed(c.degree),
+            oversampling: c.oversampling,
+            transform: match c.fit {
+                FitConfig::Amplitude => OutputTransform::Identity,
+                FitConfig::ReciprocalSquare => OutputTransform::ReciprocalSquare,
+            },
+            // Amplitudes: a negative sample is refused, a negative bound reported.
+            domain: OutputDomain::NonNegative,
+            ..PceOptions::default()
+        };
         Self {
             speed_range: (
                 units::rpm(c.speed_range_rpm.start),
@@ -76,22 +83,29 @@ impl SurrogateOptions {
                 tolerance: c.tolerance,
                 max_count: c.max_count,
             },
-            pce: PceOptions {
-                degree: DegreeChoice::Fixed(c.degree),
-                oversampling: c.oversampling,
-                transform: match c.fit {
-                    FitConfig::Amplitude => OutputTransform::Identity,
-                    FitConfig::ReciprocalSquare => OutputTransform::ReciprocalSquare,
-                },
-                // Amplitudes: a negative sample is refused, a negative bound reported.
-                domain: OutputDomain::NonNegative,
-                ..PceOptions::default()
-            },
+            pce,
             bounds: match c.bounds {
                 BoundsConfig::Interval => BandBounds::Interval,
                 BoundsConfig::Quantile { lo, hi, draws } => BandBounds::Quantile { lo, hi, draws },
             },
             seed: c.seed,
+            remedy: match c.remedy {
+                RemedyConfig::None => None,
+                RemedyConfig::ReciprocalSquare {
+                    loo_tolerance,
+                    bound_tolerance,
+                    max_degree,
+                } => Some(RemedyOptions {
+                    loo_tolerance,
+                    bound_tolerance,
+                    pce: PceOptions {
+                        transform: OutputTransform::ReciprocalSquare,
+                        oversampling: c.oversampling.max(3.0),
+                        degree: DegreeChoice::ByCorrectedLoo { max: max_degree },
+                        ..pce
+                    },
+                }),
+            },
         }
     }
 
@@ -120,6 +134,8 @@ pub enum SurrogateError {
     Parameters(Vec<UncertainParameter>),
     #[error("excitation scale = {scale}, deviation = {deviation}: needs scale > 0 and 0 ≤ ξ < 1")]
     Excitation { scale: f64, deviation: f64 },
+    #[error(transparent)]
+    Channel(#[from] ChannelSetupError),
 }
 
 impl From<RefineError<SurrogateError>> for SurrogateError {
@@ -161,149 +177,6 @@ impl SpeedSurrogate {
     }
 }
 
-/// Amplitudes |X| [m] of the monitored DOF at factorized speeds, as a [`Model`] of the three scale
-/// factors (mesh stiffness, bearing stiffness, bearing damping — in that order).
-pub struct PointsModel<'a> {
-    points: &'a [Arc<LowRankPoint>],
-    bearings: usize,
-}
-
-impl<'a> PointsModel<'a> {
-    /// The model over `points` (output 0 of each) of a system with `bearings` bearings.
-    pub fn new(points: &'a [Arc<LowRankPoint>], bearings: usize) -> Self {
-        Self { points, bearings }
-    }
-}
-
-impl Model for PointsModel<'_> {
-    fn n_inputs(&self) -> usize {
-        3
-    }
-
-    fn n_outputs(&self) -> usize {
-        self.points.len()
-    }
-
-    fn evaluate(&self, inputs: MatRef<'_, f64>) -> Result<Mat<f64>, ModelError> {
-        let samples: Vec<Scales> = (0..inputs.nrows())
-            .map(|i| {
-                Scales::uniform(
-                    inputs[(i, 0)],
-                    inputs[(i, 1)],
-                    inputs[(i, 2)],
-                    self.bearings,
-                )
-            })
-            .collect();
-        for s in &samples {
-            s.validate(self.bearings).map_err(ModelError::new)?;
-        }
-        let columns: Vec<Vec<f64>> = self
-            .points
-            .par_iter()
-            .map(|p| {
-                let mut out = vec![faer::c64::ZERO; p.n_outputs()];
-                samples
-                    .iter()
-                    .map(|s| {
-                        p.solve_into(s, &mut out);
-                        out[0].norm()
-                    })
-                    .collect()
-            })
-            .collect();
-        Ok(Mat::from_fn(samples.len(), self.points.len(), |i, j| {
-            columns[j][i]
-        }))
-    }
-}
-
-/// The excitation as configured and known: factor 1, no spread.
-pub fn known_excitation() -> ParameterInterval {
-    ParameterInterval {
-        parameter: UncertainParameter::Excitation,
-        nominal: 1.0,
-        deviation: 0.0,
-    }
-}
-
-/// The PCE band at every one of `points` for `parameters` (one PCE build, all speeds at once),
-/// times an excitation factor a uniform on [s(1 − ξ), s(1 + ξ)] and independent of the scales.
-/// The response is linear in the load, so a enters in closed form: interval bounds scale by the
-/// box ends, the mean by s, and Var(aX) = s²[(1 + ξ²/3)·Var X + (ξ²/3)·(E X)²]; quantile bounds
-/// are those of the product over the same Latin-hypercube draws, each with its own a.
-pub fn bands_at(
-    points: &[Arc<LowRankPoint>],
-    bearings: usize,
-    parameters: &[ParameterInterval; 3],
-    excitation: &ParameterInterval,
-    opts: &SurrogateOptions,
-) -> Result<Vec<BandPoint>, SurrogateError> {
-    let inputs = parameters
-        .iter()
-        .map(|p| p.input(IntervalShape::Uniform))
-        .collect::<Result<Vec<_>, _>>()?;
-    let model = PointsModel::new(points, bearings);
-    let mut rng = StdRng::seed_from_u64(opts.seed);
-    let pce = build_pce(&model, &inputs, &opts.pce, &mut rng)?;
-    let (s, xi) = (excitation.nominal, excitation.deviation);
-    let bounds = match opts.bounds {
-        BandBounds::Interval => {
-            let b = pce.interval_bounds();
-            Bounds {
-                kind: b.kind,
-                lower: b.lower.iter().map(|v| v * s * (1.0 - xi)).collect(),
-                upper: b.upper.iter().map(|v| v * s * (1.0 + xi)).collect(),
-            }
-        }
-        BandBounds::Quantile { lo, hi, draws } if xi == 0.0 => {
-            let b = pce.quantile_bounds(lo, hi, draws, &mut rng)?;
-            Bounds {
-                kind: b.kind,
-                lower: b.lower.iter().map(|v| v * s).collect(),
-                upper: b.upper.iter().map(|v| v * s).collect(),
-            }
-        }
-        BandBounds::Quantile { lo, hi, draws } => {
-            let z = standard_design(&inputs, draws, DesignKind::LatinHypercube, &mut rng);
-            let y = pce.evaluate_standard(z.as_ref());
-            let mut strata: Vec<usize> = (0..draws).collect();
-            strata.shuffle(&mut rng);
-            let a: Vec<f64> = strata
-                .iter()
-                .map(|&k| {
-                    s * (1.0 + xi * (2.0 * (k as f64 + open_unit(&mut rng)) / draws as f64 - 1.0))
-                })
-                .collect();
-            let (mut lower, mut upper) = (Vec::new(), Vec::new());
-            for k in 0..y.ncols() {
-                let mut col: Vec<f64> = (0..draws).map(|i| a[i] * y[(i, k)]).collect();
-                col.sort_by(f64::total_cmp);
-                lower.push(quantile_sorted(&col, lo));
-                upper.push(quantile_sorted(&col, hi));
-            }
-            Bounds {
-                kind: BoundKind::Quantile { lo, hi },
-                lower,
-                upper,
-            }
-        }
-    };
-    let std = pce.std();
-    let x3 = xi * xi / 3.0;
-    Ok((0..points.len())
-        .map(|k| {
-            let m = pce.mean()[k];
-            BandPoint {
-                mean: s * m,
-                std: s * ((1.0 + x3) * std[k] * std[k] + x3 * m * m).sqrt(),
-                lower: bounds.lower[k],
-                upper: bounds.upper[k],
-            }
-        })
-        .collect())
-}
-
 /// Builds [`SpeedSurrogate`]s of the configured rotor for any parameter intervals.
 pub struct RotorBandBuilder {
     sys: ParametricSystem,
@@ -311,6 +184,8 @@ pub struct RotorBandBuilder {
     assembly: SparseAssembly,
     output_dof: usize,
     monitored_node: usize,
+    /// What the sensor measures: the band is that of ωᵏ·|X|.
+    quantity: Quantity,
     options: SurrogateOptions,
     /// The grid refined for the configured parameters: where every build starts.
     base_grid: Vec<f64>,
@@ -353,12 +228,30 @@ impl RotorBandBuilder {
     /// The rotor, load and monitored DOF of `cfg`, factorized over the initial grid of
     /// `cfg.surrogate`, with the grid refined for the intervals of `cfg.node.uncertain`.
     pub fn from_config(cfg: &Config) -> Result<Self, SurrogateError> {
+        let setup = RotorSetup::from_config(cfg)?;
+        let node = setup.rotor.monitored.node;
+        Self::from_setup(cfg, setup, node, Quantity::Displacement)
+    }
+
+    /// As [`Self::from_config`], for the tracked channel `channel` of `cfg.tracking`: its order's
+    /// load, its sensor's DOF and quantity.
+    pub fn for_channel(cfg: &Config, channel: &ChannelConfig) -> Result<Self, SurrogateError> {
+        let (setup, node, quantity) = RotorSetup::for_channel(cfg, channel)?;
+        Self::from_setup(cfg, setup, node, quantity)
+    }
+
+    fn from_setup(
+        cfg: &Config,
+        setup: RotorSetup,
+        monitored_node: usize,
+        quantity: Quantity,
+    ) -> Result<Self, SurrogateError> {
         let RotorSetup {
-            rotor,
             system: sys,
             excitation,
             monitored_dof: output_dof,
-        } = RotorSetup::from_config(cfg)?;
+            ..
+        } = setup;
         let u = &cfg.node.uncertain;
         let configured = intervals(
             (u.mesh_stiffness.scale, u.mesh_stiffness.deviation),
@@ -371,7 +264,8 @@ impl RotorBandBuilder {
             sys,
             excitation,
             output_dof,
-            monitored_node: rotor.monitored.node,
+            monitored_node,
+            quantity,
             options,
             base_grid: linspace(
                 options.speed_range.0,
@@ -399,6 +293,16 @@ impl RotorBandBuilder {
     /// Global index of the monitored node.
     pub fn monitored_node(&self) -> usize {
         self.monitored_node
+    }
+
+    /// What the band is of: displacement, velocity or acceleration at the monitored DOF.
+    pub fn quantity(&self) -> Quantity {
+        self.quantity
+    }
+
+    /// The order of the load: ω/Ω [-].
+    pub fn order(&self) -> f64 {
+        self.excitation.frequency(&self.sys, 1.0)
     }
 
     /// The monitored DOF.
@@ -466,12 +370,31 @@ impl RotorBandBuilder {
         parameters: &[ParameterInterval; 3],
         excitation: &ParameterInterval,
     ) -> Result<Vec<BandPoint>, SurrogateError> {
+        self.bands_with_report(speeds, parameters, excitation)
+            .map(|(bands, _)| bands)
+    }
+
+    /// As [`Self::bands_with_excitation`], with how each speed was fitted (first fit or remedy).
+    pub fn bands_with_report(
+        &self,
+        speeds: &[f64],
+        parameters: &[ParameterInterval; 3],
+        excitation: &ParameterInterval,
+    ) -> Result<(Vec<BandPoint>, Vec<FitReport>), SurrogateError> {
         let points = self.points_at(speeds)?;
+        let factors: Vec<f64> = speeds
+            .iter()
+            .map(|&s| {
+                self.quantity
+                    .factor(self.excitation.frequency(&self.sys, s))
+            })
+            .collect();
         bands_at(
             &points,
             self.sys.supports.len(),
             parameters,
             excitation,
+            &factors,
             &self.options,
         )
     }

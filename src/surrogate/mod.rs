@@ -4,13 +4,16 @@
 //! - [`rotor_model`]: the rotor's amplitude over a sweep as a model of the PCE engine;
 //! - [`table`]: the band at sorted speeds, interpolated (monotone cubic in log-amplitude);
 //! - [`grid`]: adaptive bisection of the speed grid where interpolation would err;
+//! - [`bands`]: the PCE band at a batch of speeds, with the LOO-triggered remedy;
 //! - [`builder`]: [`RotorBandBuilder`], per-speed PCE bands of the configured rotor.
 
+pub mod bands;
 pub mod builder;
 pub mod grid;
 pub mod rotor_model;
 pub mod table;
 
+pub use bands::{FitReport, PointsModel, RemedyOptions};
 pub use builder::{
     intervals, BandBounds, RotorBandBuilder, SpeedSurrogate, SurrogateError, SurrogateOptions,
 };

@@ -159,6 +159,9 @@ mod tests {
             band_source: Prediction::BAND_CALIBRATED,
             calibration_id: 3,
             alarm_armed: true,
+            channel: "mesh".into(),
+            order: 46.0,
+            quantity: 2,
         }
     }
 
@@ -180,10 +183,15 @@ mod tests {
         let le = encode(&p);
         assert_eq!(&le[..4], &[0, 1, 0, 0]);
         // Aligned from the payload's start: sec, nanosec, frame_id (4 + "gearbox\0") = 20 bytes,
-        // padding to 24, shaft_speed at 24..32, …, alarm_armed the 113th and last byte.
-        assert_eq!(le.len(), 4 + 113);
+        // padding to 24, shaft_speed at 24..32, …, alarm_armed the 113th byte; then channel
+        // (padding to 116, length 5, "mesh\0" to 125), order (padding to 128, 128..136) and
+        // quantity, the 137th and last byte.
+        assert_eq!(le.len(), 4 + 137);
         assert_eq!(&le[4 + 24..4 + 32], &620.5f64.to_le_bytes());
         assert_eq!(le[4 + 112], 1);
+        assert_eq!(&le[4 + 116..4 + 125], b"\x05\0\0\0mesh\0");
+        assert_eq!(&le[4 + 128..4 + 136], &46.0f64.to_le_bytes());
+        assert_eq!(le[4 + 136], 2);
         let back: Prediction = decode(&le).unwrap();
         assert!(same(&back, &p), "{back:?}");
         // A big-endian writer's bytes read the same.

@@ -7,6 +7,8 @@
 //!   (ros2 profile, CDR `std_msgs/msg/Float64` on the speed and measured topics);
 //! - [`replay`]: the node's [`Monitor`](crate::node::monitor::Monitor) driven by a recording,
 //!   deterministically and as fast as the band model answers;
+//! - [`waveform_bag`], [`waveforms`]: raw-signal recordings (Waveform, Keyphasor, speed) as
+//!   rosbag2 MCAP, the simulated plant's waveforms, and their replay through the tracked channels;
 //! - [`sampled_band`]: a band model sampled from the low-rank rotor response, a stand-in for (and
 //!   an independent check of) the PCE surrogate.
 //!
@@ -18,6 +20,8 @@ pub mod csv;
 pub mod plant;
 pub mod replay;
 pub mod sampled_band;
+pub mod waveform_bag;
+pub mod waveforms;
 
 use std::collections::BTreeMap;
 

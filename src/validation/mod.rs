@@ -111,6 +111,7 @@ impl Bench {
                     calibration: crate::calibration::CalibrationOptions::from_config(
                         &node_cfg.calibration,
                     ),
+                    channels: Vec::new(),
                 },
                 s,
             )

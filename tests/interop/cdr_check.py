@@ -37,12 +37,23 @@ def build(store, typename, data):
     return store.types[typename](**kwargs)
 
 
+NUMERIC = {
+    "float64": "<f8", "float32": "<f4", "int8": "i1", "uint8": "u1", "int16": "<i2",
+    "uint16": "<u2", "int32": "<i4", "uint32": "<u4", "int64": "<i8", "uint64": "<u8",
+}
+
+
 def build_field(store, kind, spec, value):
     from rosbags.typesys.base import Nodetype
     if kind == Nodetype.NAME:
         return build(store, spec, value)
     if kind in (Nodetype.SEQUENCE, Nodetype.ARRAY):
         sub_kind, sub_spec = spec[0]
+        base = sub_spec[0] if sub_kind == Nodetype.BASE else None
+        if base in NUMERIC:
+            # rosbags holds sequences of numbers as numpy arrays.
+            import numpy
+            return numpy.array(value, dtype=NUMERIC[base])
         return [build_field(store, sub_kind, sub_spec, v) for v in value]
     return value
 

@@ -1,6 +1,7 @@
 //! The one integration-test binary: each concept has its own module.
 
 mod calibration;
+mod channels;
 mod cli;
 mod config;
 mod layering;
@@ -11,5 +12,7 @@ mod node;
 mod pce;
 mod replay;
 mod response;
+mod signal;
 mod study;
 mod surrogate;
+mod tracking;

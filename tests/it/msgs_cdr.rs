@@ -80,6 +80,9 @@ fn cases() -> Vec<Case> {
                 band_source: Prediction::BAND_CALIBRATED,
                 calibration_id: 3,
                 alarm_armed: true,
+                channel: "mesh_46x".into(),
+                order: 46.0,
+                quantity: Waveform::QUANTITY_ACCELERATION,
             },
         ),
         case(
@@ -99,6 +102,55 @@ fn cases() -> Vec<Case> {
                 shaft_speed: 600.0,
                 surrogate_id: 7,
                 calibration_id: 0,
+                channel: "measured".into(),
+                order: 1.0,
+            },
+        ),
+        case(
+            "waveform",
+            "gearbox_monitor_msgs/msg/Waveform",
+            Waveform {
+                header: header("probe_x"),
+                sensor: "probe_x".into(),
+                node: 11,
+                direction: Waveform::DIRECTION_Y,
+                quantity: Waveform::QUANTITY_VELOCITY,
+                sample_rate: 25_600.0,
+                samples: vec![1.5e-6, -2.25e-6, 0.0, 3.0e-7, -1e-12],
+            },
+        ),
+        case(
+            "order_track",
+            "gearbox_monitor_msgs/msg/OrderTrack",
+            OrderTrack {
+                header: header("gb"),
+                channel: "mesh_x".into(),
+                sensor: "accel_x".into(),
+                order: 46.0,
+                quantity: Waveform::QUANTITY_ACCELERATION,
+                shaft_speed: 620.0,
+                amplitude: 12.5,
+                has_phase: true,
+                phase: -1.25,
+                block_start: 1_700_000_000.5,
+                block_end: 1_700_000_000.66,
+            },
+        ),
+        case(
+            "keyphasor",
+            "gearbox_monitor_msgs/msg/Keyphasor",
+            Keyphasor {
+                header: header(""),
+                pulses: vec![
+                    Time {
+                        sec: 1_700_000_000,
+                        nanosec: 1,
+                    },
+                    Time {
+                        sec: 1_700_000_000,
+                        nanosec: 10_000_000,
+                    },
+                ],
             },
         ),
         case(

@@ -724,3 +724,4 @@ fn rclpy_receives_rotor_predictions() {
 }
 
 mod calibration;
+mod tracking;

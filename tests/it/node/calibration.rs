@@ -51,6 +51,7 @@ fn start(domain: u16, settings: NodeSettings, cfg: &Config) -> ros::NodeThread {
     let builder = RotorNodeBuilder {
         builder: b,
         calibration: CalibrationOptions::from_config(&cfg.calibration),
+        channels: Vec::new(),
     };
     ros::NodeThread::spawn(l, Arc::new(builder)).unwrap()
 }

@@ -1,0 +1,182 @@
+//! The tracked channels over DDS (docs/design.md §Order tracking): per channel a surrogate with its
+//! own rebuild worker, and the topics `~/<channel>/tracked` (the measured vector),
+//! `~/<channel>/prediction` (its band at the block's speed) and `~/<channel>/alarm` (latched). The
+//! logic is [`Tracking`]; this only moves its messages out.
+
+use std::sync::Arc;
+
+use ros2_client::{Node, Publisher};
+
+use super::ros::{dds, latched_qos, reliable_qos, topic_name, types, NodeError};
+use crate::config::node::NodeSettings;
+use crate::config::TrackingConfig;
+use crate::msgs::{AlarmState, DiagnosticStatus, Header, OrderTrack, Prediction, Waveform};
+use crate::node::band::{BandModel, BandModelBuilder, UncertainParams};
+use crate::node::monitor::ChannelInfo;
+use crate::node::tracked::Tracking;
+use crate::node::worker::Rebuilder;
+use crate::ros_args::NameResolver;
+
+/// One channel's surrogate worker and publishers.
+struct ChannelIo {
+    rebuilder: Rebuilder,
+    tracked: Publisher<OrderTrack>,
+    prediction: Publisher<Prediction>,
+    alarm: Publisher<AlarmState>,
+}
+
+/// The tracked channels of a running node.
+pub struct TrackingIo {
+    tracking: Tracking,
+    channels: Vec<ChannelIo>,
+    requested: UncertainParams,
+}
+
+impl TrackingIo {
+    /// Builds every channel's surrogate for `settings`' parameters (before the node appears on the
+    /// network) and creates its topics; `None` without channels.
+    pub fn create(
+        node: &mut Node,
+        names: &NameResolver,
+        cfg: &TrackingConfig,
+        builders: Vec<(ChannelInfo, Arc<dyn BandModelBuilder>)>,
+        settings: &NodeSettings,
+        now: f64,
+    ) -> Result<Option<Self>, NodeError> {
+        if builders.is_empty() {
+            return Ok(None);
+        }
+        let params = settings.uncertain_params();
+        let mut infos = Vec::new();
+        let mut channels = Vec::new();
+        for (info, b) in builders {
+            let rebuilder = Rebuilder::start_with(b, params, None).map_err(|e| {
+                NodeError::Surrogate(format!("tracked channel `{}`: {e}", info.name))
+            })?;
+            fn publisher<M: serde::Serialize>(
+                node: &mut Node,
+                full: &str,
+                ty: &str,
+                qos: ros2_client::QosProfile,
+            ) -> Result<Publisher<M>, NodeError> {
+                let t = node
+                    .create_topic(&topic_name(full)?, types::ours(ty), &qos)
+                    .map_err(dds("topic"))?;
+                node.create_publisher(&t, Some(qos)).map_err(dds("pub"))
+            }
+            let full = |leaf: &str| names.resolve(&format!("~/{}/{leaf}", info.name));
+            let tracked = publisher(node, &full("tracked"), "OrderTrack", reliable_qos(100))?;
+            let prediction = publisher(node, &full("prediction"), "Prediction", reliable_qos(100))?;
+            let alarm = publisher(node, &full("alarm"), "AlarmState", latched_qos())?;
+            channels.push(ChannelIo {
+                rebuilder,
+                tracked,
+                prediction,
+                alarm,
+            });
+            infos.push(info);
+        }
+        let tracking = Tracking::new(cfg, infos, settings, now)
+            .map_err(|e| NodeError::Surrogate(format!("tracking: {e}")))?;
+        Ok(Some(TrackingIo {
+            tracking,
+            channels,
+            requested: params,
+        }))
+    }
+
+    fn models(&self) -> Vec<Arc<dyn BandModel>> {
+        self.channels
+            .iter()
+            .map(|c| c.rebuilder.slot().snapshot())
+            .collect()
+    }
+
+    /// A waveform at node time `now` [s]: publishes every block it completed (a refusal is
+    /// counted and reported in the diagnostics).
+    pub async fn on_waveform(&mut self, now: f64, w: &Waveform) {
+        let models = self.models();
+        let Ok(outs) = self.tracking.on_waveform(now, w, &models) else {
+            return;
+        };
+        for o in outs {
+            let c = &self.channels[o.channel];
+            let _ = c.tracked.async_publish(o.track).await;
+            let _ = c.prediction.async_publish(o.prediction).await;
+            if o.alarm_changed {
+                let msg = self.tracking.alarm_msg(o.channel, header());
+                let _ = c.alarm.async_publish(msg).await;
+            }
+        }
+    }
+
+    /// Keyphasor pulses [s].
+    pub fn on_pulses(&mut self, pulses: &[f64]) {
+        self.tracking.on_pulses(pulses);
+    }
+
+    /// A shaft speed [rad/s] at Unix time `t` [s] (for the speed-referenced tracker).
+    pub fn on_speed(&mut self, t: f64, omega: f64) {
+        self.tracking.on_speed(t, omega);
+    }
+
+    /// Acknowledges every channel's alarm and publishes those that changed.
+    pub async fn acknowledge(&mut self) {
+        for i in self.tracking.acknowledge() {
+            let msg = self.tracking.alarm_msg(i, header());
+            let _ = self.channels[i].alarm.async_publish(msg).await;
+        }
+    }
+
+    /// Every channel's alarm state (the periodic heartbeat of the latched topics).
+    pub async fn publish_alarms(&self) {
+        for (i, c) in self.channels.iter().enumerate() {
+            let _ = c
+                .alarm
+                .async_publish(self.tracking.alarm_msg(i, header()))
+                .await;
+        }
+    }
+
+    /// New uncertain parameters: every channel's surrogate is rebuilt (coalesced, old one kept on
+    /// failure).
+    pub fn request(&mut self, params: UncertainParams) {
+        if params != self.requested {
+            self.requested = params;
+            for c in &self.channels {
+                c.rebuilder.request(params);
+            }
+        }
+    }
+
+    /// The `/diagnostics` statuses: the raw-signal input, then one per channel (its alarm and
+    /// surrogate).
+    pub fn statuses(&self, now: f64, fqn: &str) -> Vec<DiagnosticStatus> {
+        let hw = self
+            .tracking
+            .monitors()
+            .first()
+            .map(|m| m.settings().hardware_id.clone())
+            .unwrap_or_default();
+        let mut out = vec![self.tracking.status(fqn, &hw)];
+        for (m, c) in self.tracking.monitors().iter().zip(&self.channels) {
+            let model = c.rebuilder.slot().snapshot();
+            let d = m.diagnostics(
+                now,
+                &format!("{fqn}/{}", m.channel().name),
+                &c.rebuilder.status(),
+                model.id(),
+                header(),
+            );
+            out.extend(d.status);
+        }
+        out
+    }
+}
+
+fn header() -> Header {
+    Header {
+        stamp: super::ros::stamp_now(),
+        frame_id: String::new(),
+    }
+}

@@ -1,0 +1,381 @@
+//! The tracked channels of the node, without DDS (docs/design.md §Order tracking): raw waveforms
+//! and the angle reference in; per channel the tracked vector, the band at the block's speed and
+//! the alarm out. One [`OrderTracker`] per sensor tracks every order its channels watch; one
+//! [`Monitor`] per channel holds that channel's alarm, so a fault that shows at the mesh order
+//! raises the mesh channel's alarm and leaves 1X alone.
+//!
+//! Bad input never stops the node: a waveform from an unknown sensor, or whose location, direction
+//! or quantity is not the configured one, is refused and counted with the reason; the tracker's own
+//! refusals (sample rate, NaN, overlapping stamps) and notices (gaps, a keyphasor that stopped) are
+//! counted and the last one reported.
+
+use crate::config::node::{Direction, NodeSettings};
+use crate::config::tracking::{AngleReference, SensorDirection, TrackingConfig};
+use crate::msgs::{
+    AlarmState, DiagnosticStatus, Header, KeyValue, OrderTrack, Prediction, Waveform,
+};
+use crate::node::band::BandModel;
+use crate::node::monitor::{ChannelInfo, Monitor};
+use crate::signal::{OrderTracker, Reference, SignalError, TrackerConfig};
+
+/// One configured sensor and the tracker of its waveform.
+struct Sensor {
+    name: String,
+    /// Finite-element node of its location.
+    node: u32,
+    direction: SensorDirection,
+    quantity: crate::sample::Quantity,
+    tracker: OrderTracker,
+    /// The channels on this sensor, as (channel index, order).
+    channels: Vec<(usize, f64)>,
+}
+
+/// Counts of the raw-signal inputs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct TrackingCounters {
+    pub waveforms: u64,
+    /// Refused: unknown sensor, mismatched location or quantity, or the tracker refused it.
+    pub refused_waveforms: u64,
+    pub pulses: u64,
+    pub refused_pulses: u64,
+    /// Gaps, restarts, dropped samples: reported, not refused.
+    pub notices: u64,
+    /// Block estimates turned into predictions.
+    pub estimates: u64,
+}
+
+/// A waveform or pulse refused, with the reason.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum TrackingRejected {
+    #[error("waveform from sensor `{0}`: not a configured sensor (tracking.sensors)")]
+    UnknownSensor(String),
+    #[error("waveform from sensor `{sensor}`: {field} = {got}, configured {want}")]
+    Mismatch {
+        sensor: String,
+        field: &'static str,
+        got: String,
+        want: String,
+    },
+    #[error("{0}")]
+    Signal(#[from] SignalError),
+}
+
+/// What one tracked block gives a channel.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrackedOutput {
+    /// Index of the channel (in configuration order).
+    pub channel: usize,
+    pub track: OrderTrack,
+    pub prediction: Prediction,
+    /// The channel's alarm state changed.
+    pub alarm_changed: bool,
+}
+
+/// Every tracked channel's tracker input, monitor and counters.
+pub struct Tracking {
+    sensors: Vec<Sensor>,
+    monitors: Vec<Monitor>,
+    counters: TrackingCounters,
+    last_rejection: Option<String>,
+    last_notice: Option<String>,
+    /// Whole seconds subtracted from every input time, so that the trackers work near zero (an
+    /// f64 Unix time resolves only 0.24 µs) [s].
+    epoch: Option<f64>,
+}
+
+impl Tracking {
+    /// The channels of `cfg` at time `now` [s]: `channels[i]` is channel i's info (its name, order,
+    /// sensor node and quantity, from its surrogate). `settings` supply the alarm and staleness.
+    pub fn new(
+        cfg: &TrackingConfig,
+        channels: Vec<ChannelInfo>,
+        settings: &NodeSettings,
+        now: f64,
+    ) -> Result<Self, SignalError> {
+        let mut sensors = Vec::new();
+        for s in &cfg.sensors {
+            let on: Vec<(usize, f64)> = cfg
+                .channels
+                .iter()
+                .enumerate()
+                .filter(|(_, c)| c.sensor == s.name)
+                .map(|(i, c)| (i, c.order))
+                .collect();
+            let Some(&(first, _)) = on.first() else {
+                continue; // a sensor no channel watches: its waveforms are refused as unknown
+            };
+            let t = &cfg.tracker;
+            let tracker = OrderTracker::new(TrackerConfig {
+                orders: on.iter().map(|&(_, k)| k).collect(),
+                samples_per_revolution: t.samples_per_revolution,
+                revolutions_per_block: t.revolutions_per_block,
+                overlap: t.overlap,
+                reference: match t.reference {
+                    AngleReference::Keyphasor => Reference::Keyphasor,
+                    AngleReference::Speed => Reference::Tachometer,
+                },
+                horizon: t.reference_timeout_s,
+                ..TrackerConfig::default()
+            })?;
+            sensors.push(Sensor {
+                name: s.name.clone(),
+                node: channels.get(first).map_or(0, |c| c.node),
+                direction: s.direction,
+                quantity: s.quantity,
+                tracker,
+                channels: on,
+            });
+        }
+        let monitors = channels
+            .into_iter()
+            .map(|info| Monitor::new(settings.clone(), now).with_channel(info))
+            .collect();
+        Ok(Tracking {
+            sensors,
+            monitors,
+            counters: TrackingCounters::default(),
+            last_rejection: None,
+            last_notice: None,
+            epoch: None,
+        })
+    }
+
+    /// The channels' monitors, in configuration order.
+    pub fn monitors(&self) -> &[Monitor] {
+        &self.monitors
+    }
+
+    pub fn counters(&self) -> TrackingCounters {
+        self.counters
+    }
+
+    /// The last refusal, if any.
+    pub fn last_rejection(&self) -> Option<&str> {
+        self.last_rejection.as_deref()
+    }
+
+    /// `t` [s] relative to the epoch (set by the first input).
+    fn rel(&mut self, t: f64) -> f64 {
+        let e = *self
+            .epoch
+            .get_or_insert(if t.is_finite() { t.floor() } else { 0.0 });
+        t - e
+    }
+
+    fn refuse<T>(&mut self, r: TrackingRejected) -> Result<T, TrackingRejected> {
+        self.counters.refused_waveforms += 1;
+        self.last_rejection = Some(r.to_string());
+        Err(r)
+    }
+
+    /// One waveform message at node time `now` [s]; `models[i]` is channel i's band in force.
+    /// Returns the outputs of every block it completed.
+    pub fn on_waveform(
+        &mut self,
+        now: f64,
+        w: &Waveform,
+        models: &[std::sync::Arc<dyn BandModel>],
+    ) -> Result<Vec<TrackedOutput>, TrackingRejected> {
+        self.counters.waveforms += 1;
+        let Some(k) = self.sensors.iter().position(|s| s.name == w.sensor) else {
+            return self.refuse(TrackingRejected::UnknownSensor(w.sensor.clone()));
+        };
+        let s = &self.sensors[k];
+        let mismatch = if w.node != s.node {
+            Some(("node", w.node.to_string(), s.node.to_string()))
+        } else if w.direction != s.direction.code() {
+            Some((
+                "direction",
+                w.direction.to_string(),
+                format!("{} ({:?})", s.direction.code(), s.direction),
+            ))
+        } else if w.quantity != s.quantity.code() {
+            Some((
+                "quantity",
+                w.quantity.to_string(),
+                format!("{} ({})", s.quantity.code(), s.quantity.name()),
+            ))
+        } else {
+            None
+        };
+        if let Some((field, got, want)) = mismatch {
+            let sensor = s.name.clone();
+            return self.refuse(TrackingRejected::Mismatch {
+                sensor,
+                field,
+                got,
+                want,
+            });
+        }
+        let t0 = self.rel(w.header.stamp.as_secs_f64());
+        let epoch = self.epoch.unwrap_or(0.0);
+        if let Err(e) = self.sensors[k]
+            .tracker
+            .push_waveform(t0, w.sample_rate, &w.samples)
+        {
+            return self.refuse(e.into());
+        }
+        self.take_notices(k);
+        let estimates = self.sensors[k].tracker.take_estimates();
+        let mut out = Vec::with_capacity(estimates.len());
+        for e in estimates {
+            let s = &self.sensors[k];
+            let Some(&(ch, _)) = s.channels.iter().find(|&&(_, o)| o == e.order) else {
+                continue;
+            };
+            let (sensor, quantity) = (s.name.clone(), s.quantity);
+            let Some(model) = models.get(ch) else {
+                continue;
+            };
+            let header = Header {
+                stamp: crate::msgs::Time::from_secs_f64(epoch + e.time),
+                frame_id: String::new(),
+            };
+            let m = &mut self.monitors[ch];
+            let Ok((prediction, a)) = m.on_speed_si(now, e.speed, &**model, header.clone()) else {
+                continue;
+            };
+            let b = m.on_measurement(now, e.amplitude).unwrap_or(false);
+            self.counters.estimates += 1;
+            out.push(TrackedOutput {
+                channel: ch,
+                track: OrderTrack {
+                    header,
+                    channel: m.channel().name.clone(),
+                    sensor,
+                    order: e.order,
+                    quantity: quantity.code(),
+                    shaft_speed: e.speed,
+                    amplitude: e.amplitude,
+                    has_phase: e.phase.is_some(),
+                    phase: e.phase.unwrap_or(f64::NAN),
+                    block_start: epoch + e.start,
+                    block_end: epoch + e.end,
+                },
+                prediction,
+                alarm_changed: a || b,
+            });
+        }
+        Ok(out)
+    }
+
+    fn take_notices(&mut self, k: usize) {
+        for n in self.sensors[k].tracker.take_notices() {
+            self.counters.notices += 1;
+            self.last_notice = Some(format!("{}: {n}", self.sensors[k].name));
+        }
+    }
+
+    /// Keyphasor pulses at times `pulses` [s] (the waveforms' clock), to every tracker.
+    pub fn on_pulses(&mut self, pulses: &[f64]) {
+        for &p in pulses {
+            self.counters.pulses += 1;
+            let p = self.rel(p);
+            let mut refused = None;
+            for s in &mut self.sensors {
+                if let Err(e) = s.tracker.push_pulse(p) {
+                    refused = Some(e);
+                }
+            }
+            if let Some(e) = refused {
+                self.counters.refused_pulses += 1;
+                self.last_rejection = Some(format!("keyphasor pulse: {e}"));
+            }
+        }
+        for k in 0..self.sensors.len() {
+            self.take_notices(k);
+        }
+    }
+
+    /// A shaft speed `omega` [rad/s] at time `t` [s] (the waveforms' clock), for trackers whose
+    /// angle comes from the speed.
+    pub fn on_speed(&mut self, t: f64, omega: f64) {
+        let t = self.rel(t);
+        for s in &mut self.sensors {
+            let _ = s.tracker.push_speed(t, omega);
+        }
+    }
+
+    /// Acknowledges every channel's alarm; the indices of those whose state changed.
+    pub fn acknowledge(&mut self) -> Vec<usize> {
+        (0..self.monitors.len())
+            .filter(|&i| self.monitors[i].acknowledge())
+            .collect()
+    }
+
+    /// Channel `i`'s alarm message.
+    pub fn alarm_msg(&self, i: usize, header: Header) -> AlarmState {
+        self.monitors[i].alarm_msg(header)
+    }
+
+    /// The raw-signal input's `/diagnostics` status: WARN after a refusal or a notice.
+    pub fn status(&self, fqn: &str, hardware_id: &str) -> DiagnosticStatus {
+        let c = self.counters;
+        let kv = |k: &str, v: String| KeyValue {
+            key: k.into(),
+            value: v,
+        };
+        let mut values = vec![
+            kv("waveforms", c.waveforms.to_string()),
+            kv("refused_waveforms", c.refused_waveforms.to_string()),
+            kv("pulses", c.pulses.to_string()),
+            kv("refused_pulses", c.refused_pulses.to_string()),
+            kv("notices", c.notices.to_string()),
+            kv("estimates", c.estimates.to_string()),
+        ];
+        for s in &self.sensors {
+            let st = s.tracker.stats();
+            values.push(kv(&format!("{}.blocks", s.name), st.blocks.to_string()));
+            values.push(kv(
+                &format!("{}.dropped_samples", s.name),
+                st.dropped_samples.to_string(),
+            ));
+            values.push(kv(
+                &format!("{}.buffered_samples", s.name),
+                s.tracker.buffered_samples().to_string(),
+            ));
+        }
+        if let Some(r) = &self.last_rejection {
+            values.push(kv("last_rejection", r.clone()));
+        }
+        if let Some(n) = &self.last_notice {
+            values.push(kv("last_notice", n.clone()));
+        }
+        let warn = c.refused_waveforms + c.refused_pulses + c.notices > 0;
+        DiagnosticStatus {
+            level: if warn {
+                DiagnosticStatus::WARN
+            } else {
+                DiagnosticStatus::OK
+            },
+            name: format!("{fqn}: order tracking"),
+            message: match (&self.last_rejection, &self.last_notice) {
+                (Some(r), _) => r.clone(),
+                (None, Some(n)) => n.clone(),
+                (None, None) => format!("{} blocks tracked", c.estimates),
+            },
+            hardware_id: hardware_id.into(),
+            values,
+        }
+    }
+}
+
+/// The info of a tracked channel from its surrogate builder's facts.
+pub fn channel_info(
+    name: &str,
+    order: f64,
+    quantity: crate::sample::Quantity,
+    node: usize,
+    direction: SensorDirection,
+) -> ChannelInfo {
+    ChannelInfo {
+        name: name.into(),
+        order,
+        quantity,
+        node: node as u32,
+        direction: match direction {
+            SensorDirection::X => Direction::X,
+            SensorDirection::Y => Direction::Y,
+        },
+    }
+}

@@ -1,0 +1,238 @@
+//! The simulated plant's raw signals and their replay through the tracked channels
+//! (docs/design.md §Order tracking).
+//!
+//! [`WaveformPlant`] makes what the plant's sensors would deliver: each sensor's waveform is the sum
+//! of its channels' orders, each at the rotor model's amplitude for the plant's true parameters (and
+//! fault) times the sensor's ωᵏ, plus broadband noise, with the keyphasor pulses and the speed; all
+//! cut into 100 ms messages. [`replay`] runs the node's [`Tracking`] over such a recording.
+
+use std::sync::Arc;
+
+use rand::rngs::StdRng;
+use rand::SeedableRng;
+
+use super::plant::{interpolate, AmplitudeTable, SpeedProfile};
+use super::waveform_bag::{RawMessage, RawRecording};
+use crate::config::node::NodeSettings;
+use crate::config::TrackingConfig;
+use crate::msgs::{Header, Time, Waveform};
+use crate::node::band::BandModel;
+use crate::node::monitor::ChannelInfo;
+use crate::node::tracked::{TrackedOutput, Tracking, TrackingCounters};
+use crate::signal::{synth, Amplitude, Component, Synth};
+
+/// One order of one sensor, as the plant really has it.
+pub struct PlantComponent {
+    /// Order of the pinion speed [-].
+    pub order: f64,
+    /// Its displacement amplitude against speed, healthy [m].
+    pub healthy: AmplitudeTable,
+    /// And with the fault [m].
+    pub faulty: AmplitudeTable,
+    /// Phase at θ = 0 [rad].
+    pub phase: f64,
+}
+
+/// One sensor of the plant.
+pub struct PlantSensor {
+    pub info: ChannelInfo,
+    /// Its name (`Waveform.sensor`).
+    pub name: String,
+    pub components: Vec<PlantComponent>,
+}
+
+/// Settings of a raw-signal run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WaveformRun {
+    pub profile: SpeedProfile,
+    /// Sample rate of every sensor [Hz].
+    pub sample_rate: f64,
+    /// Broadband noise: signal-to-noise ratio of each sensor over the run [dB].
+    pub snr_db: f64,
+    /// When the fault sets in; `None` for a healthy run [s].
+    pub fault_time: Option<f64>,
+    /// Unix time of the first sample [s].
+    pub start: f64,
+    /// Rate of the speed samples [Hz].
+    pub speed_rate: f64,
+}
+
+/// Length of one waveform message [s].
+pub const MESSAGE_LENGTH: f64 = 0.1;
+
+/// The speed profile's knots: up and down `cycles` times.
+fn knots(p: &SpeedProfile) -> Vec<(f64, f64)> {
+    let n = 2 * p.cycles.max(1) as usize;
+    (0..=n)
+        .map(|k| {
+            let t = p.duration * k as f64 / n as f64;
+            (t, if k % 2 == 0 { p.low } else { p.high })
+        })
+        .collect()
+}
+
+fn record_of(
+    run: &WaveformRun,
+    sensor: &PlantSensor,
+    faulty: bool,
+    seed: u64,
+) -> Result<synth::Record, crate::signal::SignalError> {
+    let q = sensor.info.quantity;
+    let components = sensor
+        .components
+        .iter()
+        .map(|c| {
+            let table = if faulty { &c.faulty } else { &c.healthy };
+            let (speeds, amps, order) = (table.speeds.clone(), table.amplitudes.clone(), c.order);
+            Component {
+                order,
+                amplitude: Amplitude::OfSpeed(Box::new(move |w| {
+                    interpolate(&speeds, &amps, w) * q.factor(order * w)
+                })),
+                phase: c.phase,
+            }
+        })
+        .collect();
+    Synth {
+        profile: synth::SpeedProfile::Table(knots(&run.profile)),
+        start_angle: 0.0,
+        components,
+        sample_rate: run.sample_rate,
+        duration: run.profile.duration,
+        snr_db: Some(run.snr_db),
+        speed_rate: run.speed_rate,
+    }
+    .generate(&mut StdRng::seed_from_u64(seed))
+}
+
+/// The recording of a run: every sensor's waveform in 100 ms messages, the keyphasor pulses of
+/// each 100 ms, and the speed samples, in time order. Healthy and faulty signals share their noise
+/// and angle; the faulty one takes over at the fault.
+pub fn simulate(
+    run: &WaveformRun,
+    sensors: &[PlantSensor],
+    seed: u64,
+) -> Result<RawRecording, crate::signal::SignalError> {
+    let mut records = Vec::new();
+    for (k, s) in sensors.iter().enumerate() {
+        let healthy = record_of(run, s, false, seed + k as u64)?;
+        let samples = match run.fault_time {
+            Some(tf) => {
+                let faulty = record_of(run, s, true, seed + k as u64)?;
+                let cut = ((tf * run.sample_rate).ceil() as usize).min(healthy.samples.len());
+                let mut v = healthy.samples[..cut].to_vec();
+                v.extend_from_slice(&faulty.samples[cut..]);
+                v
+            }
+            None => healthy.samples.clone(),
+        };
+        records.push((healthy.pulses.clone(), healthy.speeds.clone(), samples));
+    }
+    let mut messages = Vec::new();
+    let per = (MESSAGE_LENGTH * run.sample_rate).round() as usize;
+    let steps = (run.profile.duration / MESSAGE_LENGTH).floor() as usize;
+    let (pulses, speeds) = records
+        .first()
+        .map(|(p, s, _)| (p.clone(), s.clone()))
+        .unwrap_or_default();
+    for step in 0..steps {
+        let (a, b) = (
+            step as f64 * MESSAGE_LENGTH,
+            (step + 1) as f64 * MESSAGE_LENGTH,
+        );
+        let p: Vec<f64> = pulses
+            .iter()
+            .filter(|&&t| t >= a && t < b)
+            .map(|t| run.start + t)
+            .collect();
+        messages.push((run.start + b, RawMessage::Pulses(p)));
+        for &(t, w) in speeds.iter().filter(|&&(t, _)| t >= a && t < b) {
+            messages.push((run.start + t, RawMessage::Speed(w)));
+        }
+        for (s, (_, _, samples)) in sensors.iter().zip(&records) {
+            let n0 = step * per;
+            let n1 = ((step + 1) * per).min(samples.len());
+            if n0 >= n1 {
+                continue;
+            }
+            messages.push((
+                run.start + b,
+                RawMessage::Waveform(Waveform {
+                    header: Header {
+                        stamp: Time::from_secs_f64(run.start + n0 as f64 / run.sample_rate),
+                        frame_id: String::new(),
+                    },
+                    sensor: s.name.clone(),
+                    node: s.info.node,
+                    direction: match s.info.direction {
+                        crate::config::node::Direction::X => Waveform::DIRECTION_X,
+                        crate::config::node::Direction::Y => Waveform::DIRECTION_Y,
+                    },
+                    quantity: s.info.quantity.code(),
+                    sample_rate: run.sample_rate,
+                    samples: samples[n0..n1].to_vec(),
+                }),
+            ));
+        }
+    }
+    messages.sort_by(|a, b| a.0.total_cmp(&b.0));
+    Ok(RawRecording {
+        messages,
+        unknown_topics: Default::default(),
+    })
+}
+
+/// A replay of a raw-signal recording through the tracked channels.
+#[derive(Debug, Clone)]
+pub struct WaveformReplay {
+    /// Every block of every channel: the time since the recording's start [s] and what the node
+    /// would publish.
+    pub outputs: Vec<(f64, TrackedOutput)>,
+    /// Per channel, when its alarm output rose, since the start [s].
+    pub raised: Vec<Vec<f64>>,
+    pub counters: TrackingCounters,
+    /// Waveforms refused, with the reason (first 20).
+    pub refusals: Vec<String>,
+}
+
+/// Runs the tracked channels of `cfg` (`infos[i]`, `models[i]`) over `rec`, with the node's
+/// `settings` (alarm, staleness); times are the recording's log times.
+pub fn replay(
+    rec: &RawRecording,
+    cfg: &TrackingConfig,
+    infos: Vec<ChannelInfo>,
+    models: &[Arc<dyn BandModel>],
+    settings: &NodeSettings,
+) -> Result<WaveformReplay, crate::signal::SignalError> {
+    let t0 = rec.messages.first().map_or(0.0, |(t, _)| *t);
+    let n = infos.len();
+    let mut tracking = Tracking::new(cfg, infos, settings, 0.0)?;
+    let mut out = WaveformReplay {
+        outputs: Vec::new(),
+        raised: vec![Vec::new(); n],
+        counters: TrackingCounters::default(),
+        refusals: Vec::new(),
+    };
+    let mut asserted = vec![false; n];
+    for (t, m) in &rec.messages {
+        let now = t - t0;
+        match m {
+            RawMessage::Pulses(p) => tracking.on_pulses(p),
+            RawMessage::Speed(w) => tracking.on_speed(*t, *w),
+            RawMessage::Waveform(w) => match tracking.on_waveform(now, w, models) {
+                Ok(outs) => out.outputs.extend(outs.into_iter().map(|o| (now, o))),
+                Err(e) if out.refusals.len() < 20 => out.refusals.push(e.to_string()),
+                Err(_) => {}
+            },
+        }
+        for (i, m) in tracking.monitors().iter().enumerate() {
+            let a = m.verdict().asserted;
+            if a && !asserted[i] {
+                out.raised[i].push(now);
+            }
+            asserted[i] = a;
+        }
+    }
+    out.counters = tracking.counters();
+    Ok(out)
+}
