@@ -18,7 +18,9 @@ use ros2_client::{Name, NodeName, NodeOptions, Publisher, Subscription};
 
 use super::bands::{band_builder, BandChoice};
 use super::common::{output_dir, write_file};
+use super::demo_raw::RawFeed;
 use super::plant::{describe_fault, describe_truth, PlantArgs, PlantDefaults};
+use super::raw::{simulate_raw, RawArgs};
 use super::recording::{write_recording, Format};
 use crate::alarm::State;
 use crate::config::node::{Commissioning, UncalibratedAlarm};
@@ -57,6 +59,10 @@ pub struct DemoArgs {
     /// environment says.
     #[arg(long)]
     pub all_networks: bool,
+    /// Growth of the mesh-order transmission error at the fault (tooth damage), as a fraction:
+    /// with it the fault shows at the mesh order too [-].
+    #[arg(long, default_value_t = 0.0)]
+    pub mesh_wear: f64,
 }
 
 /// What the demo saw of one published row.
@@ -131,6 +137,25 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
     if let Some(f) = fault {
         println!("{}", describe_fault(&f));
     }
+
+    // The same plant's raw signals (both sensors at 25.6 kHz, the keyphasor) for the tracked
+    // channels, published beside the measured amplitude.
+    let raw = if cfg.tracking.channels.is_empty() {
+        None
+    } else {
+        let (_, rec, about) = simulate_raw(
+            &args.plant,
+            &PlantDefaults::DEMO,
+            &RawArgs {
+                sample_rate: 25_600.0,
+                snr_db: 30.0,
+                mesh_wear: args.mesh_wear,
+            },
+            0.0,
+        )?;
+        println!("raw signals: {about}");
+        Some(rec)
+    };
 
     let mut vars: HashMap<String, String> = std::env::vars().collect();
     if !args.all_networks {
@@ -208,13 +233,26 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
     let meas_pub: Publisher<Float64> = peer
         .create_publisher(&t_meas, Some(rel.clone()))
         .map_err(e)?;
-    let pred_sub: Subscription<Prediction> =
-        peer.create_subscription(&t_pred, Some(rel)).map_err(e)?;
+    let pred_sub: Subscription<Prediction> = peer
+        .create_subscription(&t_pred, Some(rel.clone()))
+        .map_err(e)?;
     let alarm_sub: Subscription<AlarmState> = peer
         .create_subscription(&t_alarm, Some(latched.clone()))
         .map_err(e)?;
-    let cal_sub: Subscription<Calibration> =
-        peer.create_subscription(&t_cal, Some(latched)).map_err(e)?;
+    let cal_sub: Subscription<Calibration> = peer
+        .create_subscription(&t_cal, Some(latched.clone()))
+        .map_err(e)?;
+    let mut raw_feed = match &raw {
+        Some(rec) => Some(RawFeed::new(
+            &mut peer,
+            &names,
+            &cfg.tracking,
+            rec,
+            &rel,
+            &latched,
+        )?),
+        None => None,
+    };
 
     // Wait until the node answers (its surrogate is built before it joins, then discovery).
     let first_speed = plant.config.profile.low;
@@ -245,6 +283,9 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
     let mut cal = CalView::default();
     let mut last_view = Instant::now() - Duration::from_secs(10);
     let start = Instant::now();
+    let unix_start = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0.0, |d| d.as_secs_f64());
     let mut absorb = |seen: &mut Vec<Seen>, last_state: &mut &'static str, cal: &mut CalView| {
         for c in drain(&cal_sub) {
             let t = seen.last().map_or(0.0, |s| s.row.time);
@@ -280,6 +321,9 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
         }
         let _ = speed_pub.publish(Float64 { data: row.speed });
         let _ = meas_pub.publish(Float64 { data: row.measured });
+        if let Some(f) = &mut raw_feed {
+            f.publish_until(row.time, unix_start);
+        }
         seen.push(Seen {
             row,
             band: None,
@@ -326,6 +370,9 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
     while t_end.elapsed() < Duration::from_millis(500) {
         std::thread::sleep(Duration::from_millis(50));
         absorb(&mut seen, &mut last_state, &mut cal);
+        if let Some(f) = &mut raw_feed {
+            f.absorb();
+        }
     }
     if tty {
         println!();
@@ -435,6 +482,9 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
             }
             None => println!("fault not detected"),
         }
+    }
+    if let Some(f) = &raw_feed {
+        f.summary(fault.map(|f| f.time));
     }
     println!("plot: {}", svg.display());
     Ok(())

@@ -9,7 +9,10 @@ pub mod campbell;
 pub mod common;
 #[cfg(feature = "ros")]
 pub mod demo;
+#[cfg(feature = "ros")]
+pub mod demo_raw;
 pub mod plant;
+pub mod raw;
 pub mod recording;
 pub mod replay;
 pub mod response;

@@ -79,6 +79,24 @@ fn speed_span(rec: &Recording) -> anyhow::Result<(f64, f64)> {
 
 /// Runs `replay`.
 pub fn run(args: &ReplayArgs) -> anyhow::Result<()> {
+    let input = super::recording::resolve_input(&args.input)?;
+    if args.format != Some(Format::Csv) && Format::from_path(&input).ok() == Some(Format::Mcap) {
+        let bytes =
+            std::fs::read(&input).with_context(|| format!("cannot read {}", input.display()))?;
+        if crate::telemetry::waveform_bag::has_waveforms(&bytes) {
+            let rec = crate::telemetry::waveform_bag::read(&bytes)
+                .with_context(|| format!("{}", input.display()))?;
+            let (w, k, s) = rec.counts();
+            println!(
+                "{}: raw signals, {w} waveform, {k} keyphasor and {s} speed messages",
+                input.display()
+            );
+            let cfg = load_config(args.config.as_deref())?;
+            let dir = output_dir(&args.out)?;
+            super::raw::replay_raw(&cfg, &rec, &dir)?;
+            return Ok(());
+        }
+    }
     let (input, rec) = open_recording(&args.input, args.format, &args.topics)?;
     let cfg = load_config(args.config.as_deref())?;
     let calibrating =

@@ -598,6 +598,9 @@ async fn run_local(
                                     let file = monitor.settings().calibration.file.clone();
                                     if file.is_empty() {
                                         rebuilder.submit(commissioner.clear(&prior));
+                                        if let Some(tr) = &mut tracking {
+                                            tr.uncalibrated();
+                                        }
                                         requested = prior;
                                     } else {
                                         match read_store(Path::new(&file)) {
@@ -621,6 +624,9 @@ async fn run_local(
                         let resp = match command {
                             CalibrationCommand::Start => {
                                 rebuilder.submit(commissioner.start(&prior));
+                                if let Some(tr) = &mut tracking {
+                                    tr.uncalibrated();
+                                }
                                 requested = prior;
                                 TriggerResponse { success: true, message: "learning: the prior band serves until the new calibration is ready".into() }
                             }
@@ -653,6 +659,9 @@ async fn run_local(
                             save(&monitor.settings().calibration.file, &commissioner, &mut calibration_error);
                         }
                         if changes.calibrated {
+                            if let Some(tr) = &mut tracking {
+                                tr.calibrated(&commissioner.posterior_parameters(), commissioner.in_force());
+                            }
                             for (k, scale, deviation) in commissioner.posterior_parameters() {
                                 echoes.published(k, scale, deviation);
                                 if let Some(p) = param_pubs.get(&k) {

@@ -2,24 +2,73 @@
 //! own rebuild worker, and the topics `~/<channel>/tracked` (the measured vector),
 //! `~/<channel>/prediction` (its band at the block's speed) and `~/<channel>/alarm` (latched). The
 //! logic is [`Tracking`]; this only moves its messages out.
+//!
+//! A calibration of the `measured` channel carries over: the channels rebuild their bands on the
+//! posterior's equivalent boxes (median and 90 % width, as published on `uncertain/*`) — the
+//! excitation level too for the channels driven by the configured load, not for the mesh order,
+//! whose load the calibration did not see — and say which calibration they serve, which arms
+//! their alarms. Starting over or clearing the calibration returns them to the prior band.
 
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 
 use ros2_client::{Node, Publisher};
 
 use super::ros::{dds, latched_qos, reliable_qos, topic_name, types, NodeError};
 use crate::config::node::NodeSettings;
+use crate::config::tracking::ChannelExcitation;
 use crate::config::TrackingConfig;
 use crate::msgs::{AlarmState, DiagnosticStatus, Header, OrderTrack, Prediction, Waveform};
-use crate::node::band::{BandModel, BandModelBuilder, UncertainParams};
+use crate::node::band::{
+    Band, BandModel, BandModelBuilder, ParamSetting, UncertainParameter, UncertainParams,
+};
 use crate::node::monitor::ChannelInfo;
 use crate::node::tracked::Tracking;
 use crate::node::worker::Rebuilder;
 use crate::ros_args::NameResolver;
 
+/// A band stamped with the calibration whose boxes it was built on (0: the prior).
+struct Tagged {
+    inner: Arc<dyn BandModel>,
+    calibration_id: u64,
+}
+
+impl BandModel for Tagged {
+    fn id(&self) -> u64 {
+        self.inner.id()
+    }
+    fn predict(&self, speed: f64) -> Band {
+        self.inner.predict(speed)
+    }
+    fn calibration_id(&self) -> u64 {
+        self.calibration_id
+    }
+}
+
+/// A channel's builder that stamps its bands with the calibration in force when it builds.
+struct TaggedBuilder {
+    inner: Arc<dyn BandModelBuilder>,
+    calibration: Arc<AtomicU64>,
+}
+
+impl BandModelBuilder for TaggedBuilder {
+    fn build(&self, params: &UncertainParams, id: u64) -> Result<Arc<dyn BandModel>, String> {
+        let calibration_id = self.calibration.load(Ordering::SeqCst);
+        let inner = self.inner.build(params, id)?;
+        Ok(Arc::new(Tagged {
+            inner,
+            calibration_id,
+        }))
+    }
+}
+
 /// One channel's surrogate worker and publishers.
 struct ChannelIo {
     rebuilder: Rebuilder,
+    /// The calibration its next build serves (0: the prior band).
+    calibration: Arc<AtomicU64>,
+    /// Driven by the configured load (`configured`): takes the calibrated excitation level too.
+    configured_load: bool,
     tracked: Publisher<OrderTrack>,
     prediction: Publisher<Prediction>,
     alarm: Publisher<AlarmState>,
@@ -49,7 +98,12 @@ impl TrackingIo {
         let params = settings.uncertain_params();
         let mut infos = Vec::new();
         let mut channels = Vec::new();
-        for (info, b) in builders {
+        for ((info, b), c) in builders.into_iter().zip(&cfg.channels) {
+            let calibration = Arc::new(AtomicU64::new(0));
+            let b = Arc::new(TaggedBuilder {
+                inner: b,
+                calibration: calibration.clone(),
+            });
             let rebuilder = Rebuilder::start_with(b, params, None).map_err(|e| {
                 NodeError::Surrogate(format!("tracked channel `{}`: {e}", info.name))
             })?;
@@ -70,6 +124,8 @@ impl TrackingIo {
             let alarm = publisher(node, &full("alarm"), "AlarmState", latched_qos())?;
             channels.push(ChannelIo {
                 rebuilder,
+                calibration,
+                configured_load: c.excitation == ChannelExcitation::Configured,
                 tracked,
                 prediction,
                 alarm,
@@ -138,13 +194,43 @@ impl TrackingIo {
         }
     }
 
-    /// New uncertain parameters: every channel's surrogate is rebuilt (coalesced, old one kept on
-    /// failure).
+    /// New prior parameters: every channel's prior band is rebuilt (coalesced, old one kept on
+    /// failure). While a calibration serves, the prior is only recorded.
     pub fn request(&mut self, params: UncertainParams) {
         if params != self.requested {
             self.requested = params;
             for c in &self.channels {
-                c.rebuilder.request(params);
+                if c.calibration.load(Ordering::SeqCst) == 0 {
+                    c.rebuilder.request(params);
+                }
+            }
+        }
+    }
+
+    /// The calibration `calibration_id` is in force, with the equivalent boxes `posterior`
+    /// (parameter, scale, deviation): every channel rebuilds on them.
+    pub fn calibrated(
+        &mut self,
+        posterior: &[(UncertainParameter, f64, f64)],
+        calibration_id: u64,
+    ) {
+        for c in &self.channels {
+            let mut p = self.requested;
+            for &(k, scale, deviation) in posterior {
+                if k != UncertainParameter::Excitation || c.configured_load {
+                    *p.get_mut(k) = ParamSetting { scale, deviation };
+                }
+            }
+            c.calibration.store(calibration_id, Ordering::SeqCst);
+            c.rebuilder.request(p);
+        }
+    }
+
+    /// No calibration in force any more: every channel returns to its prior band.
+    pub fn uncalibrated(&mut self) {
+        for c in &self.channels {
+            if c.calibration.swap(0, Ordering::SeqCst) != 0 {
+                c.rebuilder.request(self.requested);
             }
         }
     }

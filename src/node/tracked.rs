@@ -78,6 +78,8 @@ pub struct Tracking {
     counters: TrackingCounters,
     last_rejection: Option<String>,
     last_notice: Option<String>,
+    /// The trackers' angle comes from the speed (else from the keyphasor).
+    by_speed: bool,
     /// Whole seconds subtracted from every input time, so that the trackers work near zero (an
     /// f64 Unix time resolves only 0.24 µs) [s].
     epoch: Option<f64>,
@@ -137,6 +139,7 @@ impl Tracking {
             last_rejection: None,
             last_notice: None,
             epoch: None,
+            by_speed: cfg.tracker.reference == AngleReference::Speed,
         })
     }
 
@@ -290,6 +293,9 @@ impl Tracking {
     /// A shaft speed `omega` [rad/s] at time `t` [s] (the waveforms' clock), for trackers whose
     /// angle comes from the speed.
     pub fn on_speed(&mut self, t: f64, omega: f64) {
+        if !self.by_speed {
+            return;
+        }
         let t = self.rel(t);
         for s in &mut self.sensors {
             let _ = s.tracker.push_speed(t, omega);

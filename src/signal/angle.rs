@@ -6,7 +6,6 @@
 //! restarts (its `epoch` counts up) when the reference breaks: a pulse interval outside the ratio
 //! limit of the previous one (a missed or a spurious pulse), or an interval longer than the horizon.
 
-use std::cell::Cell;
 use std::collections::VecDeque;
 use std::f64::consts::TAU;
 
@@ -51,7 +50,6 @@ impl AngleSource {
                 epoch: 0,
                 ratio_limit,
                 horizon,
-                cache: Cell::new(None),
             }),
             Reference::Tachometer => AngleSource::Speeds(Speeds {
                 samples: VecDeque::new(),
@@ -130,8 +128,6 @@ pub(crate) struct Pulses {
     ratio_limit: f64,
     /// Longest accepted pulse interval [s].
     horizon: f64,
-    /// The interpolant of the latest interval used (cleared at a restart: indices start over).
-    cache: Cell<Option<(u64, Cubic)>>,
 }
 
 impl Pulses {
@@ -159,7 +155,6 @@ impl Pulses {
             self.times.push_back(t);
             self.first = 0;
             self.epoch += 1;
-            self.cache.set(None);
             return Ok(Some(SignalError::ReferenceRestart {
                 t,
                 interval,
@@ -207,15 +202,8 @@ impl Pulses {
         else {
             return Lookup::Later;
         };
-        let cubic = match self.cache.get() {
-            Some((k, c)) if k == rev => c,
-            _ => {
-                let before = rev.checked_sub(1).and_then(|k| self.pulse(k));
-                let c = Cubic::new(before.map(|tm| t0 - tm), t1 - t0, t2 - t1);
-                self.cache.set(Some((rev, c)));
-                c
-            }
-        };
+        let before = rev.checked_sub(1).and_then(|k| self.pulse(k));
+        let cubic = Cubic::new(before.map(|tm| t0 - tm), t1 - t0, t2 - t1);
         Lookup::At(t0 + cubic.solve(TAU * frac.min(1.0)))
     }
 

@@ -125,7 +125,7 @@ struct Piecewise {
 impl Piecewise {
     fn new(points: &[(f64, f64)], start_angle: f64) -> Self {
         let mut t = vec![0.0];
-        let mut w = vec![points[0].1];
+        let mut w = vec![points.first().map_or(0.0, |p| p.1)];
         for &(ti, wi) in points {
             if ti > 0.0 {
                 t.push(ti);
@@ -237,11 +237,12 @@ impl Synth {
         }
     }
 
-    /// θ(t), exact for a ramp or table; composite Gauss–Legendre (≤ 1 ms steps) for a function [rad].
+    /// θ(t), exact for a ramp or table; composite Gauss–Legendre for a function (1 ms steps, at
+    /// most 10⁷) [rad].
     pub fn angle_at(&self, t: f64) -> f64 {
         match &self.profile {
             SpeedProfile::Function(f) => {
-                let steps = (t.abs() * 1000.0).ceil().clamp(1.0, 1e9) as usize;
+                let steps = (t.abs() * 1000.0).ceil().clamp(1.0, 1e7) as usize;
                 let h = t / steps as f64;
                 let sum: f64 = (0..steps)
                     .map(|i| gauss5(f, i as f64 * h, (i + 1) as f64 * h))

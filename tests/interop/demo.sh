@@ -2,7 +2,8 @@
 # `gearbox_monitor demo` end to end on a short run (24 s at 50 Hz: three cycles of 8 s), inside a
 # private network namespace whose only interface is lo (docs/design.md §DDS). Checks: it finishes by
 # itself, every row got a prediction, the node commissioned itself (calibrated during the first
-# cycle), the fault is detected and nothing was raised before it, the plot is written; the
+# cycle), the fault is detected and nothing was raised before it, the tracked channels of the raw
+# signals serve the calibration and see the fault at 1X only, the plot is written; the
 # recorded MCAP replays offline with the same commissioning to the same single alarm. Needs root.
 set -eu
 cd "$(dirname "$0")/../.."
@@ -19,6 +20,10 @@ grep -q '^calibrated at ' "$OUT/stdout" || fail "the node did not calibrate itse
 [ -s "$OUT/calibration.json" ] || fail "no calibration file"
 grep -q 'alarms raised: [1-9][0-9]* (0 before the fault)' "$OUT/stdout" || fail "no alarm, or one before the fault"
 grep -q '^fault detected at ' "$OUT/stdout" || fail "fault not detected"
+# The raw signals: both tracked channels serve the carried-over calibration; the bearing-damping
+# fault shows at 1X and not at the mesh order.
+grep -Eq '^channel order1_x \(order 1\): [1-9][0-9]* blocks tracked, band of calibration [1-9][0-9]*; alarms raised [1-9][0-9]* \(0 before the fault\); fault detected' "$OUT/stdout" || fail "1X channel"
+grep -Eq '^channel mesh_x \(order 46\): [1-9][0-9]* blocks tracked, band of calibration [1-9][0-9]*; alarms raised 0 ' "$OUT/stdout" || fail "mesh channel"
 grep -q "^plot: $OUT/demo.svg" "$OUT/stdout" || fail "no plot path"
 [ -s "$OUT/demo.svg" ] || fail "empty plot"
 "$BIN" replay --commission --input "$OUT/run.mcap" --out "$OUT/replay" | tee "$OUT/replay.txt"

@@ -1,0 +1,249 @@
+//! Raw sensor signals at the command line (docs/design.md §Order tracking): the simulated plant's
+//! waveforms (`simulate --waveforms`, the demo) and the replay of a raw-signal recording through
+//! the tracked channels (`replay` of an MCAP file with `/vibration/waveform`). Shared by
+//! `simulate`, `replay` and `demo`.
+
+use std::fmt::Write as _;
+use std::path::Path;
+use std::sync::Arc;
+
+use anyhow::{bail, Context};
+use clap::Args;
+
+use super::plant::{PlantArgs, PlantDefaults};
+use crate::config::tracking::ChannelExcitation;
+use crate::config::Config;
+use crate::node::band::{BandModel, BandModelBuilder};
+use crate::node::monitor::ChannelInfo;
+use crate::node::rotor::RotorNodeBuilder;
+use crate::response::rotor::RotorSetup;
+use crate::response::LowRankSweep;
+use crate::telemetry::plant::AmplitudeTable;
+use crate::telemetry::waveform_bag::RawRecording;
+use crate::telemetry::waveforms::{self, PlantComponent, PlantSensor, WaveformReplay, WaveformRun};
+use crate::units;
+
+/// Speeds of each channel's sweep over the run.
+const SWEEP_POINTS: usize = 201;
+
+/// Options of the raw signals.
+#[derive(Debug, Clone, Args)]
+pub struct RawArgs {
+    /// Sample rate of every vibration sensor [Hz].
+    #[arg(long, default_value_t = 25_600.0)]
+    pub sample_rate: f64,
+    /// Broadband noise of each sensor: signal-to-noise ratio over the run [dB].
+    #[arg(long, default_value_t = 30.0)]
+    pub snr_db: f64,
+    /// Growth of the mesh-order transmission error at the fault (tooth damage), as a fraction
+    /// (0.6 = 60 % more) [-].
+    #[arg(long, default_value_t = 0.0)]
+    pub mesh_wear: f64,
+}
+
+impl RawArgs {
+    fn validate(&self) -> anyhow::Result<()> {
+        if !(self.sample_rate.is_finite() && (100.0..=1e6).contains(&self.sample_rate)) {
+            bail!(
+                "--sample-rate {}: must be in [100, 1e6] Hz",
+                self.sample_rate
+            );
+        }
+        if !(self.snr_db.is_finite() && (-20.0..=200.0).contains(&self.snr_db)) {
+            bail!("--snr-db {}: must be in [−20, 200] dB", self.snr_db);
+        }
+        if !(self.mesh_wear.is_finite() && (0.0..=10.0).contains(&self.mesh_wear)) {
+            bail!("--mesh-wear {}: must be in [0, 10]", self.mesh_wear);
+        }
+        Ok(())
+    }
+}
+
+/// The raw-signal recording of the plant of `plant` (its true parameters and fault) on the sensors
+/// and channels of its config's `tracking:` section, starting at Unix time `start` [s].
+pub fn simulate_raw(
+    plant: &PlantArgs,
+    defaults: &PlantDefaults,
+    raw: &RawArgs,
+    start: f64,
+) -> anyhow::Result<(Config, RawRecording, String)> {
+    raw.validate()?;
+    let (cfg, _, p, _) = plant.build(defaults)?;
+    if cfg.tracking.channels.is_empty() {
+        bail!("the configuration has no tracking.channels: nothing to simulate raw signals for");
+    }
+    let pc = p.config;
+    let truth = p.truth;
+    let (lo, hi) = (pc.profile.low * 0.99, pc.profile.high * 1.01);
+    let speeds: Vec<f64> = (0..SWEEP_POINTS)
+        .map(|k| lo + (hi - lo) * k as f64 / (SWEEP_POINTS - 1) as f64)
+        .collect();
+    let mut sensors: Vec<PlantSensor> = Vec::new();
+    for ch in &cfg.tracking.channels {
+        let (setup, node, quantity) = RotorSetup::for_channel(&cfg, ch)?;
+        let RotorSetup {
+            system,
+            excitation,
+            monitored_dof,
+            ..
+        } = setup;
+        let sweep = LowRankSweep::new(&system, &excitation, &speeds, &[monitored_dof])
+            .with_context(|| format!("the sweep of channel {}", ch.name))?;
+        let b = system.supports.len();
+        // The configured load carries the plant's true excitation; the mesh-order load grows at
+        // the fault by --mesh-wear.
+        let (level, wear) = match ch.excitation {
+            ChannelExcitation::Configured => (truth.excitation, 1.0),
+            ChannelExcitation::TransmissionError { .. } => (1.0, 1.0 + raw.mesh_wear),
+        };
+        let healthy = AmplitudeTable::from_sweeps(&[(&sweep, level)], 0, &truth.scales(b))?;
+        let faulty_scales = match pc.fault {
+            Some(f) => f.apply(&truth).scales(b),
+            None => truth.scales(b),
+        };
+        let faulty = AmplitudeTable::from_sweeps(&[(&sweep, level * wear)], 0, &faulty_scales)?;
+        let sensor = cfg.tracking.sensor(&ch.sensor).expect("validated");
+        let component = PlantComponent {
+            order: ch.order,
+            healthy,
+            faulty,
+            phase: 0.3 * sensors.len() as f64,
+        };
+        match sensors.iter_mut().find(|s| s.name == sensor.name) {
+            Some(s) => s.components.push(component),
+            None => sensors.push(PlantSensor {
+                info: crate::node::tracked::channel_info(
+                    &ch.name,
+                    ch.order,
+                    quantity,
+                    node,
+                    sensor.direction,
+                ),
+                name: sensor.name.clone(),
+                components: vec![component],
+            }),
+        }
+    }
+    // Tooth damage alone (no bearing fault) sets in at --fault-at too.
+    let wear_time = (raw.mesh_wear > 0.0)
+        .then(|| plant.fault_at.unwrap_or(defaults.fault_at) * pc.profile.duration);
+    let run = WaveformRun {
+        profile: pc.profile,
+        sample_rate: raw.sample_rate,
+        snr_db: raw.snr_db,
+        fault_time: pc.fault.map(|f| f.time).or(wear_time),
+        start,
+        speed_rate: pc.rate,
+    };
+    let rec = waveforms::simulate(&run, &sensors, plant.seed).context("synthesizing waveforms")?;
+    let mut about = format!(
+        "{} sensors at {:.0} Hz, SNR {} dB: ",
+        sensors.len(),
+        raw.sample_rate,
+        raw.snr_db
+    );
+    for s in &sensors {
+        let orders: Vec<String> = s
+            .components
+            .iter()
+            .map(|c| format!("{}X", c.order))
+            .collect();
+        let _ = write!(
+            about,
+            "{} ({}, {}) ",
+            s.name,
+            s.info.quantity.name(),
+            orders.join(", ")
+        );
+    }
+    if let (Some(t), true) = (run.fault_time, raw.mesh_wear > 0.0) {
+        let _ = write!(
+            about,
+            "; mesh-order transmission error +{:.0} % from {t:.2} s",
+            100.0 * raw.mesh_wear
+        );
+    }
+    Ok((cfg, rec, about))
+}
+
+/// Each tracked channel's info and band, in configuration order.
+type ChannelBands = (Vec<ChannelInfo>, Vec<Arc<dyn BandModel>>);
+
+/// The tracked channels of `cfg` (their infos and prior bands).
+pub fn channel_bands(cfg: &Config) -> anyhow::Result<ChannelBands> {
+    let params = cfg.node.uncertain_params();
+    let mut infos = Vec::new();
+    let mut models = Vec::new();
+    for (k, (info, b)) in RotorNodeBuilder::tracked_channels(cfg)
+        .context("building the tracked channels")?
+        .into_iter()
+        .enumerate()
+    {
+        let m = BandModelBuilder::build(&*b, &params, 1 + k as u64)
+            .map_err(anyhow::Error::msg)
+            .with_context(|| format!("the band of channel {}", info.name))?;
+        infos.push(info);
+        models.push(m);
+    }
+    Ok((infos, models))
+}
+
+/// Replays a raw-signal recording through the tracked channels of `cfg`; writes `tracked.csv`
+/// into `dir` and prints a summary per channel.
+pub fn replay_raw(cfg: &Config, rec: &RawRecording, dir: &Path) -> anyhow::Result<WaveformReplay> {
+    let (infos, models) = channel_bands(cfg)?;
+    let names: Vec<(String, f64, &str)> = infos
+        .iter()
+        .map(|i| (i.name.clone(), i.order, i.quantity.unit()))
+        .collect();
+    let r = waveforms::replay(rec, &cfg.tracking, infos, &models, &cfg.node)
+        .context("the order tracker")?;
+    let mut csv = String::from(
+        "time_s,channel,order,quantity,shaft_speed_rpm,amplitude,phase_rad,mean,lower,upper,alarm_threshold\n",
+    );
+    for (t, o) in &r.outputs {
+        let p = &o.prediction;
+        let _ = writeln!(
+            csv,
+            "{t:.4},{},{},{},{:.3},{:.6e},{:.5},{:.6e},{:.6e},{:.6e},{:.6e}",
+            o.track.channel,
+            o.track.order,
+            crate::sample::Quantity::from_code(o.track.quantity).map_or("?", |q| q.name()),
+            units::to_rpm(o.track.shaft_speed),
+            o.track.amplitude,
+            o.track.phase,
+            p.mean,
+            p.lower,
+            p.upper,
+            p.alarm_threshold
+        );
+    }
+    let path = super::common::write_file(dir, "tracked.csv", &csv)?;
+    let c = r.counters;
+    println!(
+        "raw signals: {} waveform messages ({} refused), {} keyphasor pulses, {} notices",
+        c.waveforms, c.refused_waveforms, c.pulses, c.notices
+    );
+    for e in &r.refusals {
+        println!("  refused: {e}");
+    }
+    for (i, (name, order, unit)) in names.iter().enumerate() {
+        let outs: Vec<_> = r.outputs.iter().filter(|(_, o)| o.channel == i).collect();
+        let over = outs
+            .iter()
+            .filter(|(_, o)| o.track.amplitude > o.prediction.alarm_threshold)
+            .count();
+        let raised = &r.raised[i];
+        println!(
+            "channel {name} ({order}X, {unit}): {} blocks, {over} above the threshold; alarm raised {}",
+            outs.len(),
+            if raised.is_empty() {
+                "never".to_string()
+            } else {
+                raised.iter().map(|t| format!("at {t:.2} s")).collect::<Vec<_>>().join(", ")
+            }
+        );
+    }
+    println!("wrote {}", path.display());
+    Ok(r)
+}
