@@ -11,6 +11,7 @@
 //! Starts DDS, so run it inside a private network namespace:
 //! `unshare --net sh -c 'ip link set lo up; exec cargo bench --bench node_waveform'`
 //! `GEARBOX_BENCH_SECS` sets the duration (default 60 s; the memory goal asks for 600).
+//! `GEARBOX_BENCH_SENSOR=accel_x` (or `probe_x`) feeds that sensor alone.
 //! Goals: p99 ≤ 5 ms, CPU < 20 % of one core, memory flat. Prints one JSON line.
 
 use std::process::{Child, Command, Stdio};
@@ -60,6 +61,9 @@ impl Drop for Node {
 }
 
 fn main() {
+    // `GEARBOX_BENCH_SENSOR=accel_x|probe_x` feeds one sensor only (to tell their costs apart).
+    let only_sensor = std::env::var("GEARBOX_BENCH_SENSOR").ok();
+    let only = only_sensor.as_deref();
     let secs: f64 = std::env::var("GEARBOX_BENCH_SECS")
         .ok()
         .and_then(|s| s.parse().ok())
@@ -148,7 +152,7 @@ fn main() {
     let cfg = Config::default_builtin();
     let node_index = RotorSetup::for_channel(&cfg, &cfg.tracking.channels[0])
         .unwrap()
-        .1 as u32;
+        .node as u32;
     let steps = (secs / 0.1) as usize;
     let warmup = 50; // the first 5 s
     let mut published: [Vec<Instant>; 2] = [Vec::new(), Vec::new()];
@@ -192,6 +196,9 @@ fn main() {
         })
         .unwrap();
         for (k, (name, quantity, rate, comps)) in sensors.iter().enumerate() {
+            if only.is_some_and(|o| o != *name) {
+                continue;
+            }
             let n = (0.1 * rate) as usize;
             let samples: Vec<f64> = (0..n)
                 .map(|i| {

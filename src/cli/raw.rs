@@ -80,28 +80,42 @@ pub fn simulate_raw(
         .collect();
     let mut sensors: Vec<PlantSensor> = Vec::new();
     for ch in &cfg.tracking.channels {
-        let (setup, node, quantity) = RotorSetup::for_channel(&cfg, ch)?;
+        let c = RotorSetup::for_channel(&cfg, ch)?;
+        let (node, quantity) = (c.node, c.quantity);
         let RotorSetup {
             system,
             excitation,
             monitored_dof,
             ..
-        } = setup;
-        let sweep = LowRankSweep::new(&system, &excitation, &speeds, &[monitored_dof])
-            .with_context(|| format!("the sweep of channel {}", ch.name))?;
+        } = c.setup;
+        let sweep = |load: &crate::response::Excitation| {
+            LowRankSweep::new(&system, load, &speeds, &[monitored_dof])
+                .with_context(|| format!("the sweep of channel {}", ch.name))
+        };
+        let main = sweep(&excitation)?;
+        let extra = c.extra.as_ref().map(sweep).transpose()?;
         let b = system.supports.len();
         // The configured load carries the plant's true excitation; the mesh-order load grows at
-        // the fault by --mesh-wear.
+        // the fault by --mesh-wear; an unbalance is as configured.
         let (level, wear) = match ch.excitation {
-            ChannelExcitation::Configured => (truth.excitation, 1.0),
+            ChannelExcitation::Configured | ChannelExcitation::ConfiguredWithUnbalance { .. } => {
+                (truth.excitation, 1.0)
+            }
             ChannelExcitation::TransmissionError { .. } => (1.0, 1.0 + raw.mesh_wear),
         };
-        let healthy = AmplitudeTable::from_sweeps(&[(&sweep, level)], 0, &truth.scales(b))?;
+        let loads = |f: f64| {
+            let mut v = vec![(&main, f)];
+            if let Some(e) = &extra {
+                v.push((e, 1.0));
+            }
+            v
+        };
+        let healthy = AmplitudeTable::from_sweeps(&loads(level), 0, &truth.scales(b))?;
         let faulty_scales = match pc.fault {
             Some(f) => f.apply(&truth).scales(b),
             None => truth.scales(b),
         };
-        let faulty = AmplitudeTable::from_sweeps(&[(&sweep, level * wear)], 0, &faulty_scales)?;
+        let faulty = AmplitudeTable::from_sweeps(&loads(level * wear), 0, &faulty_scales)?;
         let sensor = cfg.tracking.sensor(&ch.sensor).expect("validated");
         let component = PlantComponent {
             order: ch.order,

@@ -111,6 +111,19 @@ pub enum ChannelExcitation {
         /// Transmission-error amplitude [µm].
         amplitude_um: f64,
     },
+    /// The configured load plus a mass unbalance at the node nearest to (shaft, z), synchronous
+    /// with that shaft: both at the channel's order, added as complex amplitudes (1X of the
+    /// pinion: runout-like transmission error and unbalance together).
+    ConfiguredWithUnbalance {
+        /// Shaft carrying the unbalance.
+        shaft: ShaftName,
+        /// Axial position from that shaft's left end [mm].
+        z_mm: f64,
+        /// Unbalance moment m·e [g·mm].
+        moment_g_mm: f64,
+        /// Angular position at t = 0 [°].
+        phase_deg: f64,
+    },
 }
 
 /// One monitored channel: an order of the pinion speed at a sensor.
@@ -229,6 +242,36 @@ impl TrackingConfig {
                         "must be > 0 and ≤ samples_per_revolution / 4 = {max_order} (the tracker's Nyquist margin)"
                     ),
                 ));
+            }
+            if let ChannelExcitation::ConfiguredWithUnbalance {
+                z_mm,
+                moment_g_mm,
+                phase_deg,
+                ..
+            } = c.excitation
+            {
+                let g = |k: &str| f(&format!("excitation.configured_with_unbalance.{k}"));
+                if !(moment_g_mm.is_finite() && moment_g_mm > 0.0 && moment_g_mm < 1e9) {
+                    return Err(ConfigError::invalid(
+                        g("moment_g_mm"),
+                        moment_g_mm,
+                        "must be in (0, 1e9) g·mm",
+                    ));
+                }
+                if !(z_mm.is_finite() && z_mm >= 0.0) {
+                    return Err(ConfigError::invalid(
+                        g("z_mm"),
+                        z_mm,
+                        "must be finite and ≥ 0",
+                    ));
+                }
+                if !phase_deg.is_finite() {
+                    return Err(ConfigError::invalid(
+                        g("phase_deg"),
+                        phase_deg,
+                        "must be finite",
+                    ));
+                }
             }
             if let ChannelExcitation::TransmissionError { amplitude_um } = c.excitation {
                 if !(amplitude_um.is_finite() && amplitude_um > 0.0 && amplitude_um < 1e4) {

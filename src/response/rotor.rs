@@ -140,11 +140,12 @@ impl RotorSetup {
     }
 
     /// The rotor of `cfg` with the load and output of the tracked channel `channel`: the global
-    /// node of its sensor and what the sensor measures.
+    /// node of its sensor, what the sensor measures, and a second load at the same frequency if
+    /// the channel has one.
     pub fn for_channel(
         cfg: &crate::config::Config,
         channel: &ChannelConfig,
-    ) -> Result<(Self, usize, Quantity), ChannelSetupError> {
+    ) -> Result<ChannelSetup, ChannelSetupError> {
         let field = |k: &str| format!("tracking.channels[{}].{k}", channel.name);
         let sensor = cfg
             .tracking
@@ -159,6 +160,7 @@ impl RotorSetup {
             value: String::new(),
             reason: e.to_string(),
         })?;
+        let mut extra = None;
         setup.excitation = match channel.excitation {
             ChannelExcitation::Configured => setup.excitation,
             ChannelExcitation::TransmissionError { amplitude_um } => {
@@ -167,32 +169,55 @@ impl RotorSetup {
                     order: channel.order,
                 }
             }
+            ChannelExcitation::ConfiguredWithUnbalance {
+                shaft,
+                z_mm,
+                moment_g_mm,
+                phase_deg,
+            } => {
+                extra = Some(Excitation::Unbalance {
+                    node: nearest_node(&setup.rotor, shaft, units::mm(z_mm)),
+                    moment: units::g_mm(moment_g_mm),
+                    phase: units::deg(phase_deg),
+                });
+                setup.excitation
+            }
         };
-        let order = setup.excitation.frequency(&setup.system, 1.0);
-        if (order - channel.order).abs() > 1e-9 * channel.order.max(1.0) {
-            return Err(ChannelSetupError {
-                field: field("order"),
-                value: channel.order.to_string(),
-                reason: format!(
-                    "its excitation (`configured`: response.excitation) is at order {order}"
-                ),
-            });
+        let loads = [
+            ("excitation", Some(setup.excitation)),
+            ("excitation.configured_with_unbalance", extra),
+        ];
+        for (what, load) in loads {
+            let Some(load) = load else { continue };
+            let order = load.frequency(&setup.system, 1.0);
+            if (order - channel.order).abs() > 1e-9 * channel.order.max(1.0) {
+                return Err(ChannelSetupError {
+                    field: field("order"),
+                    value: channel.order.to_string(),
+                    reason: format!(
+                        "its {what} (`configured`: response.excitation) is at order {order}"
+                    ),
+                });
+            }
+            load.validate(&setup.system)
+                .map_err(|e| ChannelSetupError {
+                    field: field(what),
+                    value: String::new(),
+                    reason: e.to_string(),
+                })?;
         }
-        setup
-            .excitation
-            .validate(&setup.system)
-            .map_err(|e| ChannelSetupError {
-                field: field("excitation"),
-                value: String::new(),
-                reason: e.to_string(),
-            })?;
         let node = nearest_node(&setup.rotor, sensor.shaft, units::mm(sensor.z_mm));
         let dof = match sensor.direction {
             SensorDirection::X => Dof::X,
             SensorDirection::Y => Dof::Y,
         };
         setup.monitored_dof = setup.rotor.dof(node, dof);
-        Ok((setup, node, sensor.quantity))
+        Ok(ChannelSetup {
+            setup,
+            node,
+            quantity: sensor.quantity,
+            extra,
+        })
     }
 
     /// Sets the order of a transmission-error load (ω = order·Ω); an unbalance is synchronous and
@@ -219,4 +244,17 @@ pub struct ChannelSetupError {
     pub value: String,
     /// What is wrong with it.
     pub reason: String,
+}
+
+/// A tracked channel's rotor, load and output.
+#[derive(Debug, Clone)]
+pub struct ChannelSetup {
+    /// The rotor with the channel's (first) load and the sensor's DOF as `monitored_dof`.
+    pub setup: RotorSetup,
+    /// Global node of the sensor.
+    pub node: usize,
+    /// What the sensor measures.
+    pub quantity: Quantity,
+    /// A second load at the same frequency, added to the first as a complex amplitude.
+    pub extra: Option<Excitation>,
 }

@@ -53,16 +53,28 @@ pub struct FitReport {
 }
 
 /// Amplitudes |X| [m] of the monitored DOF at factorized speeds, as a [`Model`] of the three scale
-/// factors (mesh stiffness, bearing stiffness, bearing damping — in that order).
+/// factors (mesh stiffness, bearing stiffness, bearing damping — in that order). With a second
+/// load at the same frequency (`extra`, the same speeds), X is the sum of both responses.
 pub struct PointsModel<'a> {
     points: &'a [Arc<LowRankPoint>],
+    extra: Option<&'a [Arc<LowRankPoint>]>,
     bearings: usize,
 }
 
 impl<'a> PointsModel<'a> {
     /// The model over `points` (output 0 of each) of a system with `bearings` bearings.
     pub fn new(points: &'a [Arc<LowRankPoint>], bearings: usize) -> Self {
-        Self { points, bearings }
+        Self {
+            points,
+            extra: None,
+            bearings,
+        }
+    }
+
+    /// With the responses to a second load, `extra[k]` at the speed of `points[k]`, added.
+    pub fn with_extra(mut self, extra: Option<&'a [Arc<LowRankPoint>]>) -> Self {
+        self.extra = extra;
+        self
     }
 }
 
@@ -89,15 +101,21 @@ impl Model for PointsModel<'_> {
         for s in &samples {
             s.validate(self.bearings).map_err(ModelError::new)?;
         }
-        let columns: Vec<Vec<f64>> = self
-            .points
-            .par_iter()
-            .map(|p| {
+        let columns: Vec<Vec<f64>> = (0..self.points.len())
+            .into_par_iter()
+            .map(|k| {
+                let p = &self.points[k];
+                let e = self.extra.and_then(|e| e.get(k));
                 let mut out = vec![faer::c64::ZERO; p.n_outputs()];
+                let mut more = vec![faer::c64::ZERO; e.map_or(0, |e| e.n_outputs())];
                 samples
                     .iter()
                     .map(|s| {
                         p.solve_into(s, &mut out);
+                        if let Some(e) = e {
+                            e.solve_into(s, &mut more);
+                            out[0] += more[0];
+                        }
                         out[0].norm()
                     })
                     .collect()
@@ -127,6 +145,7 @@ pub fn known_excitation() -> ParameterInterval {
 /// remedy's tolerance are fitted again with the remedy.
 pub fn bands_at(
     points: &[Arc<LowRankPoint>],
+    extra: Option<&[Arc<LowRankPoint>]>,
     bearings: usize,
     parameters: &[ParameterInterval; 3],
     excitation: &ParameterInterval,
@@ -137,7 +156,7 @@ pub fn bands_at(
         .iter()
         .map(|p| p.input(IntervalShape::Uniform))
         .collect::<Result<Vec<_>, _>>()?;
-    let model = PointsModel::new(points, bearings);
+    let model = PointsModel::new(points, bearings).with_extra(extra);
     let mut rng = StdRng::seed_from_u64(opts.seed);
     let pce = build_pce(&model, &inputs, &opts.pce, &mut rng)?;
     let mut bands = band_points(&pce, &inputs, excitation, opts.bounds, &mut rng)?;
@@ -172,7 +191,9 @@ pub fn bands_at(
             .collect();
         if !poor.is_empty() {
             let sub: Vec<Arc<LowRankPoint>> = poor.iter().map(|&k| points[k].clone()).collect();
-            let model = PointsModel::new(&sub, bearings);
+            let sub_extra: Option<Vec<Arc<LowRankPoint>>> =
+                extra.map(|e| poor.iter().map(|&k| e[k].clone()).collect());
+            let model = PointsModel::new(&sub, bearings).with_extra(sub_extra.as_deref());
             let mut rng = StdRng::seed_from_u64(opts.seed);
             let again = build_pce(&model, &inputs, &remedy.pce, &mut rng)?;
             let better = band_points(&again, &inputs, excitation, opts.bounds, &mut rng)?;

@@ -177,6 +177,9 @@ impl SpeedSurrogate {
     }
 }
 
+/// Factorized points of one load by speed (f64 bits of a positive speed sort like the speed).
+type PointCache = Mutex<BTreeMap<u64, Arc<LowRankPoint>>>;
+
 /// Builds [`SpeedSurrogate`]s of the configured rotor for any parameter intervals.
 pub struct RotorBandBuilder {
     sys: ParametricSystem,
@@ -190,7 +193,10 @@ pub struct RotorBandBuilder {
     /// The grid refined for the configured parameters: where every build starts.
     base_grid: Vec<f64>,
     /// Factorized points by speed (f64 bits of a positive speed sort like the speed).
-    points: Mutex<BTreeMap<u64, Arc<LowRankPoint>>>,
+    points: PointCache,
+    /// A second load at the same frequency and its points (a channel's unbalance beside the
+    /// configured load).
+    extra: Option<(Excitation, PointCache)>,
     /// The configured intervals (the node's `uncertain` section).
     configured: [ParameterInterval; 3],
 }
@@ -236,8 +242,11 @@ impl RotorBandBuilder {
     /// As [`Self::from_config`], for the tracked channel `channel` of `cfg.tracking`: its order's
     /// load, its sensor's DOF and quantity.
     pub fn for_channel(cfg: &Config, channel: &ChannelConfig) -> Result<Self, SurrogateError> {
-        let (setup, node, quantity) = RotorSetup::for_channel(cfg, channel)?;
-        Self::from_setup(cfg, setup, node, quantity)
+        let c = RotorSetup::for_channel(cfg, channel)?;
+        let mut b = Self::with_setup(cfg, c.setup, c.node, c.quantity, c.extra)?;
+        let first = b.build(&b.configured)?;
+        b.base_grid = first.table.speeds().to_vec();
+        Ok(b)
     }
 
     fn from_setup(
@@ -245,6 +254,20 @@ impl RotorBandBuilder {
         setup: RotorSetup,
         monitored_node: usize,
         quantity: Quantity,
+    ) -> Result<Self, SurrogateError> {
+        let mut b = Self::with_setup(cfg, setup, monitored_node, quantity, None)?;
+        let first = b.build(&b.configured)?;
+        b.base_grid = first.table.speeds().to_vec();
+        Ok(b)
+    }
+
+    /// The builder before its first build (the grid not yet refined).
+    fn with_setup(
+        cfg: &Config,
+        setup: RotorSetup,
+        monitored_node: usize,
+        quantity: Quantity,
+        extra: Option<Excitation>,
     ) -> Result<Self, SurrogateError> {
         let RotorSetup {
             system: sys,
@@ -259,7 +282,7 @@ impl RotorBandBuilder {
             (u.bearing_damping.scale, u.bearing_damping.deviation),
         );
         let options = SurrogateOptions::from_config(&cfg.surrogate);
-        let mut b = Self {
+        let b = Self {
             assembly: SparseAssembly::new(&sys),
             sys,
             excitation,
@@ -273,10 +296,9 @@ impl RotorBandBuilder {
                 options.initial_count,
             ),
             points: Mutex::new(BTreeMap::new()),
+            extra: extra.map(|e| (e, Mutex::new(BTreeMap::new()))),
             configured,
         };
-        let first = b.build(&configured)?;
-        b.base_grid = first.table.speeds().to_vec();
         Ok(b)
     }
 
@@ -327,8 +349,28 @@ impl RotorBandBuilder {
 
     /// Factorized points at `speeds` [rad/s], from the cache or factorized now (in parallel).
     pub fn points_at(&self, speeds: &[f64]) -> Result<Vec<Arc<LowRankPoint>>, SurrogateError> {
+        self.cached_points(&self.excitation, &self.points, speeds)
+    }
+
+    /// The points of the second load at `speeds` [rad/s], if the channel has one.
+    pub fn extra_points_at(
+        &self,
+        speeds: &[f64],
+    ) -> Result<Option<Vec<Arc<LowRankPoint>>>, SurrogateError> {
+        match &self.extra {
+            Some((load, cache)) => Ok(Some(self.cached_points(load, cache, speeds)?)),
+            None => Ok(None),
+        }
+    }
+
+    fn cached_points(
+        &self,
+        load: &Excitation,
+        points: &PointCache,
+        speeds: &[f64],
+    ) -> Result<Vec<Arc<LowRankPoint>>, SurrogateError> {
         let missing: Vec<f64> = {
-            let cache = self.points.lock().unwrap_or_else(|e| e.into_inner());
+            let cache = points.lock().unwrap_or_else(|e| e.into_inner());
             speeds
                 .iter()
                 .copied()
@@ -338,17 +380,11 @@ impl RotorBandBuilder {
         let new = missing
             .par_iter()
             .map(|&s| {
-                LowRankPoint::with_assembly(
-                    &self.sys,
-                    &self.assembly,
-                    &self.excitation,
-                    s,
-                    &[self.output_dof],
-                )
-                .map(|p| (s.to_bits(), Arc::new(p)))
+                LowRankPoint::with_assembly(&self.sys, &self.assembly, load, s, &[self.output_dof])
+                    .map(|p| (s.to_bits(), Arc::new(p)))
             })
             .collect::<Result<Vec<_>, _>>()?;
-        let mut cache = self.points.lock().unwrap_or_else(|e| e.into_inner());
+        let mut cache = points.lock().unwrap_or_else(|e| e.into_inner());
         cache.extend(new);
         Ok(speeds.iter().map(|s| cache[&s.to_bits()].clone()).collect())
     }
@@ -382,6 +418,7 @@ impl RotorBandBuilder {
         excitation: &ParameterInterval,
     ) -> Result<(Vec<BandPoint>, Vec<FitReport>), SurrogateError> {
         let points = self.points_at(speeds)?;
+        let extra = self.extra_points_at(speeds)?;
         let factors: Vec<f64> = speeds
             .iter()
             .map(|&s| {
@@ -391,6 +428,7 @@ impl RotorBandBuilder {
             .collect();
         bands_at(
             &points,
+            extra.as_deref(),
             self.sys.supports.len(),
             parameters,
             excitation,

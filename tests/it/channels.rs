@@ -199,3 +199,117 @@ fn the_remedy_repairs_the_mesh_order_fit_where_the_plain_fit_misses() {
     assert!(remedied.iter().all(|r| r.final_loo < r.loo));
     assert!(fixed_worst <= 0.01, "remedied bounds {fixed_worst}");
 }
+
+/// A 1X channel driven by the configured transmission error and an unbalance together: its band
+/// is that of |X_te + X_u|, the complex sum of the two responses, and agrees with Monte Carlo; an
+/// unbalance on the gear shaft (1X of the gear = 46/93 of the pinion's) is refused for a 1X channel.
+#[test]
+fn a_channel_with_transmission_error_and_unbalance_sums_both_responses() {
+    use gearbox_monitor::config::model::ShaftName;
+    use gearbox_monitor::config::tracking::ChannelExcitation;
+    let mut cfg = Config::default_builtin();
+    cfg.surrogate.speed_range_rpm.start = 5000.0;
+    cfg.surrogate.speed_range_rpm.stop = 7000.0;
+    cfg.surrogate.initial_count = 21;
+    let mut both = channel(&cfg, "order1_x");
+    both.name = "both_x".into();
+    both.excitation = ChannelExcitation::ConfiguredWithUnbalance {
+        shaft: ShaftName::Pinion,
+        z_mm: 1060.0,
+        moment_g_mm: 2000.0,
+        phase_deg: 30.0,
+    };
+    let b = RotorBandBuilder::for_channel(&cfg, &both).unwrap();
+    let te_only = RotorBandBuilder::for_channel(&cfg, &channel(&cfg, "order1_x")).unwrap();
+    let w = units::rpm(5929.0);
+    let dof = b.output_dof();
+    let nominal = Scales::nominal(4);
+    let te = DirectSolver::new(b.system(), *b.excitation()).unwrap();
+    let node = b.monitored_node();
+    let u = DirectSolver::new(
+        b.system(),
+        Excitation::Unbalance {
+            node,
+            moment: 2000.0e-6,
+            phase: 30f64.to_radians(),
+        },
+    )
+    .unwrap();
+    let sum = (te.solve(w, &nominal, &[dof]).unwrap()[0]
+        + u.solve(w, &nominal, &[dof]).unwrap()[0])
+        .norm();
+    let te_alone = te.solve(w, &nominal, &[dof]).unwrap()[0].norm();
+    // The model at the nominal scales: the points' sum equals the direct solves' sum.
+    let points = b.points_at(&[w]).unwrap();
+    let extra = b.extra_points_at(&[w]).unwrap().expect("a second load");
+    let model = PointsModel::new(&points, 4).with_extra(Some(&extra));
+    let y = model
+        .evaluate(Mat::from_fn(1, 3, |_, _| 1.0).as_ref())
+        .unwrap()[(0, 0)];
+    assert!((y - sum).abs() <= 1e-9 * sum, "points {y} vs direct {sum}");
+    assert!(
+        (sum - te_alone).abs() > 0.05 * te_alone,
+        "the unbalance matters here"
+    );
+    let band = b.bands_at(&[w], &b.configured()).unwrap()[0];
+    let alone = te_only.bands_at(&[w], &te_only.configured()).unwrap()[0];
+    assert!(
+        band.lower <= sum
+            && sum <= band.upper
+            && (band.mean - alone.mean).abs() > 0.03 * alone.mean
+    );
+    // Against Monte Carlo at every grid speed of its surrogate.
+    let s = b.build(&b.configured()).unwrap();
+    let speeds = s.table.speeds().to_vec();
+    let (bands, _) = b
+        .bands_with_report(&speeds, &b.configured(), &known())
+        .unwrap();
+    let pts = b.points_at(&speeds).unwrap();
+    let ext = b.extra_points_at(&speeds).unwrap().unwrap();
+    let mc_model = PointsModel::new(&pts, 4).with_extra(Some(&ext));
+    let mut rng = StdRng::seed_from_u64(3);
+    let p = b.configured();
+    let x = Mat::from_fn(4008, 3, |i, j| {
+        let u: f64 = if i < 8 {
+            if (i >> j) & 1 == 1 {
+                1.0
+            } else {
+                -1.0
+            }
+        } else {
+            2.0 * rng.random::<f64>() - 1.0
+        };
+        p[j].nominal * (1.0 + p[j].deviation * u)
+    });
+    let y = mc_model.evaluate(x.as_ref()).unwrap();
+    let mc: Vec<(f64, f64)> = (0..speeds.len())
+        .map(|k| {
+            (0..y.nrows()).fold((f64::INFINITY, 0.0_f64), |(a, c), i| {
+                (a.min(y[(i, k)]), c.max(y[(i, k)]))
+            })
+        })
+        .collect();
+    let (worst, at) = worst_bound_error(&bands, &mc, &speeds);
+    eprintln!(
+        "both_x: {} grid speeds, worst bound vs MC {:.3} % at {:.0} r/min",
+        speeds.len(),
+        100.0 * worst,
+        units::to_rpm(at)
+    );
+    assert!(worst <= 0.01, "{worst}");
+    // A gear-shaft unbalance is not at the pinion's 1X.
+    let mut wrong = both.clone();
+    wrong.excitation = ChannelExcitation::ConfiguredWithUnbalance {
+        shaft: ShaftName::Gear,
+        z_mm: 500.0,
+        moment_g_mm: 2000.0,
+        phase_deg: 0.0,
+    };
+    let e = RotorBandBuilder::for_channel(&cfg, &wrong)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("excitation.configured_with_unbalance") && e.contains("order"),
+        "{e}"
+    );
+}
