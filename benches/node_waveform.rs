@@ -157,6 +157,8 @@ fn main() {
     let warmup = 50; // the first 5 s
     let mut published: [Vec<Instant>; 2] = [Vec::new(), Vec::new()];
     let mut latency: Vec<f64> = Vec::new();
+    // Per channel (order1_x, mesh_x) [ms].
+    let mut by_channel: [Vec<f64>; 2] = [Vec::new(), Vec::new()];
     let mut blocks = [0usize; 2];
     let mut rss: Vec<(f64, f64)> = Vec::new();
     let mut cpu0 = None;
@@ -170,7 +172,9 @@ fn main() {
                     if step > warmup {
                         // order1_x is the probe's (sensor 1), mesh_x the accelerometer's (0).
                         if let Some(t) = published[[1, 0][k]].last() {
-                            latency.push(t.elapsed().as_secs_f64() * 1e3);
+                            let ms = t.elapsed().as_secs_f64() * 1e3;
+                            latency.push(ms);
+                            by_channel[k].push(ms);
                         }
                     }
                 }
@@ -239,6 +243,7 @@ fn main() {
         pct(&mut latency, 0.99),
         pct(&mut latency, 1.0),
     );
+    let p99_by_channel = [pct(&mut by_channel[0], 0.99), pct(&mut by_channel[1], 0.99)];
     let rss_first = rss
         .iter()
         .find(|(t, _)| *t >= 10.0)
@@ -246,11 +251,13 @@ fn main() {
     let rss_last = rss.last().map_or(f64::NAN, |r| r.1);
     println!(
         "{{\"secs\": {secs}, \"startup_s\": {startup:.1}, \"blocks\": [{}, {}], \"blocks_expected_each\": {expected:.0}, \
-         \"latency_ms\": {{\"p50\": {p50:.3}, \"p99\": {p99:.3}, \"max\": {max:.3}, \"n\": {}}}, \
+         \"latency_ms\": {{\"p50\": {p50:.3}, \"p99\": {p99:.3}, \"max\": {max:.3}, \"n\": {}, \"p99_order1_x\": {:.3}, \"p99_mesh_x\": {:.3}}}, \
          \"cpu_fraction_of_one_core\": {cpu:.4}, \"rss_mb\": {{\"at_10s\": {rss_first:.1}, \"end\": {rss_last:.1}, \"series\": {:?}}}}}",
         blocks[0],
         blocks[1],
         latency.len(),
+        p99_by_channel[0],
+        p99_by_channel[1],
         rss.iter().map(|(t, m)| (t.round() as u64, (m * 10.0).round() / 10.0)).collect::<Vec<_>>()
     );
 }
