@@ -12,6 +12,7 @@ pub mod model;
 pub mod msgs;
 pub mod node;
 pub mod plot;
+pub mod report;
 pub mod response;
 pub mod ros_args;
 pub mod sample;

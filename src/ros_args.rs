@@ -10,6 +10,8 @@
 use std::collections::HashMap;
 use std::path::PathBuf;
 
+pub mod yaml_depth;
+
 /// A parameter value, typed the way ROS 2 types YAML scalars and sequences.
 #[derive(Debug, Clone, PartialEq)]
 pub enum ParamValue {
@@ -220,6 +222,7 @@ fn check_name(n: &str) -> Result<(), String> {
 
 /// Types a scalar or sequence the way ROS 2 does for `-p` and parameter files (YAML rules).
 pub fn parse_yaml_value(text: &str) -> Result<ParamValue, String> {
+    yaml_depth::check(text).map_err(|e| e.to_string())?;
     let v: serde_yaml_ng::Value =
         serde_yaml_ng::from_str(text).map_err(|e| format!("not a YAML value: {e}"))?;
     yaml_to_param(&v)
@@ -301,6 +304,7 @@ pub fn parse_params_file(
         file: file.to_string(),
         reason,
     };
+    yaml_depth::check(text).map_err(|e| err(e.to_string()))?;
     let root: Y = serde_yaml_ng::from_str(text).map_err(|e| err(format!("not YAML: {e}")))?;
     // Collect (node pattern, parameter map) pairs.
     let mut entries: Vec<(String, &serde_yaml_ng::Mapping)> = Vec::new();

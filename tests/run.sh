@@ -37,6 +37,9 @@ bash tests/interop/mcap_raw.sh
 step "order tracking against an independent least-squares fit in numpy"
 bash tests/interop/order.sh
 
+step "the HTML reports in headless Chromium"
+bash tests/interop/report.sh
+
 step "the node over DDS, with rclpy, inside a loopback-only network namespace"
 bash tests/interop/node.sh
 

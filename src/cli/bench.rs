@@ -1,6 +1,7 @@
 //! `gearbox_monitor bench`: timing figures printed as JSON. Medians over repeats, and every
 //! comparison a ratio measured in the same run (the machines are shared and noisy).
 
+use super::out::say;
 use std::time::Instant;
 
 use anyhow::Context;
@@ -146,6 +147,6 @@ fn bench_response(args: &BenchArgs) -> anyhow::Result<()> {
         },
         "goals": { "ratio_min": 100.0, "sweep_max_s": 10.0, "spot_check_max": 1e-9 },
     });
-    println!("{}", serde_json::to_string_pretty(&report)?);
+    say!("{}", serde_json::to_string_pretty(&report)?);
     Ok(())
 }

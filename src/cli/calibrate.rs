@@ -1,9 +1,10 @@
 //! `gearbox_monitor calibrate --input healthy.{csv,mcap} [--config F] --out DIR`: Bayesian model
 //! updating from a recording of healthy operation (docs/calibration.md). Writes `summary.json`,
-//! `draws.csv`, `bins.csv`, `predictive.svg`, `marginals.svg`, `traces.svg`, and — when the result
-//! is accepted — `calibration.json`, `calibrated.yaml` (the config, pointing at it) and
-//! `params.yaml` (a ROS parameter file that makes any node serve it).
+//! `draws.csv`, `bins.csv`, `predictive.svg`, `marginals.svg`, `traces.svg`, the interactive
+//! `report.html`, and — when the result is accepted — `calibration.json`, `calibrated.yaml` (the
+//! config, pointing at it) and `params.yaml` (a ROS parameter file that makes any node serve it).
 
+use super::out::{say, tell};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -24,6 +25,7 @@ use crate::calibration::{
 use crate::plot::calibration::{
     marginals_svg, traces_svg, Marginal, PredictivePlot, SpeedBand, Trace,
 };
+use crate::report::{self, Report, Table};
 use crate::surrogate::RotorBandBuilder;
 use crate::units;
 
@@ -110,27 +112,108 @@ fn calibrated_config(cfg_text: &str, input: &Path) -> anyhow::Result<String> {
     ))
 }
 
+/// The posterior summary of each unknown: name, mean, std, 5/50/95 % quantiles (factors or
+/// ratios), posterior/prior width ratio, identification, split R̂ and ESS.
+fn unknown_rows(o: &Outcome) -> Vec<[String; 10]> {
+    o.inference
+        .summary
+        .iter()
+        .map(|s| {
+            [
+                s.unknown.name().to_string(),
+                format!("{:.4}", s.mean),
+                format!("{:.4}", s.std),
+                format!("{:.4}", s.q05),
+                format!("{:.4}", s.q50),
+                format!("{:.4}", s.q95),
+                format!("{:.3}", s.width_ratio),
+                format!("{:?}", s.identification).to_lowercase(),
+                format!("{:.3}", s.rhat),
+                format!("{:.0}", s.ess),
+            ]
+        })
+        .collect()
+}
+
 /// Writes the table of unknowns to the terminal.
 fn print_table(o: &Outcome) {
-    println!(
+    say!(
         "{:<18} {:>9} {:>9} {:>9} {:>9} {:>9} {:>7}  {:<15} {:>6} {:>6}",
-        "unknown", "mean", "std", "5 %", "50 %", "95 %", "ratio", "identified", "R̂", "ESS"
+        "unknown",
+        "mean",
+        "std",
+        "5 %",
+        "50 %",
+        "95 %",
+        "ratio",
+        "identified",
+        "R̂",
+        "ESS"
     );
-    for s in &o.inference.summary {
-        println!(
-            "{:<18} {:>9.4} {:>9.4} {:>9.4} {:>9.4} {:>9.4} {:>7.3}  {:<15} {:>6.3} {:>6.0}",
-            s.unknown.name(),
-            s.mean,
-            s.std,
-            s.q05,
-            s.q50,
-            s.q95,
-            s.width_ratio,
-            format!("{:?}", s.identification).to_lowercase(),
-            s.rhat,
-            s.ess
+    for r in unknown_rows(o) {
+        say!(
+            "{:<18} {:>9} {:>9} {:>9} {:>9} {:>9} {:>7}  {:<15} {:>6} {:>6}",
+            r[0],
+            r[1],
+            r[2],
+            r[3],
+            r[4],
+            r[5],
+            r[6],
+            r[7],
+            r[8],
+            r[9]
         );
     }
+}
+
+/// The interactive report: the verdict and findings, data against the bands, the posterior
+/// summary, the marginals and the chains.
+fn calibration_report(
+    o: &Outcome,
+    findings: &[String],
+    plot: &PredictivePlot,
+    marginals: &[Marginal],
+    traces: &[Trace],
+) -> Report {
+    let table = Table::new(
+        "Posterior summary (factors on the nominal; noise σ of ln amplitude)",
+        &[
+            "unknown",
+            "mean [-]",
+            "std [-]",
+            "5 % [-]",
+            "50 % [-]",
+            "95 % [-]",
+            "posterior/prior width [-]",
+            "identified",
+            "R̂ [-]",
+            "ESS [-]",
+        ],
+        unknown_rows(o).into_iter().map(Vec::from).collect(),
+    );
+    let mut r = Report::new(&plot.title);
+    r.paragraph(&format!(
+        "{}: {}",
+        if o.accepted() { "accepted" } else { "refused" },
+        o.refusals
+            .iter()
+            .map(|x| x.to_string())
+            .chain(findings.iter().cloned())
+            .collect::<Vec<_>>()
+            .join("; ")
+    ))
+    .figure(report::calibration::predictive_figure(plot))
+    .table(table)
+    .figure(report::calibration::marginals_figure(
+        "Posterior marginals (prior range shaded)",
+        marginals,
+    ))
+    .figure(report::calibration::traces_figure(
+        "Chains after burn-in (8 walkers)",
+        traces,
+    ));
+    r
 }
 
 /// Runs `calibrate`.
@@ -267,7 +350,7 @@ pub fn run(args: &CalibrateArgs) -> anyhow::Result<()> {
     let marg: Vec<Marginal> = Unknown::ALL
         .iter()
         .map(|&u| Marginal {
-            name: u.name().to_string(),
+            name: axis_name(u),
             draws: o.inference.draws.iter().map(|d| d[u.index()]).collect(),
             prior: u.prior(&o.inference.priors).range(),
             truth: None,
@@ -283,9 +366,9 @@ pub fn run(args: &CalibrateArgs) -> anyhow::Result<()> {
         .iter()
         .map(|&u| Trace {
             name: match u {
-                Unknown::Excitation => "ln excitation (conditional mean)".to_string(),
-                Unknown::Noise => "ln noise".to_string(),
-                other => other.name().to_string(),
+                Unknown::Excitation => "ln excitation [-]".to_string(),
+                Unknown::Noise => "ln noise σ [-]".to_string(),
+                other => axis_name(other),
             },
             walkers: o.inference.trace(u, 8),
         })
@@ -297,11 +380,16 @@ pub fn run(args: &CalibrateArgs) -> anyhow::Result<()> {
             .map_err(anyhow::Error::msg)?,
     )?;
 
+    let html = write_file(
+        &dir,
+        "report.html",
+        &calibration_report(o, &summary.findings, &plot, &marg, &traces).to_html(),
+    )?;
     print_table(o);
     for line in &summary.findings {
-        println!("- {line}");
+        say!("- {line}");
     }
-    println!(
+    say!(
         "calibration of {} samples in {:.2} s ({} walkers × {} steps, acceptance {:.2}); calibrated band in {:.2} s",
         coverage.samples,
         c.seconds,
@@ -312,11 +400,12 @@ pub fn run(args: &CalibrateArgs) -> anyhow::Result<()> {
     );
     if !o.accepted() {
         for r in &o.refusals {
-            eprintln!("refused: {r}");
+            tell!("refused: {r}");
         }
         bail!(
-            "calibration refused; nothing applied (see {}/summary.json and the plots)",
-            dir.display()
+            "calibration refused; nothing applied (see {}/summary.json, the plots and {})",
+            dir.display(),
+            html.display()
         );
     }
     let store = CalibrationStore {
@@ -340,9 +429,17 @@ pub fn run(args: &CalibrateArgs) -> anyhow::Result<()> {
             serde_json::to_string(&abs.display().to_string())?
         ),
     )?;
-    println!(
-        "accepted: wrote {} (calibration.json, calibrated.yaml, params.yaml, summary.json, plots)",
+    say!(
+        "accepted: wrote {} (calibration.json, calibrated.yaml, params.yaml, summary.json, plots, report.html)",
         dir.display()
     );
     Ok(())
+}
+
+/// An unknown's axis title: what it is, with its unit (all are factors or ratios) [-].
+fn axis_name(u: Unknown) -> String {
+    match u {
+        Unknown::Noise => "noise σ of ln amplitude [-]".to_string(),
+        other => format!("{} factor [-]", other.name().replace('_', " ")),
+    }
 }

@@ -1,5 +1,6 @@
 //! `gearbox_monitor campbell`: Campbell diagram, critical speeds and the comparison with the paper.
 
+use super::out::{say, say_inline};
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
@@ -12,6 +13,8 @@ use crate::model::campbell::{campbell, Campbell, CampbellOptions, CriticalSpeed}
 use crate::model::modal::ModeKind;
 use crate::model::Rotor;
 use crate::plot::campbell::campbell_svg;
+use crate::report::campbell::campbell_figure;
+use crate::report::{Report, Table};
 use crate::units;
 
 /// The paper's critical speeds (Fig. 7) without the unexplained 525 r/min [r/min].
@@ -32,7 +35,7 @@ pub struct CampbellArgs {
     /// Number of tracked modes.
     #[arg(long, default_value_t = 12)]
     pub modes: usize,
-    /// Output directory (created): campbell.csv, critical_speeds.csv, campbell.svg.
+    /// Output directory (created): campbell.csv, critical_speeds.csv, campbell.svg, report.html.
     #[arg(long)]
     pub out: PathBuf,
 }
@@ -68,8 +71,12 @@ pub fn run(args: &CampbellArgs) -> anyhow::Result<()> {
         "campbell.svg",
         campbell_svg(&diagram, &args.orders, &criticals)?,
     )?;
+    write(
+        "report.html",
+        campbell_report(&diagram, &args.orders, &criticals).to_html(),
+    )?;
 
-    println!(
+    say!(
         "model: {} DOF ({} nodes), {} mesh(es), {} bearings; {} speeds {}–{} r/min",
         rotor.ndof,
         rotor.nodes.len(),
@@ -79,9 +86,9 @@ pub fn run(args: &CampbellArgs) -> anyhow::Result<()> {
         args.speed_range.start,
         args.speed_range.stop
     );
-    print!("{}", critical_table(&criticals));
-    println!(
-        "wrote campbell.csv, critical_speeds.csv, campbell.svg to {}",
+    say_inline!("{}", critical_table(&criticals));
+    say!(
+        "wrote campbell.csv, critical_speeds.csv, campbell.svg, report.html to {}",
         args.out.display()
     );
     Ok(())
@@ -139,21 +146,14 @@ pub fn criticals_csv(cs: &[CriticalSpeed]) -> String {
     s
 }
 
-/// The critical speeds per order; for order 1 beside the paper's values, paired in increasing order.
-pub fn critical_table(cs: &[CriticalSpeed]) -> String {
-    let mut s = String::new();
+/// The cells of each critical speed, per order in order of speed: number within its order, speed
+/// [r/min], frequency [Hz], ζ, whirl, kind, and for order 1 the paper's value [r/min] paired in
+/// increasing order, with the difference [%].
+pub fn critical_rows(cs: &[CriticalSpeed]) -> Vec<(f64, [String; 8])> {
     let mut orders: Vec<f64> = cs.iter().map(|c| c.order).collect();
     orders.dedup();
-    if cs.is_empty() {
-        s.push_str("no critical speeds in the range\n");
-    }
+    let mut rows = Vec::new();
     for order in orders {
-        let _ = writeln!(s, "\ncritical speeds, order {order}:");
-        let _ = writeln!(
-            s,
-            "{:>3} {:>11} {:>10} {:>7} {:>9} {:>10}  {:>11} {:>9}",
-            "#", "n [r/min]", "f [Hz]", "zeta", "whirl", "kind", "paper", "diff"
-        );
         for (i, c) in cs.iter().filter(|c| c.order == order).enumerate() {
             let n = units::to_rpm(c.speed);
             let paper = if order == 1.0 {
@@ -165,20 +165,94 @@ pub fn critical_table(cs: &[CriticalSpeed]) -> String {
                 Some(&p) => (format!("{p:.0}"), format!("{:+.1} %", 100.0 * (n - p) / p)),
                 None => (String::new(), String::new()),
             };
-            let _ = writeln!(
-                s,
-                "{:>3} {:>11.0} {:>10.2} {:>7.3} {:>9} {:>10}  {:>11} {:>9}",
-                i + 1,
-                n,
-                units::to_hz(c.frequency),
-                c.damping_ratio,
-                c.whirl.to_string(),
-                kind_name(c.kind),
-                p,
-                d
-            );
+            rows.push((
+                order,
+                [
+                    format!("{}", i + 1),
+                    format!("{n:.0}"),
+                    format!("{:.2}", units::to_hz(c.frequency)),
+                    format!("{:.3}", c.damping_ratio),
+                    c.whirl.to_string(),
+                    kind_name(c.kind),
+                    p,
+                    d,
+                ],
+            ));
         }
     }
-    s.push_str("(paper's 525 r/min = 8.75 Hz is not a lateral mode of these masses and bearings; left out)\n");
+    rows
+}
+
+/// What the paper's list has that ours leaves out.
+const PAPER_NOTE: &str =
+    "(paper's 525 r/min = 8.75 Hz is not a lateral mode of these masses and bearings; left out)";
+
+/// The critical speeds per order; for order 1 beside the paper's values, paired in increasing order.
+pub fn critical_table(cs: &[CriticalSpeed]) -> String {
+    let mut s = String::new();
+    if cs.is_empty() {
+        s.push_str("no critical speeds in the range\n");
+    }
+    let mut last = None;
+    for (order, r) in critical_rows(cs) {
+        if last != Some(order) {
+            last = Some(order);
+            let _ = writeln!(s, "\ncritical speeds, order {order}:");
+            let _ = writeln!(
+                s,
+                "{:>3} {:>11} {:>10} {:>7} {:>9} {:>10}  {:>11} {:>9}",
+                "#", "n [r/min]", "f [Hz]", "zeta", "whirl", "kind", "paper", "diff"
+            );
+        }
+        let _ = writeln!(
+            s,
+            "{:>3} {:>11} {:>10} {:>7} {:>9} {:>10}  {:>11} {:>9}",
+            r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7]
+        );
+    }
+    s.push_str(PAPER_NOTE);
+    s.push('\n');
     s
+}
+
+/// The interactive report: the diagram and the critical-speed table.
+fn campbell_report(c: &Campbell, orders: &[f64], cs: &[CriticalSpeed]) -> Report {
+    let rows = critical_rows(cs)
+        .into_iter()
+        .map(|(order, r)| {
+            std::iter::once(format!("{order}"))
+                .chain(r.into_iter().map(|c| c.trim_end_matches(" %").to_string()))
+                .collect()
+        })
+        .collect();
+    let table = Table::new(
+        "Critical speeds (order 1 beside the paper's, Fig. 7)",
+        &[
+            "order [-]",
+            "#",
+            "n [r/min]",
+            "f [Hz]",
+            "ζ [-]",
+            "whirl",
+            "kind",
+            "paper [r/min]",
+            "diff [%]",
+        ],
+        rows,
+    );
+    let mut r = Report::new("gearbox_monitor campbell");
+    r.paragraph(&format!(
+        "{} tracked modes over {} speeds; excitation orders {}.",
+        c.curves.len(),
+        c.speeds.len(),
+        orders
+            .iter()
+            .map(|o| o.to_string())
+            .collect::<Vec<_>>()
+            .join(", ")
+    ))
+    .figure(campbell_figure(c, orders, cs))
+    .table(table)
+    .paragraph(PAPER_NOTE);
+    r
 }

@@ -7,6 +7,7 @@
 //! shows speed, measured amplitude, band, alarm and calibration state; at the end a plot and a
 //! summary (calibration, fault time, detection time, alarms) are written.
 
+use super::out::{say, say_inline};
 use std::collections::HashMap;
 use std::io::{IsTerminal, Write as _};
 use std::path::PathBuf;
@@ -28,6 +29,8 @@ use crate::msgs::{AlarmState, Calibration, Float64, Prediction};
 use crate::node::launch::launch;
 use crate::node::ros::{self, types};
 use crate::plot::replay::{PlotPoint, ReplayPlot};
+use crate::report::replay::replay_figures;
+use crate::report::{Report, Section, Table};
 use crate::ros_args::RosArgs;
 use crate::telemetry::bag::Topics;
 use crate::telemetry::Row;
@@ -38,7 +41,7 @@ use crate::units;
 pub struct DemoArgs {
     #[command(flatten)]
     pub plant: PlantArgs,
-    /// Output folder of the plot.
+    /// Output folder of the plot and the report (`demo.svg`, `report.html`).
     #[arg(long, default_value = "out/demo")]
     pub out: PathBuf,
     /// Also write the published telemetry to this file (`.csv` or `.mcap`).
@@ -126,7 +129,7 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
     let truth = plant.truth;
     let fault = plant.config.fault;
     let duration = plant.config.profile.duration;
-    println!(
+    say!(
         "plant: {:.0} → {:.0} → {:.0} r/min over {duration} s, {} Hz; {}",
         args.plant.low_rpm,
         args.plant.high_rpm,
@@ -135,7 +138,7 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
         describe_truth(&truth)
     );
     if let Some(f) = fault {
-        println!("{}", describe_fault(&f));
+        say!("{}", describe_fault(&f));
     }
 
     // The same plant's raw signals (both sensors at 25.6 kHz, the keyphasor) for the tracked
@@ -153,7 +156,7 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
             },
             0.0,
         )?;
-        println!("raw signals: {about}");
+        say!("raw signals: {about}");
         Some(rec)
     };
 
@@ -191,7 +194,7 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
         .with_tracking(cfg.tracking.clone());
     let env = l.env;
     let names = l.names.clone();
-    println!(
+    say!(
         "DDS domain {}, {}",
         env.domain_id,
         if env.localhost_only() {
@@ -268,7 +271,7 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
         }
     }
     drain(&alarm_sub);
-    println!(
+    say!(
         "node up after {:.1} s (model, band, discovery); running for {duration} s …",
         t_setup.elapsed().as_secs_f64()
     );
@@ -358,10 +361,10 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
                 if fault.is_some_and(|f| row.time >= f.time) { "  (fault present)" } else { "" }
             );
             if tty {
-                print!("\r\x1b[2K{line}");
+                say_inline!("\r\x1b[2K{line}");
                 let _ = std::io::stdout().flush();
             } else {
-                println!("{line}");
+                say!("{line}");
             }
         }
     }
@@ -375,7 +378,7 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
         }
     }
     if tty {
-        println!();
+        say!();
     }
     node.stop().map_err(|e| anyhow!("the node stopped: {e}"))?;
 
@@ -434,9 +437,9 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
         let format = Format::from_path(path)?;
         let rows: Vec<Row> = seen.iter().map(|s| s.row).collect();
         write_recording(path, format, &rows, &Topics::default())?;
-        println!("recorded {} rows to {}", rows.len(), path.display());
+        say!("recorded {} rows to {}", rows.len(), path.display());
     }
-    println!(
+    say!(
         "{} rows published, {} predictions received",
         seen.len(),
         answered
@@ -449,24 +452,26 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
                 u.q50, u.q05, u.q95, truth.excitation
             )
         });
-        println!(
+        say!(
             "calibrated at {t:.2} s on {} samples (calibration {}, misfit {:.2}){e}",
-            c.samples, c.calibration_id, c.misfit
+            c.samples,
+            c.calibration_id,
+            c.misfit
         );
-        println!("calibration file: {}", cal_file.display());
+        say!("calibration file: {}", cal_file.display());
     } else if commission {
-        println!("not calibrated: {}", cal.message);
+        say!("not calibrated: {}", cal.message);
     }
     let before = fault.map_or(raised.len(), |f| {
         raised.iter().filter(|&&t| t < f.time).count()
     });
-    println!(
+    say!(
         "alarms raised: {} ({} before the fault)",
         raised.len(),
         before
     );
     if let Some(f) = fault {
-        println!("fault injected at {:.2} s", f.time);
+        say!("fault injected at {:.2} s", f.time);
         match raised.iter().find(|&&t| t >= f.time) {
             Some(t) => {
                 let k = transitions
@@ -474,18 +479,55 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
                     .find(|x| x.1 && time_of(x.0) == *t)
                     .map(|x| x.0)
                     .unwrap_or(0);
-                println!(
+                say!(
                     "fault detected at {t:.2} s ({:.2} s later, at {:.0} r/min)",
                     t - f.time,
                     units::to_rpm(seen[k].row.speed)
                 );
             }
-            None => println!("fault not detected"),
+            None => say!("fault not detected"),
         }
     }
     if let Some(f) = &raw_feed {
         f.summary(fault.map(|f| f.time));
     }
-    println!("plot: {}", svg.display());
+    let mut facts = vec![
+        ("rows published".to_string(), seen.len().to_string()),
+        ("predictions received".to_string(), answered.to_string()),
+    ];
+    if let Some((t, c)) = &cal.calibrated {
+        facts.push(("calibrated at [s]".into(), format!("{t:.2}")));
+        facts.push(("calibration id".into(), c.calibration_id.to_string()));
+        facts.push(("calibration misfit [-]".into(), format!("{:.2}", c.misfit)));
+    }
+    facts.push(("alarms raised".into(), raised.len().to_string()));
+    facts.push(("alarms raised before the fault".into(), before.to_string()));
+    if let Some(f) = fault {
+        facts.push(("fault injected at [s]".into(), format!("{:.2}", f.time)));
+        let found = raised.iter().find(|&&t| t >= f.time);
+        facts.push((
+            "fault detected at [s]".into(),
+            found.map_or("not detected".into(), |t| format!("{t:.2}")),
+        ));
+    }
+    let html = write_file(&dir, "report.html", &demo_report(&plot, facts).to_html())?;
+    say!("plot: {}", svg.display());
+    say!("report: {}", html.display());
     Ok(())
+}
+
+/// The interactive report of the demo: both panels and the summary beside the first.
+fn demo_report(plot: &ReplayPlot, facts: Vec<(String, String)>) -> Report {
+    let mut figs = replay_figures(plot).into_iter();
+    let mut r = Report::new(&plot.title);
+    if let Some(f) = figs.next() {
+        r.push(Section::Row(vec![
+            Section::Figure(f),
+            Section::Table(Table::key_values("Summary", facts)),
+        ]));
+    }
+    for f in figs {
+        r.figure(f);
+    }
+    r
 }

@@ -1,6 +1,7 @@
 //! The demo's raw signals: publishes the plant's waveforms and keyphasor in step with the plant's
 //! clock, and watches each tracked channel's `~/<channel>/tracked` and `~/<channel>/alarm`.
 
+use super::out::say;
 use anyhow::anyhow;
 use ros2_client::{Name, Node, Publisher, QosProfile, Subscription};
 
@@ -151,7 +152,7 @@ impl<'a> RawFeed<'a> {
             let before = fault.map_or(c.raised.len(), |f| {
                 c.raised.iter().filter(|&&t| t < f).count()
             });
-            println!(
+            say!(
                 "channel {} (order {}): {} blocks tracked, band of calibration {cal}; alarms raised {} ({before} before the fault){}",
                 c.name,
                 c.last.as_ref().map_or(f64::NAN, |a| a.order),

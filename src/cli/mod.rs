@@ -11,6 +11,7 @@ pub mod common;
 pub mod demo;
 #[cfg(feature = "ros")]
 pub mod demo_raw;
+pub mod out;
 pub mod plant;
 pub mod raw;
 pub mod recording;
@@ -58,7 +59,26 @@ pub enum Command {
     Bench(bench::BenchArgs),
 }
 
-pub fn main() -> anyhow::Result<()> {
+/// The process: the subcommand's result, then stdout's (a full disk fails the run; a closed pipe
+/// does not). Errors go to stderr as `Error: …` with their causes; nothing here panics when a
+/// stream fails (`out`).
+pub fn main() -> std::process::ExitCode {
+    let result = dispatch();
+    let stdout_failure = out::finish();
+    match (result, stdout_failure) {
+        (Err(e), _) => {
+            out::tell!("Error: {e:?}");
+            std::process::ExitCode::FAILURE
+        }
+        (Ok(()), Some(e)) => {
+            out::tell!("Error: writing to stdout: {e}");
+            std::process::ExitCode::FAILURE
+        }
+        (Ok(()), None) => std::process::ExitCode::SUCCESS,
+    }
+}
+
+fn dispatch() -> anyhow::Result<()> {
     // `--ros-args … [--]` blocks are ROS's, not clap's.
     let argv: Vec<String> = std::env::args().collect();
     let (app, ros) = crate::ros_args::split_ros_args(&argv);

@@ -3,6 +3,7 @@
 //! the tracked channels (`replay` of an MCAP file with `/vibration/waveform`). Shared by
 //! `simulate`, `replay` and `demo`.
 
+use super::out::say;
 use std::fmt::Write as _;
 use std::path::Path;
 use std::sync::Arc;
@@ -234,12 +235,15 @@ pub fn replay_raw(cfg: &Config, rec: &RawRecording, dir: &Path) -> anyhow::Resul
     }
     let path = super::common::write_file(dir, "tracked.csv", &csv)?;
     let c = r.counters;
-    println!(
+    say!(
         "raw signals: {} waveform messages ({} refused), {} keyphasor pulses, {} notices",
-        c.waveforms, c.refused_waveforms, c.pulses, c.notices
+        c.waveforms,
+        c.refused_waveforms,
+        c.pulses,
+        c.notices
     );
     for e in &r.refusals {
-        println!("  refused: {e}");
+        say!("  refused: {e}");
     }
     for (i, (name, order, unit)) in names.iter().enumerate() {
         let outs: Vec<_> = r.outputs.iter().filter(|(_, o)| o.channel == i).collect();
@@ -248,7 +252,7 @@ pub fn replay_raw(cfg: &Config, rec: &RawRecording, dir: &Path) -> anyhow::Resul
             .filter(|(_, o)| o.track.amplitude > o.prediction.alarm_threshold)
             .count();
         let raised = &r.raised[i];
-        println!(
+        say!(
             "channel {name} ({order}X, {unit}): {} blocks, {over} above the threshold; alarm raised {}",
             outs.len(),
             if raised.is_empty() {
@@ -258,6 +262,6 @@ pub fn replay_raw(cfg: &Config, rec: &RawRecording, dir: &Path) -> anyhow::Resul
             }
         );
     }
-    println!("wrote {}", path.display());
+    say!("wrote {}", path.display());
     Ok(r)
 }

@@ -2,6 +2,7 @@
 //! folder stands for its `.mcap`) and writing. Shared by `simulate`, `replay`, `calibrate` and
 //! `demo`.
 
+use super::out::say;
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context};
@@ -87,7 +88,7 @@ pub fn open_recording(
         None => Format::from_path(&input)?,
     };
     let rec = read_recording(&input, format, topics)?;
-    println!("{}: {}", input.display(), rec.summary());
+    say!("{}: {}", input.display(), rec.summary());
     Ok((input, rec))
 }
 

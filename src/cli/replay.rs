@@ -1,7 +1,8 @@
 //! `gearbox_monitor replay --input FILE --out DIR`: the node's monitor over recorded telemetry
-//! (CSV or rosbag2 MCAP), offline and deterministic; writes `predictions.csv`, `alarms.csv` and
-//! `replay.svg`.
+//! (CSV or rosbag2 MCAP), offline and deterministic; writes `predictions.csv`, `alarms.csv`,
+//! `replay.svg` and the interactive `report.html`.
 
+use super::out::say;
 use std::path::PathBuf;
 
 use anyhow::{bail, Context};
@@ -19,6 +20,8 @@ use crate::config::Config;
 use crate::node::band::{BandModel, BandModelBuilder};
 use crate::node::commissioning::Commissioner;
 use crate::plot::replay::ReplayPlot;
+use crate::report::replay::replay_figures;
+use crate::report::{Report, Section, Table};
 use crate::telemetry::replay::{replay, replay_with, Replay, ReplayBands};
 use crate::telemetry::{Recording, Sample, Signal};
 use crate::units;
@@ -87,10 +90,13 @@ pub fn run(args: &ReplayArgs) -> anyhow::Result<()> {
             let rec = crate::telemetry::waveform_bag::read(&bytes)
                 .with_context(|| format!("{}", input.display()))?;
             let (w, k, s) = rec.counts();
-            println!(
+            say!(
                 "{}: raw signals, {w} waveform, {k} keyphasor and {s} speed messages",
                 input.display()
             );
+            for note in rec.notes() {
+                say!("{}: {note}", input.display());
+            }
             let cfg = load_config(args.config.as_deref())?;
             let dir = output_dir(&args.out)?;
             super::raw::replay_raw(&cfg, &rec, &dir)?;
@@ -120,19 +126,109 @@ pub fn run(args: &ReplayArgs) -> anyhow::Result<()> {
     let p = write_file(&dir, "predictions.csv", &r.predictions_csv())?;
     let a = write_file(&dir, "alarms.csv", &r.alarms_csv())?;
     let title = format!("Replay of {}", input.display());
-    let svg = ReplayPlot::from_evaluations(&title, &r.evaluations, &r.raised(), &r.cleared())
-        .to_svg(1000, 800)
-        .map_err(anyhow::Error::msg)?;
+    let plot = ReplayPlot::from_evaluations(&title, &r.evaluations, &r.raised(), &r.cleared());
+    let svg = plot.to_svg(1000, 800).map_err(anyhow::Error::msg)?;
     let s = write_file(&dir, "replay.svg", &svg)?;
-    for c in &r.band_changes {
-        println!(
-            "at {:.2} s: {} (surrogate {}, calibration {})",
-            c.time, c.message, c.surrogate_id, c.calibration_id
+    let html = write_file(&dir, "report.html", &replay_report(&plot, &r).to_html())?;
+    for c in band_change_rows(&r) {
+        say!(
+            "at {} s: {} (surrogate {}, calibration {})",
+            c[0],
+            c[1],
+            c[2],
+            c[3]
         );
     }
     print_summary(&r);
-    println!("wrote {}, {} and {}", p.display(), a.display(), s.display());
+    say!(
+        "wrote {}, {}, {} and {}",
+        p.display(),
+        a.display(),
+        s.display(),
+        html.display()
+    );
     Ok(())
+}
+
+/// The band changes: time [s], what changed, surrogate and calibration ids.
+fn band_change_rows(r: &Replay) -> Vec<[String; 4]> {
+    r.band_changes
+        .iter()
+        .map(|c| {
+            [
+                format!("{:.2}", c.time),
+                c.message.clone(),
+                c.surrogate_id.to_string(),
+                c.calibration_id.to_string(),
+            ]
+        })
+        .collect()
+}
+
+/// The alarms raised: time [s], speed [r/min], measured and threshold [µm].
+fn raised_rows(r: &Replay) -> Vec<[String; 4]> {
+    let raised = r.raised();
+    r.alarms
+        .iter()
+        .filter(|a| a.asserted && raised.contains(&a.time))
+        .map(|a| {
+            [
+                format!("{:.2}", a.time),
+                format!("{:.0}", units::to_rpm(a.speed)),
+                format!("{:.3}", units::to_um(a.measured)),
+                format!("{:.3}", units::to_um(a.threshold)),
+            ]
+        })
+        .collect()
+}
+
+/// The interactive report: both panels, the summary, the alarms and the band changes.
+fn replay_report(plot: &ReplayPlot, r: &Replay) -> Report {
+    let c = r.counters;
+    let summary = Table::key_values(
+        "Summary",
+        vec![
+            ("predictions".into(), c.predictions.to_string()),
+            (
+                "outside the band's range".into(),
+                c.out_of_range.to_string(),
+            ),
+            ("measurements".into(), c.measurements.to_string()),
+            ("refused speeds".into(), c.bad_speed.to_string()),
+            ("refused measurements".into(), c.bad_measurement.to_string()),
+            ("alarms raised".into(), r.raised().len().to_string()),
+            ("alarms cleared".into(), r.cleared().len().to_string()),
+        ],
+    );
+    let alarms = Table::new(
+        "Alarms raised",
+        &[
+            "time [s]",
+            "speed [r/min]",
+            "measured [µm]",
+            "threshold [µm]",
+        ],
+        raised_rows(r).into_iter().map(Vec::from).collect(),
+    );
+    let changes = Table::new(
+        "Band changes",
+        &["time [s]", "change", "surrogate", "calibration"],
+        band_change_rows(r).into_iter().map(Vec::from).collect(),
+    );
+    let mut figs = replay_figures(plot).into_iter();
+    let mut rep = Report::new(&plot.title);
+    if let Some(f) = figs.next() {
+        rep.push(Section::Row(vec![
+            Section::Figure(f),
+            Section::Table(summary),
+        ]));
+    }
+    rep.table(alarms);
+    for f in figs {
+        rep.figure(f);
+    }
+    rep.table(changes);
+    rep
 }
 
 /// The PCE band, calibrated as asked: a stored calibration, one made on another recording or on
@@ -154,7 +250,7 @@ fn replay_calibrated(args: &ReplayArgs, cfg: &Config, rec: &Recording) -> anyhow
     let calibrate = |samples: &[Sample], source: &str| -> anyhow::Result<StoredCalibration> {
         let c = calibrate_samples(cfg, &builder.builder, samples, source, &builder.calibration)?;
         let o = &c.outcome;
-        println!(
+        say!(
             "calibrated on {} samples of {source} in {:.2} s: {}",
             o.stored.coverage.samples,
             c.seconds,
@@ -200,7 +296,7 @@ fn replay_calibrated(args: &ReplayArgs, cfg: &Config, rec: &Recording) -> anyhow
         let store = read_store(&path)?;
         match &store.current {
             Some(c) => {
-                println!(
+                say!(
                     "serving the calibration in {} (from {})",
                     path.display(),
                     c.source
@@ -218,29 +314,24 @@ fn replay_calibrated(args: &ReplayArgs, cfg: &Config, rec: &Recording) -> anyhow
 /// Alarms and refusals, for the terminal.
 pub fn print_summary(r: &Replay) {
     let c = r.counters;
-    println!(
+    say!(
         "{} predictions ({} outside the band's range), {} measurements; refused: {} speeds, {} measurements",
         c.predictions, c.out_of_range, c.measurements, c.bad_speed, c.bad_measurement
     );
     for x in r.rejections.iter().take(5) {
-        println!("  sample {} at {:.3} s: {}", x.sample, x.time, x.reason);
+        say!("  sample {} at {:.3} s: {}", x.sample, x.time, x.reason);
     }
     if r.rejections.len() > 5 {
-        println!("  … and {} more", r.rejections.len() - 5);
+        say!("  … and {} more", r.rejections.len() - 5);
     }
-    let raised = r.raised();
-    println!("alarms raised: {}", raised.len());
-    for a in r
-        .alarms
-        .iter()
-        .filter(|a| a.asserted && raised.contains(&a.time))
-    {
-        println!(
-            "  at {:.2} s, {:.0} r/min: measured {:.3} µm > threshold {:.3} µm",
-            a.time,
-            units::to_rpm(a.speed),
-            units::to_um(a.measured),
-            units::to_um(a.threshold)
+    say!("alarms raised: {}", r.raised().len());
+    for a in raised_rows(r) {
+        say!(
+            "  at {} s, {} r/min: measured {} µm > threshold {} µm",
+            a[0],
+            a[1],
+            a[2],
+            a[3]
         );
     }
 }

@@ -1,5 +1,6 @@
 //! `gearbox_monitor response`: amplitude of one DOF against speed (paper Figs. 8–9).
 
+use super::out::say;
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
@@ -10,6 +11,8 @@ use super::args::{DofSpec, SpeedRangeRpm};
 use super::common::{load_config, output_dir, rotor_setup, write_file};
 use crate::config::response::RangeRpm;
 use crate::plot::amplitude::{AmplitudeChart, Curve};
+use crate::report::amplitude::amplitude_figure;
+use crate::report::{Report, Table};
 use crate::response::rotor::RotorSetup;
 use crate::response::{LowRankSweep, Scales};
 use crate::units;
@@ -89,12 +92,13 @@ pub fn run(args: ResponseArgs) -> anyhow::Result<()> {
         ],
     };
     let dir = output_dir(&args.out)?;
-    println!(
+    say!(
         "model: {} DOFs, {} meshes, {} bearings; load: {excitation:?}",
         rotor.ndof,
         rotor.meshes.len(),
         rotor.bearings.len()
     );
+    let (mut figures, mut peaks) = (Vec::new(), Vec::new());
     for (name, range) in runs {
         let speeds = range.speeds_rad_s();
         let sweep = LowRankSweep::new(&sys, &excitation, &speeds, &outputs)
@@ -152,17 +156,48 @@ pub fn run(args: ResponseArgs) -> anyhow::Result<()> {
             .map(|r| r[0].norm())
             .enumerate()
             .fold((0, 0.0), |acc, (i, a)| if a > acc.1 { (i, a) } else { acc });
-        println!(
-            "{name}: {} speeds {:.0}–{:.0} r/min; peak {:.4} µm at {:.1} r/min ({}); wrote {} and {}",
-            speeds.len(),
-            range.start,
-            range.stop,
-            units::to_um(amax),
-            x[imax],
+        let peak = [
+            name.to_string(),
+            format!("{}", speeds.len()),
+            format!("{:.0}", range.start),
+            format!("{:.0}", range.stop),
+            format!("{:.4}", units::to_um(amax)),
+            format!("{:.1}", x[imax]),
             specs[0].label(&rotor),
+        ];
+        say!(
+            "{}: {} speeds {}–{} r/min; peak {} µm at {} r/min ({}); wrote {} and {}",
+            peak[0],
+            peak[1],
+            peak[2],
+            peak[3],
+            peak[4],
+            peak[5],
+            peak[6],
             csv_path.display(),
             svg_path.display()
         );
+        figures.push(amplitude_figure(&chart));
+        peaks.push(peak.to_vec());
     }
+    let mut report = Report::new("gearbox_monitor response");
+    report.table(Table::new(
+        "Peak amplitude per range",
+        &[
+            "range",
+            "speeds",
+            "from [r/min]",
+            "to [r/min]",
+            "peak [µm]",
+            "at [r/min]",
+            "DOF",
+        ],
+        peaks,
+    ));
+    for f in figures {
+        report.figure(f);
+    }
+    let html = write_file(&dir, "report.html", &report.to_html())?;
+    say!("report: {}", html.display());
     Ok(())
 }

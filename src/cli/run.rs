@@ -2,9 +2,12 @@
 //!
 //! Reads the configuration (its `node:` section gives the settings, its `surrogate:` section the
 //! band model), the `--params-file`s and the process environment (`ROS_DOMAIN_ID`,
-//! `ROS_LOCALHOST_ONLY`, `ROS_AUTOMATIC_DISCOVERY_RANGE`), builds the rotor surrogate, and serves
-//! it until Ctrl-C (SIGINT) or SIGTERM.
+//! `ROS_LOCALHOST_ONLY`, `ROS_AUTOMATIC_DISCOVERY_RANGE`), checks the node name and namespace,
+//! builds the rotor surrogate, and serves it until SIGINT (Ctrl-C), SIGTERM or SIGHUP (a closed
+//! terminal). The signals are handled from the start: one during the surrogate build stops the
+//! node cleanly too (the build runs on a worker thread and is abandoned).
 
+use super::out::tell;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -15,8 +18,8 @@ use clap::Args;
 
 use super::bands::node_builder;
 use super::common::{calibration_path, load_config};
-use crate::node::launch::launch;
-use crate::ros_args::parse_ros_args;
+use crate::node::launch::{check_names, launch};
+use crate::ros_args::{parse_ros_args, NameResolver};
 use crate::units;
 
 /// Arguments of `run` (the `--ros-args` block is split off before clap sees the line).
@@ -47,9 +50,37 @@ pub fn run(args: RunArgs, ros_args: &[String]) -> anyhow::Result<()> {
             .with_context(|| format!("cannot read --params-file {}", path.display()))?;
         files.push((path.display().to_string(), text));
     }
+    // A name ROS 2 would refuse is an error now, not after the surrogate build.
+    check_names(&NameResolver::new(
+        &cfg.node.node_name,
+        &cfg.node.namespace,
+        &ros,
+    ))?;
+    let rt = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .context("starting the tokio runtime")?;
     // Predictions name the model's monitored point and direction.
     let t0 = Instant::now();
-    let (builder, mut settings) = node_builder(&cfg)?;
+    let built = rt.block_on(async {
+        let stop = stop_signal()?;
+        let cfg = cfg.clone();
+        let build = tokio::task::spawn_blocking(move || node_builder(&cfg));
+        tokio::pin!(stop);
+        tokio::select! {
+            r = build => r.context("the surrogate build thread").map(Some),
+            sig = &mut stop => {
+                tell!("gearbox_monitor: {sig} during the surrogate build: stopped");
+                Ok(None)
+            }
+        }
+    })?;
+    let Some(built) = built else {
+        rt.shutdown_background();
+        return Ok(());
+    };
+    let (builder, mut settings) = built?;
     // A relative calibration file in the config is relative to the config file.
     if let Some(p) = calibration_path(&cfg, args.config.as_deref()) {
         settings.calibration.file = p.display().to_string();
@@ -58,7 +89,7 @@ pub fn run(args: RunArgs, ros_args: &[String]) -> anyhow::Result<()> {
         .with_calibration(cfg.calibration)
         .with_tracking(cfg.tracking.clone());
     let (lo, hi) = builder.builder.options().speed_range;
-    eprintln!(
+    tell!(
         "gearbox_monitor: node {} on domain {}{}; surrogate over {:.0}–{:.0} r/min, {} grid speeds, built in {:.2} s",
         l.names.fqn(),
         l.env.domain_id,
@@ -68,19 +99,34 @@ pub fn run(args: RunArgs, ros_args: &[String]) -> anyhow::Result<()> {
         builder.builder.base_grid().len(),
         t0.elapsed().as_secs_f64()
     );
-    let rt = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .enable_all()
-        .build()
-        .context("starting the tokio runtime")?;
-    rt.block_on(crate::node::ros::run(l, Arc::new(builder), async {
-        let mut term = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())
-            .expect("SIGTERM handler");
-        tokio::select! {
-            _ = tokio::signal::ctrl_c() => {}
-            _ = term.recv() => {}
-        }
-    }))?;
-    eprintln!("gearbox_monitor: stopped");
+    rt.block_on(async {
+        let stop = stop_signal()?;
+        crate::node::ros::run(l, Arc::new(builder), async {
+            let sig = stop.await;
+            tell!("gearbox_monitor: {sig}: stopping");
+        })
+        .await
+        .map_err(anyhow::Error::from)
+    })?;
+    tell!("gearbox_monitor: stopped");
     Ok(())
+}
+
+/// Resolves with the signal's name at the first SIGINT, SIGTERM or SIGHUP. The handlers are
+/// installed when this is called, so a signal that arrives before the future is polled is kept.
+fn stop_signal() -> anyhow::Result<impl std::future::Future<Output = &'static str>> {
+    use tokio::signal::unix::{signal, SignalKind};
+    let handler = |kind: SignalKind, name: &str| {
+        signal(kind).with_context(|| format!("installing the {name} handler"))
+    };
+    let mut int = handler(SignalKind::interrupt(), "SIGINT")?;
+    let mut term = handler(SignalKind::terminate(), "SIGTERM")?;
+    let mut hup = handler(SignalKind::hangup(), "SIGHUP")?;
+    Ok(async move {
+        tokio::select! {
+            _ = int.recv() => "SIGINT",
+            _ = term.recv() => "SIGTERM",
+            _ = hup.recv() => "SIGHUP",
+        }
+    })
 }

@@ -2,6 +2,7 @@
 //! the measured amplitude, or with `--waveforms` the raw sensor signals (Waveform, Keyphasor and
 //! speed messages) of the config's tracked channels.
 
+use super::out::say;
 use std::path::PathBuf;
 
 use clap::Args;
@@ -61,13 +62,13 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
         std::fs::write(&args.out, &bytes)
             .with_context(|| format!("cannot write {}", args.out.display()))?;
         let (_, _, plant, _) = args.plant.build(&PlantDefaults::SIMULATE)?;
-        println!("{}", describe_truth(&plant.truth));
+        say!("{}", describe_truth(&plant.truth));
         if let Some(f) = plant.config.fault {
-            println!("{}", describe_fault(&f));
+            say!("{}", describe_fault(&f));
         }
         let (w, k, s) = rec.counts();
-        println!("{about}");
-        println!(
+        say!("{about}");
+        say!(
             "wrote {w} waveform, {k} keyphasor and {s} speed messages ({:.1} MB) to {}",
             bytes.len() as f64 / 1e6,
             args.out.display()
@@ -79,10 +80,10 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
     let fault = plant.config.fault;
     let rows: Vec<Row> = plant.collect();
     write_recording(&args.out, format, &rows, &args.topics.topics())?;
-    println!("{}", describe_truth(&truth));
+    say!("{}", describe_truth(&truth));
     if let Some(f) = fault {
-        println!("{}", describe_fault(&f));
+        say!("{}", describe_fault(&f));
     }
-    println!("wrote {} rows to {}", rows.len(), args.out.display());
+    say!("wrote {} rows to {}", rows.len(), args.out.display());
     Ok(())
 }

@@ -1,6 +1,8 @@
 //! `gearbox_monitor uq`: the paper's uncertainty study (§4, Figs. 10–16) — PCE against Monte Carlo
-//! for every single-parameter and hybrid case, CSV and SVG per case, one summary JSON.
+//! for every single-parameter and hybrid case, CSV and SVG per case, one summary JSON, the
+//! interactive report.
 
+use super::out::say;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -15,6 +17,8 @@ use super::args::DofSpec;
 use super::args::SpeedRangeRpm;
 use super::common::{load_config, output_dir, rotor_setup, write_file};
 use crate::plot::amplitude::{AmplitudeChart, Band, Curve};
+use crate::report::amplitude::amplitude_figure;
+use crate::report::{Figure, Report, Table};
 use crate::response::rotor::RotorSetup;
 use crate::response::LowRankSweep;
 use crate::study::{
@@ -243,7 +247,7 @@ pub fn run(args: UqArgs) -> anyhow::Result<()> {
         .context("factorizing the sweep")?;
     let deterministic = deterministic_amplitudes(&sweep, 0)?;
     let t_sweep = t0.elapsed().as_secs_f64();
-    println!(
+    say!(
         "uq: {} cases, {} speeds {:.0}–{:.0} r/min, {dof_label}, load {excitation:?}; sweep set up in {t_sweep:.2} s",
         cases.len(),
         speeds.len(),
@@ -253,6 +257,7 @@ pub fn run(args: UqArgs) -> anyhow::Result<()> {
 
     let rpm: Vec<f64> = speeds.iter().map(|&w| units::to_rpm(w)).collect();
     let mut runs = Vec::new();
+    let mut figures = Vec::new();
     for (i, case) in cases.iter().enumerate() {
         let mut rng_pce =
             StdRng::seed_from_u64(args.seed.wrapping_mul(1000).wrapping_add(i as u64));
@@ -273,10 +278,16 @@ pub fn run(args: UqArgs) -> anyhow::Result<()> {
             mc_s,
         };
         print_case(&run, &args);
-        write_case(&dir, &run, &rpm, &deterministic, &dof_label)?;
+        figures.push(write_case(&dir, &run, &rpm, &deterministic, &dof_label)?);
         runs.push(run);
     }
-    write_family_plots(&dir, &runs, &rpm, &deterministic, &dof_label)?;
+    figures.extend(write_family_plots(
+        &dir,
+        &runs,
+        &rpm,
+        &deterministic,
+        &dof_label,
+    )?);
     let total_s = t_all.elapsed().as_secs_f64();
     let summary = json!({
         "study": "uq",
@@ -299,8 +310,82 @@ pub fn run(args: UqArgs) -> anyhow::Result<()> {
         "summary.json",
         &serde_json::to_string_pretty(&summary)?,
     )?;
-    println!("whole study: {total_s:.1} s; wrote {}", p.display());
+    let mut report = Report::new("gearbox_monitor uq");
+    report
+        .paragraph(&format!(
+            "{} cases, {} speeds {:.0}–{:.0} r/min, {dof_label}, load {excitation:?}; PCE bounds: \
+             interval (min/max of the surrogate over the box); MC bounds: sample min/max.",
+            runs.len(),
+            speeds.len(),
+            range.start,
+            range.stop
+        ))
+        .table(summary_table(&runs, &args));
+    for f in figures {
+        report.figure(f);
+    }
+    let html = write_file(&dir, "report.html", &report.to_html())?;
+    say!(
+        "whole study: {total_s:.1} s; wrote {} and {}",
+        p.display(),
+        html.display()
+    );
     Ok(())
+}
+
+/// One fit against Monte Carlo, as the terminal and the report show it: the worst corrected LOO
+/// error, the largest relative differences of mean, std, lower and upper bound [%], and whether
+/// every difference lies within the Monte Carlo noise.
+fn fit_cells(s: &PceSummary, r: &CaseRun, noise: &NoiseLevels) -> ([String; 5], bool) {
+    let c = compare(s, &r.mc);
+    (
+        [
+            format!("{:.1e}", s.worst_loo().0),
+            format!("{:.2}", 100.0 * c.mean.value),
+            format!("{:.2}", 100.0 * c.std.value),
+            format!("{:.2}", 100.0 * c.lower.value),
+            format!("{:.2}", 100.0 * c.upper.value),
+        ],
+        c.within(noise),
+    )
+}
+
+/// The report's table of every case: each fit against Monte Carlo, as printed per case.
+fn summary_table(runs: &[CaseRun], args: &UqArgs) -> Table {
+    let mut rows = Vec::new();
+    for r in runs {
+        let noise = NoiseLevels::of_monte_carlo(&r.mc, args.bound_noise);
+        for (tag, s) in std::iter::once(("paper fit", &r.baseline))
+            .chain(r.remedied.as_ref().map(|x| ("remedied", x)))
+        {
+            let (cells, within) = fit_cells(s, r, &noise);
+            let mut row = vec![
+                r.case.name.clone(),
+                tag.to_string(),
+                format!("{:.2}", r.pce_s),
+                format!("{:.2}", r.mc_s),
+            ];
+            row.extend(cells);
+            row.push(if within { "yes" } else { "no" }.to_string());
+            rows.push(row);
+        }
+    }
+    Table::new(
+        "PCE against Monte Carlo: largest relative differences over the speeds",
+        &[
+            "case",
+            "fit",
+            "PCE [s]",
+            "MC [s]",
+            "worst corrected LOO [-]",
+            "Δmean [%]",
+            "Δstd [%]",
+            "Δlower [%]",
+            "Δupper [%]",
+            "within MC noise",
+        ],
+        rows,
+    )
 }
 
 fn comparison_json(c: &Comparison, rpm: &[f64], noise: &NoiseLevels) -> Value {
@@ -351,22 +436,13 @@ fn case_json(r: &CaseRun, args: &UqArgs, rpm: &[f64]) -> Value {
 fn print_case(r: &CaseRun, args: &UqArgs) {
     let noise = NoiseLevels::of_monte_carlo(&r.mc, args.bound_noise);
     let line = |tag: &str, s: &PceSummary| {
-        let c = compare(s, &r.mc);
+        let ([loo, mean, std, lower, upper], within) = fit_cells(s, r, &noise);
         format!(
-            "{tag}: LOO {:.1e}, Δmean {:.2} %, Δstd {:.2} %, Δlower {:.2} %, Δupper {:.2} %{}",
-            s.worst_loo().0,
-            100.0 * c.mean.value,
-            100.0 * c.std.value,
-            100.0 * c.lower.value,
-            100.0 * c.upper.value,
-            if c.within(&noise) {
-                " (within MC noise)"
-            } else {
-                ""
-            }
+            "{tag}: LOO {loo}, Δmean {mean} %, Δstd {std} %, Δlower {lower} %, Δupper {upper} %{}",
+            if within { " (within MC noise)" } else { "" }
         )
     };
-    println!(
+    say!(
         "{:<40} PCE {:.2} s, MC {:.2} s | {}",
         r.case.name,
         r.pce_s,
@@ -374,13 +450,13 @@ fn print_case(r: &CaseRun, args: &UqArgs) {
         line("paper fit", &r.baseline)
     );
     if let Some(rem) = &r.remedied {
-        println!("{:<40} {}", "", line("remedied", rem));
+        say!("{:<40} {}", "", line("remedied", rem));
     }
     for (tag, s) in std::iter::once(("paper fit", &r.baseline))
         .chain(r.remedied.as_ref().map(|x| ("remedied", x)))
     {
         for w in &s.fit_warnings {
-            println!("{:<40} warning ({tag}): {w}", "");
+            say!("{:<40} warning ({tag}): {w}", "");
         }
         if let Some(low) = s
             .bound_warnings
@@ -390,7 +466,7 @@ fn print_case(r: &CaseRun, args: &UqArgs) {
             })
             .reduce(f64::min)
         {
-            println!(
+            say!(
                 "{:<40} warning ({tag}): the lower bound of the amplitude is below 0 at {} of {} speeds (lowest {:.3} µm): the polynomial undershoots (not clamped); fit: reciprocal_square avoids it",
                 "",
                 s.bound_warnings.len(),
@@ -401,13 +477,14 @@ fn print_case(r: &CaseRun, args: &UqArgs) {
     }
 }
 
+/// Writes the CSV and SVG of a case; returns its figure for the report.
 fn write_case(
     dir: &Path,
     r: &CaseRun,
     rpm: &[f64],
     deterministic: &[f64],
     dof_label: &str,
-) -> anyhow::Result<()> {
+) -> anyhow::Result<Figure> {
     let best = r.remedied.as_ref().unwrap_or(&r.baseline);
     let names: Vec<&str> = r
         .case
@@ -508,25 +585,24 @@ fn write_case(
             },
         ],
         curves,
-        markers: Vec::new(),
     };
     write_file(
         dir,
         &format!("{}.svg", r.case.name),
         &chart.to_svg(900, 560).map_err(anyhow::Error::msg)?,
     )?;
-    Ok(())
+    Ok(amplitude_figure(&chart))
 }
 
 /// One chart per family (each single parameter; each varied hybrid parameter): the PCE bands of
-/// every ξ over each other, as in the paper's Figs. 10–16.
+/// every ξ over each other, as in the paper's Figs. 10–16; returns their figures for the report.
 fn write_family_plots(
     dir: &Path,
     runs: &[CaseRun],
     rpm: &[f64],
     deterministic: &[f64],
     dof_label: &str,
-) -> anyhow::Result<()> {
+) -> anyhow::Result<Vec<Figure>> {
     let mut families: Vec<(String, Vec<&CaseRun>)> = Vec::new();
     for r in runs {
         let key = match r.case.family {
@@ -555,6 +631,7 @@ fn write_family_plots(
         }
     }
     let um = |v: &[f64]| v.iter().map(|&a| units::to_um(a)).collect::<Vec<_>>();
+    let mut figures = Vec::new();
     for (key, members) in families {
         // Widest band first so that the narrower ones stay visible on top.
         let mut members = members;
@@ -592,13 +669,13 @@ fn write_family_plots(
                 y: um(deterministic),
                 dashed: false,
             }],
-            markers: Vec::new(),
         };
         write_file(
             dir,
             &format!("bands_{key}.svg"),
             &chart.to_svg(900, 560).map_err(anyhow::Error::msg)?,
         )?;
+        figures.push(amplitude_figure(&chart));
     }
-    Ok(())
+    Ok(figures)
 }

@@ -4,6 +4,7 @@
 //! uncalibrated, model-form errors flagged by the misfit, and the time of each calibration.
 //! Writes `validation.json` and prints a summary.
 
+use super::out::say;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -73,7 +74,7 @@ pub fn bearing_moved(cfg: &Config, index: usize) -> anyhow::Result<Config> {
 }
 
 fn print_coverage(name: &str, r: &CoverageReport) {
-    println!(
+    say!(
         "coverage, {name} ({:.0}–{:.0} r/min, {} plants): identified unknowns {:.0} %, all unknowns {:.0} %",
         r.profile.low_rpm,
         r.profile.high_rpm,
@@ -82,7 +83,7 @@ fn print_coverage(name: &str, r: &CoverageReport) {
         100.0 * r.overall_coverage
     );
     for u in &r.per_unknown {
-        println!(
+        say!(
             "  {:<18} held the truth in {:>2}/{:<2} plants; identified in {:>2}, of which held {:>2}",
             u.unknown, u.covered, u.cases, u.identified_cases, u.identified_covered
         );
@@ -110,7 +111,7 @@ pub fn run(args: &ValidateArgs) -> anyhow::Result<()> {
     let t0 = Instant::now();
     let bench = Bench::new(&cfg, &cfg, None, paper.low * 0.98, paper.high * 1.02)?;
     let bench_wide = Bench::new(&cfg, &cfg, None, wide.low * 0.98, wide.high * 1.02)?;
-    println!(
+    say!(
         "models and plants set up in {:.1} s",
         t0.elapsed().as_secs_f64()
     );
@@ -170,7 +171,7 @@ pub fn run(args: &ValidateArgs) -> anyhow::Result<()> {
             noise,
             case.seed,
         )?;
-        println!(
+        say!(
             "false alarms, plant {} (excitation {:.2}): calibrated {} alarms in {} healthy runs; prior band {} runs of {} in alarm",
             case.seed, case.truth[0], count.alarms, count.runs, prior.alarmed_runs, prior.runs
         );
@@ -217,7 +218,7 @@ pub fn run(args: &ValidateArgs) -> anyhow::Result<()> {
                 77,
             )?;
             let show = |l: Option<f64>| l.map_or("none".into(), |v| format!("{:.0} %", 100.0 * v));
-            println!(
+            say!(
                 "detection, {kind:?}, plant at excitation {excitation}: calibrated {} (false alarms {}/{} runs), prior band {} (false alarms {}/{} runs)",
                 show(r.limit_calibrated),
                 r.healthy_calibrated.alarmed_runs,
@@ -228,7 +229,7 @@ pub fn run(args: &ValidateArgs) -> anyhow::Result<()> {
             );
             if kind == FaultKind::DampingLoss {
                 if let Some(row) = r.rows.iter().find(|x| (x.level - 0.4).abs() < 1e-9) {
-                    println!(
+                    say!(
                         "  40 % damping loss: detected {} after onset (calibrated)",
                         row.delay_calibrated
                             .map_or("never".into(), |d| format!("{d:.2} s"))
@@ -259,7 +260,7 @@ pub fn run(args: &ValidateArgs) -> anyhow::Result<()> {
         let samples = b.simulate(&Run::healthy(truth, wide, 99))?;
         let t = Instant::now();
         let o = b.calibrate(&samples, 99)?;
-        println!(
+        say!(
             "model form, {name}: misfit {:.2} ({}) in {:.2} s",
             o.inference.fit.misfit,
             if o.accepted() { "accepted" } else { "refused" },
@@ -286,7 +287,7 @@ pub fn run(args: &ValidateArgs) -> anyhow::Result<()> {
         "validation.json",
         &serde_json::to_string_pretty(&report)?,
     )?;
-    println!(
+    say!(
         "wrote {} in {:.0} s",
         p.display(),
         t0.elapsed().as_secs_f64()

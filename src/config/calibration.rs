@@ -101,12 +101,11 @@ pub struct BandLevels {
     pub hi: f64,
 }
 
-/// Bounds on the work one calibration may ask for.
-const MAX_WALKERS: usize = 1024;
-const MAX_STEPS: usize = 1_000_000;
-const MAX_EVALUATIONS: usize = 20_000_000;
-const MAX_DRAWS: usize = 100_000;
-const MAX_BINS: usize = 2000;
+// Bounds on the work one calibration may ask for: in the budget, with the others.
+use super::budget::{
+    check_duration, MAX_BINS, MAX_EVALUATIONS, MAX_POSTERIOR_DRAWS as MAX_DRAWS, MAX_STEPS,
+    MAX_WALKERS,
+};
 
 impl CalibrationConfig {
     /// Checks every value; the error names the field, the value and the limit.
@@ -125,8 +124,8 @@ impl CalibrationConfig {
         let d = &self.data;
         pos("data.bin_width_rpm", d.bin_width_rpm)?;
         pos("data.min_span_rpm", d.min_span_rpm)?;
-        pos("data.pair_max_age_s", d.pair_max_age_s)?;
-        pos("data.max_gap_s", d.max_gap_s)?;
+        check_duration("calibration.data.pair_max_age_s", d.pair_max_age_s, false)?;
+        check_duration("calibration.data.max_gap_s", d.max_gap_s, false)?;
         if !(2..=MAX_BINS).contains(&d.max_bins) {
             return Err(ConfigError::invalid(
                 "calibration.data.max_bins",

@@ -4,6 +4,7 @@
 //! Engineering units live here, visible in every key name (`_mm`, `_n_per_mm`, `_deg`, ...); the model
 //! converts them to SI through [`crate::units`].
 
+pub mod budget;
 pub mod calibration;
 pub mod model;
 pub mod node;
@@ -58,6 +59,9 @@ pub enum ConfigError {
     /// The text is not valid YAML for this schema (unknown key, wrong type, missing field).
     #[error("configuration does not parse: {0}")]
     Parse(#[from] serde_yaml_ng::Error),
+    /// The text nests deeper than [`budget::MAX_YAML_DEPTH`]; found before parsing.
+    #[error("configuration: {0}")]
+    TooDeep(crate::ros_args::yaml_depth::TooDeep),
     /// A value is out of range.
     #[error("`{field}` = {value}: {reason}")]
     Invalid {
@@ -103,8 +107,10 @@ fn builtin_node() -> NodeSettings {
 }
 
 impl Config {
-    /// Parses and validates a configuration.
+    /// Parses and validates a configuration. Its nesting is measured first (the parser is
+    /// quadratic in it), and validation refuses what would exceed the [`budget`].
     pub fn from_yaml_str(text: &str) -> Result<Self, ConfigError> {
+        crate::ros_args::yaml_depth::check(text).map_err(ConfigError::TooDeep)?;
         // Enums with data are written as one-key maps (`constant: {...}`), not YAML tags.
         let cfg: Config = serde_yaml_ng::with::singleton_map_recursive::deserialize(
             serde_yaml_ng::Deserializer::from_str(text),

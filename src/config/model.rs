@@ -432,7 +432,7 @@ impl ModelConfig {
             self.monitored.z_mm,
         )?;
         positive("model.max_element_length_mm", self.max_element_length_mm)?;
-        Ok(())
+        super::budget::check_model(self)
     }
 
     fn check_position(&self, field: &str, shaft: ShaftName, z_mm: f64) -> Result<(), ConfigError> {

@@ -4,6 +4,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::budget::MAX_DURATION_S;
 use super::uncertain::{ParamSetting, UncertainParameter, UncertainParams};
 use crate::alarm::AlarmConfig;
 use crate::ros_args::ParamValue;
@@ -304,7 +305,7 @@ impl NodeSettings {
     pub fn validate(&self) -> Result<(), SettingsError> {
         let bad = |name: &str, value: f64, reason: &str| SettingsError::Invalid {
             name: name.into(),
-            value: value.to_string(),
+            value: super::budget::show(value),
             reason: reason.into(),
         };
         if !(self.max_speed.is_finite() && self.max_speed > 0.0) {
@@ -314,18 +315,27 @@ impl NodeSettings {
                 "must be finite and > 0 [rad/s]",
             ));
         }
-        if !(self.stale_timeout.is_finite() && self.stale_timeout > 0.0) {
+        // Durations: finite, positive and within the budget of one day (a longer one is a typo;
+        // one beyond ~1e19 s does not fit the `Duration` the node's timers take).
+        let day = MAX_DURATION_S;
+        if !(self.stale_timeout.is_finite()
+            && self.stale_timeout > 0.0
+            && self.stale_timeout <= day)
+        {
             return Err(bad(
                 "stale_timeout",
                 self.stale_timeout,
-                "must be finite and > 0 [s]",
+                &format!("must be in (0, {day}] s (the budget of any duration: one day)"),
             ));
         }
-        if !(self.diagnostics_period.is_finite() && self.diagnostics_period >= 0.01) {
+        if !(self.diagnostics_period.is_finite()
+            && self.diagnostics_period >= 0.01
+            && self.diagnostics_period <= day)
+        {
             return Err(bad(
                 "diagnostics_period",
                 self.diagnostics_period,
-                "must be finite and ≥ 0.01 [s]",
+                &format!("must be in [0.01, {day}] s (the budget of any duration: one day)"),
             ));
         }
         self.alarm.validate().map_err(|e| SettingsError::Invalid {
@@ -333,6 +343,18 @@ impl NodeSettings {
             value: e.value.to_string(),
             reason: e.reason.into(),
         })?;
+        for (name, v) in [
+            ("alarm.on_delay", self.alarm.on_delay),
+            ("alarm.off_delay", self.alarm.off_delay),
+        ] {
+            if v > day {
+                return Err(bad(
+                    name,
+                    v,
+                    &format!("must be in [0, {day}] s (the budget of any duration: one day)"),
+                ));
+            }
+        }
         self.uncertain_params()
             .validate()
             .map_err(|e| SettingsError::Invalid {

@@ -92,7 +92,7 @@ impl RangeRpm {
                 "a range needs at least 2 speeds",
             ));
         }
-        Ok(())
+        super::budget::check_sweep(&format!("{field}.count"), self.count)
     }
 }
 

@@ -193,6 +193,6 @@ impl SurrogateConfig {
                 ));
             }
         }
-        Ok(())
+        super::budget::check_surrogate(self)
     }
 }

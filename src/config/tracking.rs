@@ -204,6 +204,16 @@ impl TrackingConfig {
                 ));
             }
         }
+        if self.channels.len() > super::budget::MAX_CHANNELS {
+            return Err(ConfigError::invalid(
+                "tracking.channels",
+                format!("{} channels", self.channels.len()),
+                format!(
+                    "above the budget of {} (each builds and serves its own surrogate)",
+                    super::budget::MAX_CHANNELS
+                ),
+            ));
+        }
         for (i, c) in self.channels.iter().enumerate() {
             let f = |k: &str| format!("tracking.channels[{i}].{k}");
             if !name_ok(&c.name) || c.name == MEASURED_CHANNEL {

@@ -42,6 +42,14 @@ impl Launch {
 pub enum LaunchError {
     #[error(transparent)]
     RosArgs(#[from] RosArgsError),
+    /// A node name or namespace that ROS 2 would refuse (`rmw_validate_node_name`,
+    /// `rmw_validate_namespace`).
+    #[error("{what} `{value}`: {reason}")]
+    Name {
+        what: &'static str,
+        value: String,
+        reason: String,
+    },
     #[error("{source_name}: {error}")]
     Param {
         /// The parameter file, or `-p`.
@@ -62,6 +70,7 @@ pub fn launch(
         error,
     })?;
     let names = NameResolver::new(&settings.node_name, &settings.namespace, ros_args);
+    check_names(&names)?;
     let fqn = names.fqn();
     let mut settings = settings;
     for (path, text) in params_files {
@@ -93,6 +102,74 @@ pub fn launch(
         calibration: Config::default_builtin().calibration,
         tracking: TrackingConfig::default(),
     })
+}
+
+/// The longest node name or namespace ROS 2 accepts [characters].
+const MAX_NAME_LEN: usize = 255;
+
+/// Why `token` (a node name, or one part of a namespace) is not a ROS 2 name: empty, a character
+/// other than `[A-Za-z0-9_]`, or a leading digit.
+fn token_error(token: &str) -> Option<String> {
+    if token.is_empty() {
+        return Some("is empty".into());
+    }
+    if let Some((i, c)) = token
+        .char_indices()
+        .find(|(_, c)| !(c.is_ascii_alphanumeric() || *c == '_'))
+    {
+        return Some(format!(
+            "character {c:?} at {i} is not allowed (only letters, digits and `_`)"
+        ));
+    }
+    if token.starts_with(|c: char| c.is_ascii_digit()) {
+        return Some("must not start with a digit".into());
+    }
+    None
+}
+
+/// Checks the resolved node name and namespace against the ROS 2 naming rules, before anything
+/// is built: a name the middleware would refuse is an error naming the value and the rule.
+pub fn check_names(names: &NameResolver) -> Result<(), LaunchError> {
+    let bad = |what, value: &str, reason: String| LaunchError::Name {
+        what,
+        value: value.to_string(),
+        reason,
+    };
+    let node = &names.node_name;
+    if node.len() > MAX_NAME_LEN {
+        return Err(bad(
+            "node name",
+            node,
+            format!("longer than {MAX_NAME_LEN} characters"),
+        ));
+    }
+    if let Some(r) = token_error(node) {
+        return Err(bad("node name", node, r));
+    }
+    let ns = &names.namespace;
+    if ns.len() > MAX_NAME_LEN {
+        return Err(bad(
+            "namespace",
+            ns,
+            format!("longer than {MAX_NAME_LEN} characters"),
+        ));
+    }
+    let Some(rest) = ns.strip_prefix('/') else {
+        return Err(bad("namespace", ns, "must start with `/`".into()));
+    };
+    if !rest.is_empty() {
+        for part in rest.split('/') {
+            if let Some(r) = token_error(part) {
+                let r = if part.is_empty() {
+                    "has an empty part (`//` or a trailing `/`)".to_string()
+                } else {
+                    format!("part `{part}` {r}")
+                };
+                return Err(bad("namespace", ns, r));
+            }
+        }
+    }
+    Ok(())
 }
 
 #[cfg(test)]

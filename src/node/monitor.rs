@@ -162,6 +162,9 @@ impl Monitor {
             Some("not a finite number")
         } else if raw < 0.0 {
             Some("negative")
+        } else if raw.is_sign_negative() {
+            // −0.0: the sign bit of a reversed or mis-scaled sensor; refused like any negative.
+            Some("negative zero (−0.0)")
         } else if omega > self.settings.max_speed {
             Some("above max_speed")
         } else {
@@ -536,10 +539,15 @@ mod tests {
     #[test]
     fn bad_inputs_are_counted_and_refused() {
         let mut m = Monitor::new(settings(), 0.0);
-        for raw in [f64::NAN, -1.0, f64::INFINITY, 1e9] {
+        for raw in [f64::NAN, -1.0, f64::INFINITY, 1e9, -0.0] {
             let e = m.on_speed(0.1, raw, &Const, Header::default()).unwrap_err();
             assert!(e.to_string().contains("shaft_speed"), "{e}");
         }
+        assert!(m
+            .on_speed(0.1, -0.0, &Const, Header::default())
+            .unwrap_err()
+            .to_string()
+            .contains("−0.0"));
         for a in [f64::NAN, -1e-6] {
             m.on_measurement(0.1, a).unwrap_err();
         }
@@ -548,7 +556,7 @@ mod tests {
         m.on_uncertain(UncertainParameter::MeshStiffness, -1.0, 0.1)
             .unwrap_err();
         let c = m.counters();
-        assert_eq!((c.bad_speed, c.bad_measurement, c.bad_parameter), (4, 2, 2));
+        assert_eq!((c.bad_speed, c.bad_measurement, c.bad_parameter), (6, 2, 2));
         assert_eq!(c.predictions, 0);
         let d = m.diagnostics(0.2, "/n", &RebuildStatus::default(), 5, Header::default());
         let get = |k: &str| {
@@ -560,7 +568,9 @@ mod tests {
                 .value
                 .clone()
         };
-        assert_eq!(get("bad_speed"), "4");
+        assert_eq!(get("bad_speed"), "6");
+        // +0.0 is a machine at standstill: accepted.
+        assert!(m.on_speed(0.3, 0.0, &Const, Header::default()).is_ok());
         assert!(get("last_rejection").contains("mesh_stiffness.scale"));
     }
 

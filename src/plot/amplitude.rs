@@ -1,8 +1,10 @@
 //! Amplitude against speed on a logarithmic amplitude axis, as in the paper's Figs. 8–16: curves and
 //! shaded bands. Rendering is pure: it returns the SVG text; the CLI writes it.
 
-use plotters::coord::combinators::IntoLogRange;
 use plotters::prelude::*;
+
+use super::axis;
+use super::canvas::{self, font, px, stroke};
 
 /// One curve.
 #[derive(Debug, Clone)]
@@ -43,11 +45,10 @@ pub struct AmplitudeChart {
     pub bands: Vec<Band>,
     /// Curves, drawn over the bands.
     pub curves: Vec<Curve>,
-    /// Vertical markers (abscissa, label), e.g. critical speeds or alarms.
-    pub markers: Vec<(f64, String)>,
 }
 
-const PALETTE: [RGBColor; 6] = [
+/// The chart colours (matplotlib's "tab10", first six).
+pub const PALETTE: [RGBColor; 6] = [
     RGBColor(31, 119, 180),
     RGBColor(214, 39, 40),
     RGBColor(44, 160, 44),
@@ -56,24 +57,13 @@ const PALETTE: [RGBColor; 6] = [
     RGBColor(23, 190, 207),
 ];
 
-/// A tick label: plain decimals with three significant digits between 0.01 and 10⁴, scientific
-/// notation outside.
-fn tick_label(v: f64) -> String {
-    let a = v.abs();
-    if a == 0.0 || !(1e-2..1e4).contains(&a) {
-        return format!("{v:.2e}");
-    }
-    let decimals = (2 - a.log10().floor() as i32).max(0) as usize;
-    format!("{v:.decimals$}")
-}
-
 impl AmplitudeChart {
-    /// Renders the chart as SVG text, `width` × `height` pixels.
+    /// Renders the chart as SVG text, `width` × `height` display pixels.
     pub fn to_svg(&self, width: u32, height: u32) -> Result<String, String> {
-        let mut svg = String::new();
-        self.draw(SVGBackend::with_string(&mut svg, (width, height)))
-            .map_err(|e| format!("plot `{}`: {e}", self.title))?;
-        Ok(svg)
+        canvas::render(width, height, |root| {
+            self.draw(root)
+                .map_err(|e| format!("plot `{}`: {e}", self.title))
+        })
     }
 
     fn extent(&self) -> ((f64, f64), (f64, f64)) {
@@ -100,38 +90,40 @@ impl AmplitudeChart {
         });
         let (x0, x1) = if x0 < x1 {
             (x0, x1)
-        } else {
+        } else if x0.is_finite() {
             (x0 - 1.0, x0 + 1.0)
+        } else {
+            (0.0, 1.0)
         };
         let (y0, y1) = if y0.is_finite() && y0 < y1 {
             (y0, y1)
+        } else if y0.is_finite() {
+            (y0 / 2.0, y0 * 2.0)
         } else {
             (1e-3, 1.0)
         };
-        // A little headroom on the log axis.
-        ((x0, x1), (y0 / 1.3, y1 * 1.3))
+        // Headroom on the log axis: 3 % of the range each side, at least a factor 1.02.
+        let pad = (y1 / y0).powf(0.03).max(1.02);
+        ((x0, x1), (y0 / pad, y1 * pad))
     }
 
-    fn draw<DB: DrawingBackend>(
-        &self,
-        backend: DB,
-    ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
-        let root = backend.into_drawing_area();
-        root.fill(&WHITE)?;
+    fn draw(&self, root: &canvas::Area<'_>) -> Result<(), String> {
+        let e = |e: DrawingAreaErrorKind<_>| e.to_string();
         let ((x0, x1), (y0, y1)) = self.extent();
-        let mut chart = ChartBuilder::on(&root)
-            .caption(&self.title, ("sans-serif", 20))
-            .margin(12)
-            .x_label_area_size(40)
-            .y_label_area_size(70)
-            .build_cartesian_2d(x0..x1, (y0..y1).log_scale())?;
-        chart
-            .configure_mesh()
-            .x_desc(self.x_label.as_str())
+        let mut chart = ChartBuilder::on(root)
+            .caption(&self.title, font(20))
+            .margin(px(12))
+            .margin_right(px(24))
+            .x_label_area_size(px(44))
+            .y_label_area_size(px(70))
+            .build_cartesian_2d(axis::linear(x0, x1, 6), axis::log(y0, y1))
+            .map_err(e)?;
+        let mut mesh = chart.configure_mesh();
+        canvas::style_mesh(&mut mesh);
+        mesh.x_desc(self.x_label.as_str())
             .y_desc(self.y_label.as_str())
-            .y_labels(12)
-            .y_label_formatter(&|v| tick_label(*v))
-            .draw()?;
+            .draw()
+            .map_err(e)?;
         for (i, band) in self.bands.iter().enumerate() {
             let color = PALETTE[i % PALETTE.len()];
             let outline: Vec<(f64, f64)> = band
@@ -145,11 +137,10 @@ impl AmplitudeChart {
                 .draw_series(std::iter::once(Polygon::new(
                     outline,
                     color.mix(0.25).filled(),
-                )))?
+                )))
+                .map_err(e)?
                 .label(band.label.as_str())
-                .legend(move |(x, y)| {
-                    Rectangle::new([(x, y - 5), (x + 16, y + 5)], color.mix(0.4).filled())
-                });
+                .legend(move |p| canvas::legend_box(p, color.mix(0.4).filled()));
         }
         for (i, curve) in self.curves.iter().enumerate() {
             let color = PALETTE[(i + self.bands.len()) % PALETTE.len()];
@@ -158,37 +149,24 @@ impl AmplitudeChart {
                 .iter()
                 .copied()
                 .zip(curve.y.iter().copied())
+                .filter(|(x, y)| x.is_finite() && *y > 0.0 && y.is_finite())
                 .collect();
-            let style = color.stroke_width(2);
+            let style = stroke(color, 2);
             let series = if curve.dashed {
-                chart.draw_series(DashedLineSeries::new(points, 6, 4, style))?
+                chart
+                    .draw_series(DashedLineSeries::new(points, px(6), px(4), style))
+                    .map_err(e)?
             } else {
-                chart.draw_series(LineSeries::new(points, style))?
+                chart
+                    .draw_series(LineSeries::new(points, style))
+                    .map_err(e)?
             };
-            series.label(curve.label.as_str()).legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 16, y)], color.stroke_width(2))
-            });
+            series
+                .label(curve.label.as_str())
+                .legend(move |p| canvas::legend_line(p, style));
         }
-        for (x, label) in &self.markers {
-            let grey = RGBColor(120, 120, 120);
-            chart.draw_series(DashedLineSeries::new(
-                vec![(*x, y0), (*x, y1)],
-                3,
-                3,
-                grey.stroke_width(1),
-            ))?;
-            chart.draw_series(std::iter::once(Text::new(
-                label.clone(),
-                (*x, y1 / 1.2),
-                ("sans-serif", 12).into_font().color(&grey),
-            )))?;
-        }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .position(SeriesLabelPosition::UpperLeft)
-            .draw()?;
-        root.present()
+        let mut legend = chart.configure_series_labels();
+        canvas::style_legend(&mut legend, SeriesLabelPosition::UpperLeft);
+        legend.draw().map_err(e)
     }
 }

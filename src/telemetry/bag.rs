@@ -1,11 +1,14 @@
 //! Telemetry as a rosbag2 MCAP file (profile `ros2`): `std_msgs/msg/Float64` in CDR on a speed
-//! topic [rad/s] and a measured topic [m], read directly with the `mcap` crate. The time of a
-//! sample is the message's log time, relative to the first message.
+//! topic [rad/s] and a measured topic [m], written with the `mcap` crate and read by the bounded
+//! walker of [`super::mcap_walk`]. The time of a sample is the message's log time, relative to the
+//! first message.
 
 use std::collections::BTreeMap;
 use std::io::Cursor;
+use std::ops::ControlFlow;
 
 use super::cdr::{decode_float64, encode_float64};
+use super::mcap_walk::McapFile;
 use super::{Recording, Row, Sample, Signal, TelemetryError};
 
 /// The ROS 2 type both topics carry.
@@ -33,27 +36,20 @@ fn mcap_err(e: mcap::McapError) -> TelemetryError {
 
 /// Reads a rosbag2 MCAP file. Messages on other topics are skipped and counted; a speed or measured
 /// message that is not a CDR `Float64` is an error naming the message number (1-based, file order).
+/// A damaged file is an error naming the record's offset; a truncated one (no footer: the recorder
+/// died) gives every complete message before the cut, and says so in
+/// [`Recording::truncated`].
 pub fn read(bytes: &[u8], topics: &Topics) -> Result<Recording, TelemetryError> {
-    match mcap::read::LinearReader::new(bytes)
-        .map_err(mcap_err)?
-        .next()
-    {
-        Some(Ok(mcap::records::Record::Header(h))) if h.profile == "ros2" => {}
-        Some(Ok(mcap::records::Record::Header(h))) => {
-            return Err(TelemetryError::Profile { profile: h.profile })
-        }
-        Some(Err(e)) => return Err(mcap_err(e)),
-        _ => return Err(TelemetryError::Mcap("no header record".into())),
+    let file = McapFile::open(bytes)?;
+    if file.profile != "ros2" {
+        return Err(TelemetryError::Profile {
+            profile: file.profile,
+        });
     }
     let mut rec = Recording::default();
     let mut stamped: Vec<(u64, Sample)> = Vec::new();
     let mut last_log_time = 0u64;
-    for (i, m) in mcap::MessageStream::new(bytes)
-        .map_err(mcap_err)?
-        .enumerate()
-    {
-        let number = i + 1;
-        let m = m.map_err(|e| TelemetryError::Mcap(format!("message {number}: {e}")))?;
+    let walk = file.walk(|m| {
         rec.records += 1;
         let topic = &m.channel.topic;
         let signal = if *topic == topics.speed {
@@ -62,10 +58,10 @@ pub fn read(bytes: &[u8], topics: &Topics) -> Result<Recording, TelemetryError> 
             Signal::Measured
         } else {
             *rec.unknown_topics.entry(topic.clone()).or_default() += 1;
-            continue;
+            return Ok(ControlFlow::Continue(()));
         };
         let bad = |reason: String| TelemetryError::Message {
-            message: number,
+            message: m.number,
             topic: topic.clone(),
             reason,
         };
@@ -79,7 +75,7 @@ pub fn read(bytes: &[u8], topics: &Topics) -> Result<Recording, TelemetryError> 
                 m.channel.message_encoding
             )));
         }
-        let value = decode_float64(&m.data).map_err(|e| bad(e.to_string()))?;
+        let value = decode_float64(m.data).map_err(|e| bad(e.to_string()))?;
         if m.log_time < last_log_time {
             rec.reordered += 1;
         }
@@ -92,7 +88,9 @@ pub fn read(bytes: &[u8], topics: &Topics) -> Result<Recording, TelemetryError> 
                 value,
             },
         ));
-    }
+        Ok(ControlFlow::Continue(()))
+    })?;
+    rec.truncated = walk.truncated;
     // Replay in log-time order (stable: equal stamps keep their file order).
     stamped.sort_by_key(|(t, _)| *t);
     let t0 = stamped.first().map_or(0, |(t, _)| *t);

@@ -5,6 +5,9 @@
 //!   noise, a fault injected at a time;
 //! - [`csv`], [`bag`]: recordings as CSV (`time_s,speed_rad_s,measured_m`) and as rosbag2 MCAP
 //!   (ros2 profile, CDR `std_msgs/msg/Float64` on the speed and measured topics);
+//! - [`mcap_walk`]: the bounded MCAP reader under [`bag`] and [`waveform_bag`]: every length
+//!   checked before it is used, chunks decompressed within a stated budget, a truncated file
+//!   recovered;
 //! - [`replay`]: the node's [`Monitor`](crate::node::monitor::Monitor) driven by a recording,
 //!   deterministically and as fast as the band model answers;
 //! - [`waveform_bag`], [`waveforms`]: raw-signal recordings (Waveform, Keyphasor, speed) as
@@ -17,6 +20,7 @@
 pub mod bag;
 pub mod cdr;
 pub mod csv;
+pub mod mcap_walk;
 pub mod plant;
 pub mod replay;
 pub mod sampled_band;
@@ -40,6 +44,41 @@ pub struct Recording {
     pub reordered: u64,
     /// CSV columns that were not used.
     pub ignored_columns: Vec<String>,
+    /// Set when the file ends early (an MCAP file whose recorder died before the summary and
+    /// footer): the samples are those of every complete message before the cut.
+    pub truncated: Option<Truncation>,
+}
+
+/// Where a recording that ends early stops, and what was kept of it: every complete message
+/// (inside complete chunks) before the first incomplete record, as `mcap recover` and
+/// `ros2 bag reindex` keep them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Truncation {
+    /// Length of the file: the byte at which it ends.
+    pub at_byte: u64,
+    /// Start of the first incomplete record (a byte offset): nothing from it on is read.
+    pub record_offset: u64,
+    /// Complete messages read before it (on every topic).
+    pub messages_recovered: usize,
+}
+
+impl Truncation {
+    /// One sentence for the reader of a report: where the file ends and what was recovered.
+    pub fn note(&self) -> String {
+        let inside = if self.record_offset < self.at_byte {
+            format!(
+                " inside a record that starts at byte {}",
+                self.record_offset
+            )
+        } else {
+            String::new()
+        };
+        format!(
+            "the file is truncated: it ends at byte {}{inside} (no summary or footer); {} \
+             complete messages before it were recovered",
+            self.at_byte, self.messages_recovered
+        )
+    }
 }
 
 impl Recording {
@@ -79,6 +118,9 @@ impl Recording {
         }
         if !self.ignored_columns.is_empty() {
             s += &format!("; ignored columns: {}", self.ignored_columns.join(", "));
+        }
+        if let Some(t) = &self.truncated {
+            s += &format!("; {}", t.note());
         }
         s
     }
@@ -128,6 +170,9 @@ pub enum TelemetryError {
     },
     #[error("MCAP: {0}")]
     Mcap(String),
+    /// A damaged MCAP file: the record (byte offset from the start of the file) and what is wrong.
+    #[error("MCAP record at byte {offset}: {reason}")]
+    McapRecord { offset: u64, reason: String },
     #[error("MCAP profile `{profile}`: expected `ros2` (a rosbag2 file)")]
     Profile { profile: String },
     #[error("MCAP message {message} on `{topic}`: {reason}")]

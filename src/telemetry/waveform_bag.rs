@@ -6,9 +6,11 @@
 
 use std::collections::BTreeMap;
 use std::io::Cursor;
+use std::ops::ControlFlow;
 
 use super::cdr::{decode, decode_float64, encode, encode_float64};
-use super::TelemetryError;
+use super::mcap_walk::McapFile;
+use super::{TelemetryError, Truncation};
 use crate::msgs::{Keyphasor, Waveform};
 
 /// Topics of a raw-signal recording.
@@ -50,9 +52,34 @@ pub struct RawRecording {
     pub messages: Vec<(f64, RawMessage)>,
     /// Messages on other topics, by topic.
     pub unknown_topics: BTreeMap<String, u64>,
+    /// Set when the file ends early (no footer): the messages are every complete one before the
+    /// cut.
+    pub truncated: Option<Truncation>,
 }
 
 impl RawRecording {
+    /// What was skipped or lost, as sentences for a report: messages on unknown topics, and a
+    /// truncated file's cut. Empty when everything was read.
+    pub fn notes(&self) -> Vec<String> {
+        let mut v = Vec::new();
+        let unknown: u64 = self.unknown_topics.values().sum();
+        if unknown > 0 {
+            let list: Vec<String> = self
+                .unknown_topics
+                .iter()
+                .map(|(t, n)| format!("{t} ({n})"))
+                .collect();
+            v.push(format!(
+                "skipped {unknown} messages on unknown topics: {}",
+                list.join(", ")
+            ));
+        }
+        if let Some(t) = &self.truncated {
+            v.push(t.note());
+        }
+        v
+    }
+
     /// Counts of waveform, keyphasor and speed messages.
     pub fn counts(&self) -> (usize, usize, usize) {
         let mut c = (0, 0, 0);
@@ -71,25 +98,33 @@ fn mcap_err(e: mcap::McapError) -> TelemetryError {
     TelemetryError::Mcap(e.to_string())
 }
 
-/// Whether an MCAP file carries raw waveforms (a channel on [`WAVEFORM_TOPIC`]).
+/// Whether an MCAP file carries raw waveforms (a message on [`WAVEFORM_TOPIC`] before any
+/// damage; a file that cannot be read says no, and its reader then names the damage).
 pub fn has_waveforms(bytes: &[u8]) -> bool {
-    mcap::MessageStream::new(bytes)
-        .is_ok_and(|mut s| s.any(|m| m.is_ok_and(|m| m.channel.topic == WAVEFORM_TOPIC)))
+    let mut found = false;
+    let _ = McapFile::open(bytes).and_then(|f| {
+        f.walk(|m| {
+            found = m.channel.topic == WAVEFORM_TOPIC;
+            Ok(if found {
+                ControlFlow::Break(())
+            } else {
+                ControlFlow::Continue(())
+            })
+        })
+    });
+    found
 }
 
-/// Reads a raw-signal recording; a message of the wrong type is an error naming its number.
+/// Reads a raw-signal recording; a message of the wrong type is an error naming its number, a
+/// damaged file one naming the record's offset. A truncated file (no footer: the recorder died)
+/// gives every complete message before the cut and says so in [`RawRecording::truncated`].
 pub fn read(bytes: &[u8]) -> Result<RawRecording, TelemetryError> {
     let mut rec = RawRecording::default();
     let mut stamped: Vec<(u64, RawMessage)> = Vec::new();
-    for (i, m) in mcap::MessageStream::new(bytes)
-        .map_err(mcap_err)?
-        .enumerate()
-    {
-        let number = i + 1;
-        let m = m.map_err(|e| TelemetryError::Mcap(format!("message {number}: {e}")))?;
+    let walk = McapFile::open(bytes)?.walk(|m| {
         let topic = m.channel.topic.as_str();
         let bad = |reason: String| TelemetryError::Message {
-            message: number,
+            message: m.number,
             topic: topic.to_string(),
             reason,
         };
@@ -107,24 +142,26 @@ pub fn read(bytes: &[u8]) -> Result<RawRecording, TelemetryError> {
         let msg = match topic {
             WAVEFORM_TOPIC => {
                 expect("gearbox_monitor_msgs/msg/Waveform")?;
-                RawMessage::Waveform(decode(&m.data).map_err(|e| bad(e.to_string()))?)
+                RawMessage::Waveform(decode(m.data).map_err(|e| bad(e.to_string()))?)
             }
             KEYPHASOR_TOPIC => {
                 expect("gearbox_monitor_msgs/msg/Keyphasor")?;
-                let k: Keyphasor = decode(&m.data).map_err(|e| bad(e.to_string()))?;
+                let k: Keyphasor = decode(m.data).map_err(|e| bad(e.to_string()))?;
                 RawMessage::Pulses(k.pulses.iter().map(|t| t.as_secs_f64()).collect())
             }
             SPEED_TOPIC => {
                 expect(super::bag::FLOAT64)?;
-                RawMessage::Speed(decode_float64(&m.data).map_err(|e| bad(e.to_string()))?)
+                RawMessage::Speed(decode_float64(m.data).map_err(|e| bad(e.to_string()))?)
             }
             other => {
                 *rec.unknown_topics.entry(other.to_string()).or_default() += 1;
-                continue;
+                return Ok(ControlFlow::Continue(()));
             }
         };
         stamped.push((m.log_time, msg));
-    }
+        Ok(ControlFlow::Continue(()))
+    })?;
+    rec.truncated = walk.truncated;
     stamped.sort_by_key(|(t, _)| *t);
     rec.messages = stamped
         .into_iter()

@@ -178,7 +178,7 @@ pub fn simulate(
     messages.sort_by(|a, b| a.0.total_cmp(&b.0));
     Ok(RawRecording {
         messages,
-        unknown_topics: Default::default(),
+        ..Default::default()
     })
 }
 

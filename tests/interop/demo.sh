@@ -3,7 +3,8 @@
 # private network namespace whose only interface is lo (docs/design.md §DDS). Checks: it finishes by
 # itself, every row got a prediction, the node commissioned itself (calibrated during the first
 # cycle), the fault is detected and nothing was raised before it, the tracked channels of the raw
-# signals serve the calibration and see the fault at 1X only, the plot is written; the
+# signals serve the calibration and see the fault at 1X only, the plot and the interactive report
+# are written (the report opened in headless Chromium by report_check.py); the
 # recorded MCAP replays offline with the same commissioning to the same single alarm. Needs root.
 set -eu
 cd "$(dirname "$0")/../.."
@@ -26,6 +27,9 @@ grep -Eq '^channel order1_x \(order 1\): [1-9][0-9]* blocks tracked, band of cal
 grep -Eq '^channel mesh_x \(order 46\): [1-9][0-9]* blocks tracked, band of calibration [1-9][0-9]*; alarms raised 0 ' "$OUT/stdout" || fail "mesh channel"
 grep -q "^plot: $OUT/demo.svg" "$OUT/stdout" || fail "no plot path"
 [ -s "$OUT/demo.svg" ] || fail "empty plot"
+grep -q "^report: $OUT/report.html" "$OUT/stdout" || fail "no report path"
+# The interactive report in headless Chromium, as tests/interop/report.sh checks the others.
+python3 tests/interop/report_check.py demo="$OUT"
 "$BIN" replay --commission --input "$OUT/run.mcap" --out "$OUT/replay" | tee "$OUT/replay.txt"
 grep -q 'calibrated on' "$OUT/replay.txt" || fail "the replay did not commission"
 grep -q 'alarms raised: 1$' "$OUT/replay.txt" || fail "the recorded run does not replay to one alarm"

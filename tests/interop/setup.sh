@@ -1,6 +1,7 @@
 #!/bin/sh
 # Installs the Python peers of the interop tests on a fresh machine (no ROS install needed):
-#  - rosbags (CDR check, tests/interop/cdr.sh) into the current python3;
+#  - rosbags (CDR check, tests/interop/cdr.sh), playwright and pillow (report check,
+#    tests/interop/report.sh) into the current python3;
 #  - ROS 2 Jazzy rclpy + FastDDS from the PyPI `ros-jazzy-*` wheels into a venv (the wheels'
 #    `ros-wheels-bootstrapper` sets LD_LIBRARY_PATH etc. from a .pth file, so no `source setup.bash`).
 # The venv lives at $GEARBOX_ROS_VENV (default ~/.cache/gearbox_monitor/ros-venv); node.sh uses it.
@@ -8,6 +9,9 @@
 set -eu
 VENV="${GEARBOX_ROS_VENV:-$HOME/.cache/gearbox_monitor/ros-venv}"
 python3 -m pip install --quiet rosbags
+# The report check (tests/interop/report.sh): Playwright drives Debian's /usr/bin/chromium (no browser
+# download: `playwright install` is never run), Pillow reads the screenshots.
+python3 -m pip install --quiet playwright pillow
 if [ ! -x "$VENV/bin/python" ]; then
   python3 -m venv "$VENV"
 fi

@@ -24,6 +24,7 @@ const LAYERS: &[(&str, &[&str])] = &[
     ("node", &["calibration", "msgs", "signal"]),
     ("telemetry", &["node"]),
     ("plot", &["telemetry"]),
+    ("report", &["plot"]),
     ("validation", &["telemetry"]),
 ];
 
@@ -227,6 +228,6 @@ fn the_checker_sees_an_upward_use() {
     assert!(a["node"].contains("units") && a["node"].contains("uq"));
     assert!(a.iter().all(|(m, ok)| *m == "node"
         || !ok.contains("node")
-        || ["telemetry", "plot", "validation"].contains(m)));
+        || ["telemetry", "plot", "report", "validation"].contains(m)));
     assert!(a["uq"].is_empty() && !a["config"].contains("model"));
 }

@@ -1,16 +1,21 @@
 //! The one integration-test binary: each concept has its own module.
 
+mod budget;
 mod calibration;
 mod channels;
 mod cli;
 mod config;
 mod layering;
+mod mcap_damage;
 mod model;
 mod msgs_cdr;
 #[cfg(feature = "ros")]
 mod node;
+mod output;
 mod pce;
+mod plot;
 mod replay;
+mod report;
 mod response;
 mod signal;
 mod study;

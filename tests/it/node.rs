@@ -724,4 +724,5 @@ fn rclpy_receives_rotor_predictions() {
 }
 
 mod calibration;
+mod signals;
 mod tracking;
