@@ -37,13 +37,11 @@ pub fn stderr(args: fmt::Arguments<'_>) {
 /// Flushes stdout first, since a full disk may only show there.
 pub fn finish() -> Option<io::Error> {
     stdout(format_args!(""), true);
-    let failed = STDOUT_FAILURE.lock().unwrap_or_else(|e| e.into_inner());
-    match failed.as_ref() {
-        Some(e) if e.kind() != io::ErrorKind::BrokenPipe => {
-            Some(io::Error::new(e.kind(), e.to_string()))
-        }
-        _ => None,
-    }
+    let failed = STDOUT_FAILURE
+        .lock()
+        .unwrap_or_else(|e| e.into_inner())
+        .take();
+    failed.filter(|e| e.kind() != io::ErrorKind::BrokenPipe)
 }
 
 /// `println!` that never panics (see the module doc).

@@ -98,17 +98,8 @@ impl Recording {
         if let (Some(a), Some(b)) = (self.samples.first(), self.samples.last()) {
             s += &format!(", {:.3}–{:.3} s", a.time, b.time);
         }
-        let unknown: u64 = self.unknown_topics.values().sum();
-        if unknown > 0 {
-            let list: Vec<String> = self
-                .unknown_topics
-                .iter()
-                .map(|(t, n)| format!("{t} ({n})"))
-                .collect();
-            s += &format!(
-                "; skipped {unknown} messages on unknown topics: {}",
-                list.join(", ")
-            );
+        if let Some(note) = unknown_topics_note(&self.unknown_topics) {
+            s += &format!("; {note}");
         }
         if self.reordered > 0 {
             s += &format!(
@@ -183,4 +174,19 @@ pub enum TelemetryError {
     },
     #[error("the recording has no {0} samples")]
     Empty(&'static str),
+}
+
+/// "skipped N messages on unknown topics: /a (2), /b (1)", or `None` when there were none.
+pub fn unknown_topics_note(unknown_topics: &BTreeMap<String, u64>) -> Option<String> {
+    let unknown: u64 = unknown_topics.values().sum();
+    (unknown > 0).then(|| {
+        let list: Vec<String> = unknown_topics
+            .iter()
+            .map(|(t, n)| format!("{t} ({n})"))
+            .collect();
+        format!(
+            "skipped {unknown} messages on unknown topics: {}",
+            list.join(", ")
+        )
+    })
 }

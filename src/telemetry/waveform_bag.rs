@@ -61,19 +61,9 @@ impl RawRecording {
     /// What was skipped or lost, as sentences for a report: messages on unknown topics, and a
     /// truncated file's cut. Empty when everything was read.
     pub fn notes(&self) -> Vec<String> {
-        let mut v = Vec::new();
-        let unknown: u64 = self.unknown_topics.values().sum();
-        if unknown > 0 {
-            let list: Vec<String> = self
-                .unknown_topics
-                .iter()
-                .map(|(t, n)| format!("{t} ({n})"))
-                .collect();
-            v.push(format!(
-                "skipped {unknown} messages on unknown topics: {}",
-                list.join(", ")
-            ));
-        }
+        let mut v: Vec<String> = super::unknown_topics_note(&self.unknown_topics)
+            .into_iter()
+            .collect();
         if let Some(t) = &self.truncated {
             v.push(t.note());
         }

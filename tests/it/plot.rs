@@ -13,7 +13,8 @@ use gearbox_monitor::plot::calibration::{
     marginals_svg, traces_svg, Marginal, PredictivePlot, SpeedBand, Trace,
 };
 use gearbox_monitor::plot::campbell::{
-    campbell_svg, critical_label, damping_colour, damping_scale_max, is_critical,
+    campbell_svg, critical_label, damping_colour, damping_scale_max, frequency_axis_top,
+    is_critical,
 };
 use gearbox_monitor::plot::replay::{PlotPoint, ReplayPlot};
 use gearbox_monitor::units;
@@ -462,13 +463,7 @@ fn campbell_of_the_paper_system_shows_its_damping_range() {
     }
     // Every critical speed (ζ ≤ 0.2) inside the plotted frequency range is labelled, no other
     // crossing is.
-    let fmax = c
-        .curves
-        .iter()
-        .flat_map(|m| m.frequency.iter())
-        .filter(|f| f.is_finite())
-        .fold(0.0f64, |a, &f| a.max(f))
-        * 1.05;
+    let fmax = units::hz(frequency_axis_top(&c));
     let inside: Vec<_> = criticals.iter().filter(|cs| cs.frequency <= fmax).collect();
     assert!(inside.iter().any(|cs| is_critical(cs)) && inside.iter().any(|cs| !is_critical(cs)));
     for cs in inside {
