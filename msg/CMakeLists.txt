@@ -11,6 +11,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/AlarmState.msg"
   "msg/UncertainParameter.msg"
   "msg/Measurement.msg"
+  "msg/ShaftSpeed.msg"
   "msg/PosteriorSummary.msg"
   "msg/Calibration.msg"
   "msg/Waveform.msg"

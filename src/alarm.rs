@@ -276,6 +276,15 @@ impl Alarm {
         self.last
     }
 
+    /// Holds the latch again, as it was before a restart (the journal said it was held): the
+    /// alarm is asserted, in [`State::Latched`] until acknowledged, whatever comes next.
+    pub fn restore_latch(&mut self) -> Verdict {
+        self.latch = true;
+        let v = self.last;
+        self.last = self.verdict_for(v.decision, v.threshold, v.residual);
+        self.last
+    }
+
     fn verdict_for(&self, decision: Decision, threshold: f64, residual: f64) -> Verdict {
         let state = match self.cond {
             Cond::Normal if self.latch => State::Latched,

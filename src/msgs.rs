@@ -238,6 +238,20 @@ pub struct Measurement {
     pub amplitude: f64,
 }
 
+/// `gearbox_monitor_msgs/msg/ShaftSpeed`: a speed with the time it was measured.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct ShaftSpeed {
+    pub header: Header,
+    /// Shaft speed, in the node's `speed_unit` [rad/s or r/min].
+    pub speed: f64,
+}
+
+/// `rosgraph_msgs/msg/Clock`: the simulated time on `/clock` (`ros2 bag play --clock`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct Clock {
+    pub clock: Time,
+}
+
 /// `gearbox_monitor_msgs/msg/PosteriorSummary`: what a calibration learned about one unknown.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct PosteriorSummary {

@@ -72,8 +72,78 @@ pub struct Remap {
     pub to: String,
 }
 
+/// Severity of a log message, as rcutils and `rcl_interfaces/msg/Log` number them.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum LogLevel {
+    Debug = 10,
+    #[default]
+    Info = 20,
+    Warn = 30,
+    Error = 40,
+    Fatal = 50,
+}
+
+impl LogLevel {
+    pub const ALL: [LogLevel; 5] = [
+        LogLevel::Debug,
+        LogLevel::Info,
+        LogLevel::Warn,
+        LogLevel::Error,
+        LogLevel::Fatal,
+    ];
+
+    /// The name rcutils uses (`--log-level warn`, `rqt_console`).
+    pub fn name(self) -> &'static str {
+        match self {
+            LogLevel::Debug => "debug",
+            LogLevel::Info => "info",
+            LogLevel::Warn => "warn",
+            LogLevel::Error => "error",
+            LogLevel::Fatal => "fatal",
+        }
+    }
+
+    /// The value of `rcl_interfaces/msg/Log.level`.
+    pub fn code(self) -> u8 {
+        self as u8
+    }
+
+    /// `--log-level` as rcl reads it: a severity name in any case (`warning` too), or
+    /// `LOGGER:=SEVERITY` for one logger (this node's logger is its name).
+    pub fn parse(value: &str) -> Option<LogLevel> {
+        let v = value.to_ascii_lowercase();
+        let v = if v == "warning" {
+            "warn".to_string()
+        } else {
+            v
+        };
+        LogLevel::ALL.into_iter().find(|l| l.name() == v)
+    }
+}
+
+/// The node's logging, from `--log-level` and `--[enable|disable]-{rosout,stdout}-logs`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct LogSettings {
+    /// Least severity logged.
+    pub level: LogLevel,
+    /// Log to `/rosout`.
+    pub rosout: bool,
+    /// Log to stderr (rcutils' "stdout" logs go to stderr too).
+    pub stderr: bool,
+}
+
+impl Default for LogSettings {
+    fn default() -> Self {
+        LogSettings {
+            level: LogLevel::Info,
+            rosout: true,
+            stderr: true,
+        }
+    }
+}
+
 /// What `--ros-args` said. Parameters keep command-line order (later wins).
-#[derive(Debug, Clone, Default, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct RosArgs {
     /// `-r __node:=NAME`.
     pub node_name: Option<String>,
@@ -84,8 +154,34 @@ pub struct RosArgs {
     pub params_files: Vec<PathBuf>,
     /// `-p name:=value`, in order.
     pub params: Vec<(String, ParamValue)>,
-    /// `--log-level L` (accepted; the node maps it onto its logger).
-    pub log_level: Option<String>,
+    /// `--log-level L`: the least severity logged (default info).
+    pub log_level: LogLevel,
+    /// `--log-level NAME:=L` for a logger other than the node's own: kept, but only the node's own
+    /// logger exists here.
+    pub logger_levels: Vec<(String, LogLevel)>,
+    /// `--disable-rosout-logs` turns this off.
+    pub rosout_logs: bool,
+    /// `--disable-stdout-logs` turns this off.
+    pub stdout_logs: bool,
+    /// `-e/--enclave E`: the security enclave (an absolute name).
+    pub enclave: Option<String>,
+}
+
+impl Default for RosArgs {
+    fn default() -> Self {
+        RosArgs {
+            node_name: None,
+            namespace: None,
+            remaps: Vec::new(),
+            params_files: Vec::new(),
+            params: Vec::new(),
+            log_level: LogLevel::default(),
+            logger_levels: Vec::new(),
+            rosout_logs: true,
+            stdout_logs: true,
+            enclave: None,
+        }
+    }
 }
 
 /// Splits a command line into the application's own arguments and the contents of all
@@ -166,16 +262,42 @@ pub fn parse_ros_args(args: &[String]) -> Result<RosArgs, RosArgsError> {
                     }
                 }
             }
-            "--log-level" => out.log_level = Some(value()?),
-            "-e" | "--enclave" => {
-                value()?;
+            "--log-level" => {
+                let v = value()?;
+                let bad = || RosArgsError::BadValue {
+                    flag: flag.clone(),
+                    value: v.clone(),
+                    reason:
+                        "expected a severity (debug, info, warn, error, fatal) or LOGGER:=SEVERITY"
+                            .into(),
+                };
+                match v.split_once(":=") {
+                    Some((logger, level)) => {
+                        let l = LogLevel::parse(level).ok_or_else(bad)?;
+                        if logger.is_empty() {
+                            return Err(bad());
+                        }
+                        out.logger_levels.push((logger.to_string(), l));
+                    }
+                    None => out.log_level = LogLevel::parse(&v).ok_or_else(bad)?,
+                }
             }
-            "--enable-rosout-logs"
-            | "--disable-rosout-logs"
-            | "--enable-stdout-logs"
-            | "--disable-stdout-logs"
-            | "--enable-external-lib-logs"
-            | "--disable-external-lib-logs" => {}
+            "-e" | "--enclave" => {
+                let v = value()?;
+                if !v.starts_with('/') {
+                    return Err(RosArgsError::BadValue {
+                        flag: flag.clone(),
+                        value: v,
+                        reason: "an enclave is an absolute name (starts with /)".into(),
+                    });
+                }
+                out.enclave = Some(v);
+            }
+            "--enable-rosout-logs" => out.rosout_logs = true,
+            "--disable-rosout-logs" => out.rosout_logs = false,
+            "--enable-stdout-logs" => out.stdout_logs = true,
+            "--disable-stdout-logs" => out.stdout_logs = false,
+            "--enable-external-lib-logs" | "--disable-external-lib-logs" => {}
             other => {
                 return Err(RosArgsError::Unknown {
                     arg: other.to_string(),
@@ -619,7 +741,8 @@ mod tests {
         );
         assert_eq!(a.namespace.as_deref(), Some("/plant"));
         assert_eq!(a.node_name.as_deref(), Some("mon"));
-        assert_eq!(a.log_level.as_deref(), Some("debug"));
+        assert_eq!(a.log_level, LogLevel::Debug);
+        assert!(!a.rosout_logs, "--disable-rosout-logs");
         assert_eq!(a.remaps.len(), 2);
         assert_eq!(a.remaps[1].node.as_deref(), Some("other"));
     }
@@ -634,11 +757,38 @@ mod tests {
             (&["-r", "__node:=a/b"], "__node:=a/b"),
             (&["-r", "9x:=y"], "9x:=y"),
             (&["--frobnicate"], "--frobnicate"),
+            (&["--log-level", "bogus"], "bogus"),
+            (&["--log-level", "rcl:=loud"], "rcl:=loud"),
+            (&["--enclave", "relative"], "relative"),
         ];
         for (args, needle) in cases {
             let e = parse_ros_args(&s(args)).unwrap_err().to_string();
             assert!(e.contains(needle), "{e:?} should name {needle:?}");
         }
+    }
+
+    #[test]
+    fn log_levels_as_rcl_reads_them() {
+        for (v, l) in [
+            ("debug", LogLevel::Debug),
+            ("INFO", LogLevel::Info),
+            ("Warn", LogLevel::Warn),
+            ("warning", LogLevel::Warn),
+            ("error", LogLevel::Error),
+            ("FATAL", LogLevel::Fatal),
+        ] {
+            assert_eq!(
+                parse_ros_args(&s(&["--log-level", v])).unwrap().log_level,
+                l
+            );
+        }
+        let a = parse_ros_args(&s(&["--log-level", "rcl:=debug"])).unwrap();
+        assert_eq!(a.log_level, LogLevel::Info, "another logger's level");
+        assert_eq!(a.logger_levels, vec![("rcl".to_string(), LogLevel::Debug)]);
+        assert_eq!(LogLevel::Warn.code(), 30, "rcl_interfaces/msg/Log WARN");
+        let a = parse_ros_args(&s(&["--enclave", "/gearbox"])).unwrap();
+        assert_eq!(a.enclave.as_deref(), Some("/gearbox"));
+        assert!(a.rosout_logs && a.stdout_logs);
     }
 
     #[test]

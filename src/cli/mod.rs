@@ -11,6 +11,8 @@ pub mod common;
 pub mod demo;
 #[cfg(feature = "ros")]
 pub mod demo_raw;
+#[cfg(feature = "ros")]
+pub mod install;
 pub mod out;
 pub mod plant;
 pub mod raw;
@@ -41,6 +43,9 @@ pub enum Command {
     /// The condition-monitoring ROS 2 node: `run [--config F] [--ros-args ...]`.
     #[cfg(feature = "ros")]
     Run(run::RunArgs),
+    /// The node as an ament package under a prefix, for `ros2 run` and `ros2 launch`.
+    #[cfg(feature = "ros")]
+    Install(install::InstallArgs),
     /// The monitor over recorded telemetry (CSV or rosbag2 MCAP), offline: CSV and a plot.
     Replay(replay::ReplayArgs),
     /// Bayesian calibration of the model to the machine, from a healthy recording.
@@ -101,6 +106,8 @@ fn dispatch() -> anyhow::Result<()> {
         Command::Demo(a) => demo::run(&a),
         #[cfg(feature = "ros")]
         Command::Run(a) => run::run(a, &ros),
+        #[cfg(feature = "ros")]
+        Command::Install(a) => install::run(&a),
         Command::Uq(a) => uq::run(a),
         Command::ValidateCalibration(a) => validate::run(&a),
     }

@@ -28,6 +28,10 @@ pub struct RunArgs {
     /// Configuration file (YAML); the built-in paper system without one.
     #[arg(long)]
     pub config: Option<PathBuf>,
+    /// A managed (lifecycle) node: it appears Unconfigured and builds its surrogate at
+    /// `configure`, publishes once `activate`d (`ros2 lifecycle set`, lifecycle_msgs services).
+    #[arg(long)]
+    pub managed: bool,
 }
 
 /// `~/rest` → `$HOME/rest` (a quoted `--params-file ~/p.yaml` reaches us unexpanded).
@@ -63,11 +67,12 @@ pub fn run(args: RunArgs, ros_args: &[String]) -> anyhow::Result<()> {
         .context("starting the tokio runtime")?;
     // Predictions name the model's monitored point and direction.
     let t0 = Instant::now();
+    // One set of handlers for the whole run: a signal between the build and the node (a test
+    // that signals at the start-up line) is not lost.
+    let mut stop = Box::pin(rt.block_on(async { stop_signal() })?);
     let built = rt.block_on(async {
-        let stop = stop_signal()?;
         let cfg = cfg.clone();
         let build = tokio::task::spawn_blocking(move || node_builder(&cfg));
-        tokio::pin!(stop);
         tokio::select! {
             r = build => r.context("the surrogate build thread").map(Some),
             sig = &mut stop => {
@@ -85,9 +90,10 @@ pub fn run(args: RunArgs, ros_args: &[String]) -> anyhow::Result<()> {
     if let Some(p) = calibration_path(&cfg, args.config.as_deref()) {
         settings.calibration.file = p.display().to_string();
     }
-    let l = launch(settings, &ros, &files, &env)?
+    let mut l = launch(settings, &ros, &files, &env)?
         .with_calibration(cfg.calibration)
         .with_tracking(cfg.tracking.clone());
+    l.managed = args.managed;
     let (lo, hi) = builder.builder.options().speed_range;
     tell!(
         "gearbox_monitor: node {} on domain {}{}; surrogate over {:.0}–{:.0} r/min, {} grid speeds, built in {:.2} s",
@@ -100,9 +106,8 @@ pub fn run(args: RunArgs, ros_args: &[String]) -> anyhow::Result<()> {
         t0.elapsed().as_secs_f64()
     );
     rt.block_on(async {
-        let stop = stop_signal()?;
         crate::node::ros::run(l, Arc::new(builder), async {
-            let sig = stop.await;
+            let sig = (&mut stop).await;
             tell!("gearbox_monitor: {sig}: stopping");
         })
         .await

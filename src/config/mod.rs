@@ -8,6 +8,7 @@ pub mod budget;
 pub mod calibration;
 pub mod model;
 pub mod node;
+pub mod node_params;
 pub mod response;
 pub mod surrogate;
 pub mod tracking;
@@ -74,16 +75,51 @@ pub enum ConfigError {
     },
 }
 
+/// A value as an error message shows it: numbers in their shortest form, in exponent notation
+/// when tiny or huge (`1e-300`, not three hundred digits), everything else as displayed.
+pub trait ShowValue {
+    fn show_value(&self) -> String;
+}
+
+impl ShowValue for f64 {
+    fn show_value(&self) -> String {
+        budget::show(*self)
+    }
+}
+
+impl ShowValue for f32 {
+    fn show_value(&self) -> String {
+        budget::show(*self as f64)
+    }
+}
+
+macro_rules! show_by_display {
+    ($($t:ty),*) => {$(
+        impl ShowValue for $t {
+            fn show_value(&self) -> String {
+                self.to_string()
+            }
+        }
+    )*};
+}
+show_by_display!(u8, u16, u32, u64, usize, i32, i64, bool, str, String);
+
+impl<T: ShowValue + ?Sized> ShowValue for &T {
+    fn show_value(&self) -> String {
+        (**self).show_value()
+    }
+}
+
 impl ConfigError {
     /// Shorthand for [`ConfigError::Invalid`].
     pub fn invalid(
         field: impl Into<String>,
-        value: impl ToString,
+        value: impl ShowValue,
         reason: impl Into<String>,
     ) -> Self {
         Self::Invalid {
             field: field.into(),
-            value: value.to_string(),
+            value: value.show_value(),
             reason: reason.into(),
         }
     }

@@ -44,6 +44,35 @@ pub enum MeasurementType {
     Stamped,
 }
 
+/// Message type on `shaft_speed`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SpeedType {
+    /// `std_msgs/msg/Float64` [rad/s or r/min]: a prediction is stamped with its arrival time.
+    Float64,
+    /// `gearbox_monitor_msgs/msg/ShaftSpeed` [rad/s]: a prediction carries the stamp of the speed
+    /// sample it was made from.
+    Stamped,
+}
+
+impl SpeedType {
+    pub fn name(self) -> &'static str {
+        match self {
+            SpeedType::Float64 => "float64",
+            SpeedType::Stamped => "stamped",
+        }
+    }
+}
+
+impl MeasurementType {
+    pub fn name(self) -> &'static str {
+        match self {
+            MeasurementType::Float64 => "float64",
+            MeasurementType::Stamped => "stamped",
+        }
+    }
+}
+
 /// Direction of the monitored amplitude.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -180,7 +209,11 @@ pub struct NodeSettings {
     pub monitored_node: u32,
     pub direction: Direction,
     pub speed_unit: SpeedUnit,
+    pub speed_type: SpeedType,
     pub measurement_type: MeasurementType,
+    /// Take the node's time from `/clock` (rosgraph_msgs/Clock) instead of the system clock, as
+    /// every ROS 2 node does: stamps, alarm delays and staleness then follow a replayed bag.
+    pub use_sim_time: bool,
     /// Speeds above this are refused as absurd [rad/s].
     pub max_speed: f64,
     /// An input silent for longer is stale (WARN in diagnostics) [s].
@@ -188,6 +221,9 @@ pub struct NodeSettings {
     /// Period of `/diagnostics` [s].
     pub diagnostics_period: f64,
     pub alarm: AlarmConfig,
+    /// The alarm journal: every alarm transition and acknowledgement appended (synced to disk
+    /// before it is published), read at start-up to hold a latch across a restart; empty for none.
+    pub journal_file: String,
     pub uncertain: UncertainSettings,
     pub calibration: NodeCalibration,
 }
@@ -201,11 +237,14 @@ impl Default for NodeSettings {
             monitored_node: 11,
             direction: Direction::X,
             speed_unit: SpeedUnit::RadPerS,
+            speed_type: SpeedType::Float64,
             measurement_type: MeasurementType::Float64,
+            use_sim_time: false,
             max_speed: crate::units::rpm(30_000.0),
             stale_timeout: 2.0,
             diagnostics_period: 1.0,
             alarm: AlarmConfig::default(),
+            journal_file: String::new(),
             uncertain: UncertainSettings::default(),
             calibration: NodeCalibration::default(),
         }
@@ -274,9 +313,13 @@ impl NodeSettings {
     ) -> Result<(), SettingsError> {
         s.validate(k).map_err(|e| SettingsError::Invalid {
             name: format!("{}.{}", k.name(), e.field),
-            value: e.value.to_string(),
+            value: super::budget::show(e.value),
             reason: e.reason.into(),
         })?;
+        for (field, x) in [("scale", s.scale), ("deviation", s.deviation)] {
+            let name = format!("{}.{field}", k.name());
+            super::node_params::check_range(&name, &ParamValue::Double(x))?;
+        }
         *self.uncertain_mut(k) = s.into();
         Ok(())
     }
@@ -340,7 +383,7 @@ impl NodeSettings {
         }
         self.alarm.validate().map_err(|e| SettingsError::Invalid {
             name: format!("alarm.{}", e.field),
-            value: e.value.to_string(),
+            value: super::budget::show(e.value),
             reason: e.reason.into(),
         })?;
         for (name, v) in [
@@ -359,9 +402,13 @@ impl NodeSettings {
             .validate()
             .map_err(|e| SettingsError::Invalid {
                 name: format!("{}.{}", e.which.name(), e.field),
-                value: e.value.to_string(),
+                value: super::budget::show(e.value),
                 reason: e.reason.into(),
-            })
+            })?;
+        // Every declared parameter inside the range describe_parameters advertises.
+        self.to_params()
+            .iter()
+            .try_for_each(|(name, v)| super::node_params::check_range(name, v))
     }
 
     /// The declared ROS 2 parameters with their current values. `alarm.absolute_limit` = 0 means
@@ -376,7 +423,20 @@ impl NodeSettings {
                 "speed_unit".into(),
                 ParamValue::String(self.speed_unit.name().into()),
             ),
+            (
+                "speed_type".into(),
+                ParamValue::String(self.speed_type.name().into()),
+            ),
+            (
+                "measurement_type".into(),
+                ParamValue::String(self.measurement_type.name().into()),
+            ),
+            ("use_sim_time".into(), ParamValue::Bool(self.use_sim_time)),
             ("max_speed".into(), ParamValue::Double(self.max_speed)),
+            (
+                "diagnostics_period".into(),
+                ParamValue::Double(self.diagnostics_period),
+            ),
             (
                 "stale_timeout".into(),
                 ParamValue::Double(self.stale_timeout),
@@ -413,6 +473,10 @@ impl NodeSettings {
             (
                 "calibration.file".into(),
                 ParamValue::String(self.calibration.file.clone()),
+            ),
+            (
+                "journal_file".into(),
+                ParamValue::String(self.journal_file.clone()),
             ),
         ];
         let p = self.uncertain_params();
@@ -463,6 +527,43 @@ impl NodeSettings {
                     }
                 }
             }
+            "speed_type" => {
+                next.speed_type = match value {
+                    ParamValue::String(s) if s == "float64" => SpeedType::Float64,
+                    ParamValue::String(s) if s == "stamped" => SpeedType::Stamped,
+                    _ => {
+                        return Err(SettingsError::WrongType {
+                            name: name.into(),
+                            value: value.clone(),
+                            expected: "\"float64\" or \"stamped\"",
+                        })
+                    }
+                }
+            }
+            "measurement_type" => {
+                next.measurement_type = match value {
+                    ParamValue::String(s) if s == "float64" => MeasurementType::Float64,
+                    ParamValue::String(s) if s == "stamped" => MeasurementType::Stamped,
+                    _ => {
+                        return Err(SettingsError::WrongType {
+                            name: name.into(),
+                            value: value.clone(),
+                            expected: "\"float64\" or \"stamped\"",
+                        })
+                    }
+                }
+            }
+            "use_sim_time" => match value {
+                ParamValue::Bool(b) => next.use_sim_time = *b,
+                _ => {
+                    return Err(SettingsError::WrongType {
+                        name: name.into(),
+                        value: value.clone(),
+                        expected: "a bool",
+                    })
+                }
+            },
+            "diagnostics_period" => next.diagnostics_period = double()?,
             "max_speed" => next.max_speed = double()?,
             "stale_timeout" => next.stale_timeout = double()?,
             "alarm.margin" => next.alarm.margin = double()?,
@@ -510,6 +611,16 @@ impl NodeSettings {
                     }
                 }
             }
+            "journal_file" => match value {
+                ParamValue::String(s) => next.journal_file = s.clone(),
+                _ => {
+                    return Err(SettingsError::WrongType {
+                        name: name.into(),
+                        value: value.clone(),
+                        expected: "a string (a file path, or empty)",
+                    })
+                }
+            },
             "calibration.file" => match value {
                 ParamValue::String(s) => {
                     next.calibration.file = s.clone();
@@ -650,7 +761,7 @@ mod tests {
         let mut s = NodeSettings::default();
         let in_force = s.uncertain_params();
         let bad = ParamSetting {
-            scale: 1e300,
+            scale: 50.0,
             deviation: 0.1,
         };
         s.set_uncertain(UncertainParameter::BearingDamping, bad)

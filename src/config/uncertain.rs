@@ -89,7 +89,7 @@ impl ParamSetting {
 
 /// An uncertain-parameter setting out of its domain.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("{}.{field} = {value}: {reason}", which.name())]
+#[error("{}.{field} = {value:?}: {reason}", which.name())]
 pub struct ParamError {
     pub which: UncertainParameter,
     pub field: &'static str,

@@ -14,8 +14,15 @@ pub struct Launch {
     pub settings: NodeSettings,
     pub names: NameResolver,
     pub env: RosEnv,
-    /// `--log-level`, if given.
-    pub log_level: Option<String>,
+    /// `--log-level` and where the log goes.
+    pub log: crate::ros_args::LogSettings,
+    /// A managed (lifecycle) node: it appears Unconfigured and waits for `configure`/`activate`
+    /// through the `lifecycle_msgs` services (`run --managed`). Plain (false) by default.
+    pub managed: bool,
+    /// Parameters accepted but not applied, with where they came from: REP 2003-style
+    /// `qos_overrides.*` (the node's QoS is fixed: docs/design.md §Surrogate and node), logged at
+    /// start-up.
+    pub not_applied: Vec<String>,
     /// The numerical calibration settings (the config's `calibration:` section).
     pub calibration: CalibrationConfig,
     /// Raw-signal input: sensors, tracker, channels (the config's `tracking:` section).
@@ -36,6 +43,9 @@ impl Launch {
         self
     }
 }
+
+/// The prefix of REP 2003-style per-topic QoS overrides (`qos_overrides./topic.publisher.depth`).
+pub const QOS_OVERRIDES: &str = "qos_overrides.";
 
 /// Why the node cannot start with these arguments.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -73,10 +83,12 @@ pub fn launch(
     check_names(&names)?;
     let fqn = names.fqn();
     let mut settings = settings;
+    let mut not_applied = Vec::new();
     for (path, text) in params_files {
         for (name, value) in parse_params_file(path, text, &fqn)? {
-            if name == "use_sim_time" {
-                continue; // ros2-client serves it itself
+            if name.starts_with(QOS_OVERRIDES) {
+                not_applied.push(format!("{name} ({path})"));
+                continue;
             }
             settings
                 .apply_param(&name, &value)
@@ -87,6 +99,10 @@ pub fn launch(
         }
     }
     for (name, value) in &ros_args.params {
+        if name.starts_with(QOS_OVERRIDES) {
+            not_applied.push(format!("{name} (-p)"));
+            continue;
+        }
         settings
             .apply_param(name, value)
             .map_err(|error| LaunchError::Param {
@@ -98,7 +114,13 @@ pub fn launch(
         settings,
         names,
         env: RosEnv::from_vars(env)?,
-        log_level: ros_args.log_level.clone(),
+        log: crate::ros_args::LogSettings {
+            level: ros_args.log_level,
+            rosout: ros_args.rosout_logs,
+            stderr: ros_args.stdout_logs,
+        },
+        managed: false,
+        not_applied,
         calibration: Config::default_builtin().calibration,
         tracking: TrackingConfig::default(),
     })
@@ -221,5 +243,47 @@ mod tests {
             e.contains("b.yaml") && e.contains("bearing_damping.deviation") && e.contains("1.2"),
             "{e}"
         );
+    }
+
+    #[test]
+    fn qos_overrides_are_accepted_and_reported_not_applied() {
+        let file = "/**:\n  ros__parameters:\n    qos_overrides:\n      /shaft_speed:\n        subscription:\n          depth: 5\n";
+        let (_, ros) = split_ros_args(&[
+            "--ros-args".to_string(),
+            "-p".into(),
+            "qos_overrides./x.publisher.depth:=3".into(),
+        ]);
+        let l = launch(
+            NodeSettings::default(),
+            &parse_ros_args(&ros).unwrap(),
+            &[("q.yaml".into(), file.into())],
+            &HashMap::new(),
+        )
+        .unwrap();
+        assert_eq!(
+            l.not_applied,
+            vec![
+                "qos_overrides./shaft_speed.subscription.depth (q.yaml)".to_string(),
+                "qos_overrides./x.publisher.depth (-p)".to_string()
+            ]
+        );
+    }
+
+    #[test]
+    fn tiny_and_huge_values_are_shown_short_in_errors() {
+        let env = HashMap::new();
+        for (p, shown) in [
+            ("alarm.margin:=-1e-300", "-1e-300"),
+            ("mesh_stiffness.deviation:=-1e-300", "-1e-300"),
+            ("stale_timeout:=1e300", "1e300"),
+            ("max_speed:=-1e-300", "-1e-300"),
+        ] {
+            let (_, ros) = split_ros_args(&["--ros-args".to_string(), "-p".into(), p.into()]);
+            let args = parse_ros_args(&ros).unwrap();
+            let e = launch(NodeSettings::default(), &args, &[], &env)
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains(shown) && e.len() < 200, "{p}: {e}");
+        }
     }
 }

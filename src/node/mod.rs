@@ -4,17 +4,34 @@
 //! staleness, the published messages). [`ros`] (feature `ros`) wires these to ros2-client.
 
 pub mod band;
+pub mod clock;
 pub mod commissioning;
+pub mod journal;
 pub mod launch;
+pub mod lifecycle;
 pub mod monitor;
 pub mod rotor;
 pub mod tracked;
 pub mod worker;
 
 #[cfg(feature = "ros")]
+pub mod latched;
+#[cfg(feature = "ros")]
+pub mod logger;
+#[cfg(feature = "ros")]
 pub mod ros;
 #[cfg(feature = "ros")]
 pub mod ros_calibration;
+#[cfg(feature = "ros")]
+pub mod ros_lifecycle;
+#[cfg(feature = "ros")]
+pub mod ros_loop;
+#[cfg(feature = "ros")]
+pub mod ros_managed;
+#[cfg(feature = "ros")]
+pub mod ros_params;
+#[cfg(feature = "ros")]
+pub mod ros_setup;
 #[cfg(feature = "ros")]
 pub mod ros_tracking;
 

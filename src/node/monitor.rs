@@ -29,13 +29,13 @@ pub struct Counters {
 /// An input refused, with the reason (counted, reported in diagnostics).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum Rejected {
-    #[error("shaft_speed = {value} {unit}: {reason}")]
+    #[error("shaft_speed = {value:?} {unit}: {reason}")]
     Speed {
         value: f64,
         unit: &'static str,
         reason: &'static str,
     },
-    #[error("measured amplitude = {value} m: {reason}")]
+    #[error("measured amplitude = {value:?} m: {reason}")]
     Measurement { value: f64, reason: &'static str },
     #[error(transparent)]
     Parameter(#[from] SettingsError),
@@ -284,6 +284,14 @@ impl Monitor {
             before.latched,
             before.decision,
         ) != (after.state, after.asserted, after.latched, after.decision)
+    }
+
+    /// Holds the alarm latched again after a restart (its journal ended latched); true if its
+    /// state changed.
+    pub fn restore_latch(&mut self) -> bool {
+        let before = self.alarm.verdict();
+        let after = self.alarm.restore_latch();
+        (before.state, before.latched) != (after.state, after.latched)
     }
 
     /// Acknowledges the alarm; true if its state changed.

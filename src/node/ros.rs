@@ -1,59 +1,51 @@
-//! The node over DDS (ros2-client + tokio): a Context honouring the environment, subscriptions,
-//! publishers, `/diagnostics`, declared parameters served by ros2-client's parameter services, and
-//! the event loop that drives the [`Monitor`].
+//! The node over DDS (ros2-client + tokio): a Context honouring the environment, the QoS of its
+//! topics, and [`run`], which puts a plain node together (`src/node/ros_setup.rs`) and drives
+//! its event loop (`src/node/ros_loop.rs`), or hands a managed one to `src/node/ros_managed.rs`.
+//! The parameter services are ours (`src/node/ros_params.rs`: descriptions, ranges, read-only),
+//! the lifecycle services too (`src/node/ros_lifecycle.rs`).
 //!
 //! Topics (relative names resolve in the node's namespace, `~/` under the node; all remappable):
 //!
 //! | topic | type | QoS |
 //! |---|---|---|
-//! | `shaft_speed` (in) | std_msgs/Float64 [rad/s or r/min] | best-effort |
+//! | `shaft_speed` (in) | std_msgs/Float64 or gearbox_monitor_msgs/ShaftSpeed (`speed_type`) [rad/s or r/min] | best-effort |
+//! | `/clock` (in) | rosgraph_msgs/Clock, the node's time with `use_sim_time` | best-effort |
 //! | `vibration/measured` (in) | std_msgs/Float64 or gearbox_monitor_msgs/Measurement [m] | best-effort |
 //! | `uncertain/{mesh_stiffness,bearing_stiffness,bearing_damping}` (in) | gearbox_monitor_msgs/UncertainParameter | reliable, transient-local |
 //! | `vibration/waveform` (in, with tracked channels) | gearbox_monitor_msgs/Waveform [m, m/s or m/s²] | reliable |
 //! | `keyphasor` (in, with tracked channels) | gearbox_monitor_msgs/Keyphasor | reliable |
 //! | `~/acknowledge` (in) | std_msgs/Empty | reliable |
+//! | `~/acknowledge` (service) | std_srvs/Trigger: acknowledges, and says what it did | reliable |
 //! | `~/prediction` (out) | gearbox_monitor_msgs/Prediction | reliable |
-//! | `~/alarm` (out) | gearbox_monitor_msgs/AlarmState | reliable, transient-local |
+//! | `~/alarm` (out) | gearbox_monitor_msgs/AlarmState, at every change; a late joiner gets the state in force only ([`super::latched`]) | reliable, transient-local, keep-last 1 |
 //! | `~/calibration` (out) | gearbox_monitor_msgs/Calibration | reliable, transient-local |
 //! | `~/<channel>/tracked`, `~/<channel>/prediction` (out) | gearbox_monitor_msgs/OrderTrack, Prediction | reliable |
 //! | `~/<channel>/alarm` (out) | gearbox_monitor_msgs/AlarmState | reliable, transient-local |
 //! | `uncertain/*` (out, after a calibration) | gearbox_monitor_msgs/UncertainParameter | reliable, transient-local |
 //! | `~/calibration/start`, `~/calibration/restore` (services) | std_srvs/Trigger | reliable |
 //! | `/diagnostics` (out) | diagnostic_msgs/DiagnosticArray, every `diagnostics_period` | reliable |
+//! | `/rosout` (out) | rcl_interfaces/Log at `--log-level` and above ([`super::logger`]) | ros2-client's |
 
-use std::collections::HashMap;
 use std::future::Future;
 use std::net::Ipv4Addr;
 use std::path::Path;
-use std::sync::{Arc, Mutex};
-use std::time::{Duration, Instant};
+use std::sync::Arc;
+use std::time::Instant;
 
-use futures::StreamExt;
 use ros2_client::dds::rustdds::DomainParticipantBuilder;
 use ros2_client::qos::{Durability, History, WhenFull};
-use ros2_client::{
-    Context, MessageTypeName, Name, NodeName, NodeOptions, ParameterValue, Publisher, QosProfile,
-    Subscription,
-};
-use serde::{de::DeserializeOwned, Serialize};
+use ros2_client::{Context, Name, ParameterValue, QosProfile};
 use tokio::sync::mpsc;
 
-use crate::config::node::{Effect, MeasurementType};
-use crate::msgs::{
-    AlarmState, Calibration as CalibrationMsg, DiagnosticArray, Empty, Float64, Header,
-    Measurement, Prediction, Time, TriggerResponse, UncertainParameter as UncertainParameterMsg,
-};
-use crate::node::band::{BandModelBuilder, UncertainParams};
-use crate::node::commissioning::{Commissioner, Phase};
+use crate::msgs::Time;
+use crate::node::band::BandModelBuilder;
+use crate::node::clock::{NodeClock, TimeSource};
+use crate::node::commissioning::Commissioner;
+use crate::node::journal::{Journal, Recovered};
 use crate::node::launch::Launch;
-use crate::node::monitor::Monitor;
-use crate::node::ros_calibration::{
-    read_store, serve_trigger, write_store, CalibrationCommand, CommandRequest, Echoes,
-};
-use crate::node::ros_tracking::TrackingIo;
-use crate::node::worker::{Rebuilder, WorkerEvent};
+use crate::node::ros_loop::{Event, EventLoop};
+use crate::node::ros_setup::{build_core, make_node, wire};
 use crate::ros_args::{ParamValue, RosEnv};
-use crate::surrogate::UncertainParameter;
 
 /// Why the node could not start or had to stop.
 #[derive(Debug, thiserror::Error)]
@@ -64,6 +56,8 @@ pub enum NodeError {
     Name { name: String, reason: String },
     #[error("initial surrogate: {0}")]
     Surrogate(String),
+    #[error("{0}")]
+    Journal(String),
 }
 
 pub(crate) fn dds<E: std::fmt::Debug>(what: &str) -> impl FnOnce(E) -> NodeError + '_ {
@@ -123,6 +117,9 @@ pub mod types {
     pub fn empty() -> MessageTypeName {
         MessageTypeName::new("std_msgs", "Empty")
     }
+    pub fn clock() -> MessageTypeName {
+        MessageTypeName::new("rosgraph_msgs", "Clock")
+    }
     pub fn diagnostic_array() -> MessageTypeName {
         MessageTypeName::new("diagnostic_msgs", "DiagnosticArray")
     }
@@ -131,7 +128,7 @@ pub mod types {
     }
 }
 
-fn to_ros(v: &ParamValue) -> ParameterValue {
+pub(crate) fn to_ros(v: &ParamValue) -> ParameterValue {
     match v.clone() {
         ParamValue::Bool(b) => ParameterValue::Boolean(b),
         ParamValue::Integer(i) => ParameterValue::Integer(i),
@@ -144,7 +141,7 @@ fn to_ros(v: &ParamValue) -> ParameterValue {
     }
 }
 
-fn from_ros(v: &ParameterValue) -> Option<ParamValue> {
+pub(crate) fn from_ros(v: &ParameterValue) -> Option<ParamValue> {
     Some(match v.clone() {
         ParameterValue::Boolean(b) => ParamValue::Bool(b),
         ParameterValue::Integer(i) => ParamValue::Integer(i),
@@ -160,31 +157,7 @@ fn from_ros(v: &ParameterValue) -> Option<ParamValue> {
 
 /// Wall-clock stamp for a header.
 pub fn stamp_now() -> Time {
-    let d = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .unwrap_or_default();
-    Time {
-        sec: d.as_secs() as i32,
-        nanosec: d.subsec_nanos(),
-    }
-}
-
-enum Event {
-    Speed(f64),
-    Measured(f64),
-    /// A raw waveform block (tracked channels).
-    Waveform(Box<crate::msgs::Waveform>),
-    /// Keyphasor pulse times [s].
-    Pulses(Vec<f64>),
-    Uncertain(UncertainParameter, UncertainParameterMsg),
-    Acknowledge,
-    Param(String, ParamValue),
-    /// A call of a calibration service.
-    Command(CommandRequest),
-    /// The rebuild worker finished a job.
-    Worker(Box<WorkerEvent>),
-    /// A sample that did not deserialize, on this topic.
-    Undecodable(&'static str),
+    super::ros_loop::system_now()
 }
 
 pub(crate) fn topic_name(full: &str) -> Result<Name, NodeError> {
@@ -194,29 +167,10 @@ pub(crate) fn topic_name(full: &str) -> Result<Name, NodeError> {
     })
 }
 
-/// Forwards every sample of `sub` into the event loop as `f(sample)`.
-fn forward<M, F>(sub: Subscription<M>, tx: mpsc::UnboundedSender<Event>, what: &'static str, f: F)
-where
-    M: DeserializeOwned + Send + 'static,
-    F: Fn(M) -> Event + Send + 'static,
-{
-    // `Subscription` is not `Sync`, so its stream is not `Send`: forwarders are local tasks.
-    tokio::task::spawn_local(async move {
-        let mut stream = std::pin::pin!(sub.async_stream());
-        while let Some(r) = stream.next().await {
-            let ev = match r {
-                Ok((m, _info)) => f(m),
-                Err(_) => Event::Undecodable(what),
-            };
-            if tx.send(ev).is_err() {
-                break;
-            }
-        }
-    });
-}
-
-/// Runs the node until `shutdown` resolves. The initial surrogate is built before the node
-/// appears on the network (a failure there is an error); later rebuilds run on their own thread.
+/// Runs the node until `shutdown` resolves (or, managed, until its `shutdown` transition). A
+/// plain node builds its first surrogate before it appears on the network (a failure there is
+/// an error); a managed one appears Unconfigured and builds at `configure`. Later rebuilds run
+/// on their own thread.
 ///
 /// The future is not `Send` (ros2-client's subscription streams are not): drive it with
 /// `Runtime::block_on` (or inside a `LocalSet`); it runs its own tasks on a `LocalSet`.
@@ -230,485 +184,84 @@ pub async fn run(
         .await
 }
 
+/// What the node starts with, beside the surrogate.
+pub(crate) struct Start {
+    pub launch: Launch,
+    pub builder: Arc<dyn BandModelBuilder>,
+    pub started: Instant,
+    pub t0: Instant,
+    pub clock: NodeClock,
+    pub journal: Option<Journal>,
+    pub recovered: Option<Recovered>,
+}
+
 async fn run_local(
     launch: Launch,
     builder: Arc<dyn BandModelBuilder>,
     shutdown: impl Future<Output = ()>,
 ) -> Result<(), NodeError> {
-    let Launch {
-        settings,
-        names,
-        env,
-        calibration,
-        tracking: tracking_cfg,
-        ..
-    } = launch;
-    let t0 = Instant::now();
-    let now = move || t0.elapsed().as_secs_f64();
+    let settings = &launch.settings;
+    let clock = NodeClock::new(
+        if settings.use_sim_time {
+            TimeSource::Simulated
+        } else {
+            TimeSource::System
+        },
+        0.0,
+    );
+    // The alarm journal: opened first (a journal that cannot be written is an error before
+    // anything is built); a latch held when the node last stopped is held again from the first
+    // message on.
+    let (journal, recovered) = if settings.journal_file.is_empty() {
+        (None, None)
+    } else {
+        let (j, r) =
+            Journal::open(Path::new(&settings.journal_file)).map_err(NodeError::Journal)?;
+        (Some(j), Some(r))
+    };
+    let start = Start {
+        launch,
+        builder,
+        started: Instant::now(),
+        t0: Instant::now(),
+        clock,
+        journal,
+        recovered,
+    };
+    if start.launch.managed {
+        return super::ros_managed::run_managed(start, shutdown).await;
+    }
     let (tx, mut rx) = mpsc::unbounded_channel::<Event>();
-    let txw = tx.clone();
-    let rebuilder = Rebuilder::start_with(
-        builder.clone(),
-        settings.uncertain_params(),
-        Some(Box::new(move |ev| {
-            let _ = txw.send(Event::Worker(Box::new(ev)));
-        })),
-    )
-    .map_err(NodeError::Surrogate)?;
-    let slot = rebuilder.slot();
-    // The prior the node was started with, and the parameters of the prior band in force.
-    let mut requested: UncertainParams = settings.uncertain_params();
-    let range = builder
-        .speed_range()
-        .unwrap_or((1e-3, settings.max_speed.max(1.0)));
-    let mut commissioner =
-        Commissioner::new(settings.calibration.commissioning, &calibration, range)
-            .map_err(NodeError::Surrogate)?;
-    // A calibration kept from an earlier run (or made by `calibrate`) serves before the node
-    // appears on the network.
-    let mut calibration_error: Option<String> = None;
-    let file = settings.calibration.file.clone();
-    if !file.is_empty() {
-        match read_store(Path::new(&file)) {
-            Ok(Some(store)) => {
-                if let Some(job) = commissioner.load(store) {
-                    rebuilder.submit(job);
-                    rebuilder.wait_idle(Duration::from_secs(60));
-                }
-            }
-            Ok(None) => {}
-            Err(e) => calibration_error = Some(e),
-        }
-    }
-
-    let ctx = context(&env)?;
-
-    // Declared parameters: the validator checks against the settings in force; the set action
-    // records the new value and tells the event loop.
-    let shared = Arc::new(Mutex::new(settings.clone()));
-    let mut opts = NodeOptions::new()
-        .enable_rosout(true)
-        .start_parameter_services(true);
-    for (n, v) in settings.to_params() {
-        opts = opts.declare_parameter(&n, to_ros(&v));
-    }
-    let (sv, sa, txp) = (shared.clone(), shared.clone(), tx.clone());
-    let opts = opts
-        .parameter_validator(Box::new(move |name, value| {
-            let v =
-                from_ros(value).ok_or_else(|| format!("{name}: unsupported value {value:?}"))?;
-            let mut s = sv.lock().unwrap_or_else(|e| e.into_inner()).clone();
-            s.apply_param(name, &v)
-                .map(|_| ())
-                .map_err(|e| e.to_string())
-        }))
-        .parameter_set_action(Box::new(move |name, value| {
-            let v =
-                from_ros(value).ok_or_else(|| format!("{name}: unsupported value {value:?}"))?;
-            let mut s = sa.lock().unwrap_or_else(|e| e.into_inner());
-            s.apply_param(name, &v).map_err(|e| e.to_string())?;
-            let _ = txp.send(Event::Param(name.to_string(), v));
-            Ok(())
-        }));
-    let node_name =
-        NodeName::new(&names.namespace, &names.node_name).map_err(|e| NodeError::Name {
-            name: names.fqn(),
-            reason: format!("{e:?}"),
-        })?;
-    let mut node = ctx.new_node(node_name, opts).map_err(dds("node"))?;
-    let fqn = names.fqn();
-
-    // Publishers.
-    let mk_pub =
-        |node: &mut ros2_client::Node, name: &str, ty: MessageTypeName, qos: QosProfile| {
-            let t = node
-                .create_topic(&topic_name(&names.resolve(name))?, ty, &qos)
-                .map_err(dds("topic"))?;
-            Ok::<_, NodeError>((t, qos))
-        };
-    let (t, q) = mk_pub(
+    let l = &start.launch;
+    let core = build_core(&start.builder, &l.settings, &l.calibration, &tx)?;
+    let ctx = context(&l.env)?;
+    let (mut node, _shared) = make_node(&ctx, &l.names, &l.settings, l.log, &tx)?;
+    let now = start.clock.clone().now(start.t0.elapsed().as_secs_f64());
+    let wiring = wire(
         &mut node,
-        "~/prediction",
-        types::ours("Prediction"),
-        reliable_qos(100),
+        &l.names,
+        &l.settings,
+        &l.tracking,
+        &start.builder,
+        &tx,
+        now,
     )?;
-    let pred_pub: Publisher<Prediction> = node.create_publisher(&t, Some(q)).map_err(dds("pub"))?;
-    let (t, q) = mk_pub(
-        &mut node,
-        "~/alarm",
-        types::ours("AlarmState"),
-        latched_qos(),
-    )?;
-    let alarm_pub: Publisher<AlarmState> =
-        node.create_publisher(&t, Some(q)).map_err(dds("pub"))?;
-    let (t, q) = mk_pub(
-        &mut node,
-        "~/calibration",
-        types::ours("Calibration"),
-        latched_qos(),
-    )?;
-    let cal_pub: Publisher<CalibrationMsg> =
-        node.create_publisher(&t, Some(q)).map_err(dds("pub"))?;
-    let (t, q) = mk_pub(
-        &mut node,
-        "/diagnostics",
-        types::diagnostic_array(),
-        reliable_qos(10),
-    )?;
-    let diag_pub: Publisher<DiagnosticArray> =
-        node.create_publisher(&t, Some(q)).map_err(dds("pub"))?;
-    let mut param_pubs: HashMap<UncertainParameter, Publisher<UncertainParameterMsg>> =
-        HashMap::new();
-    for k in UncertainParameter::NODE {
-        let (t, q) = mk_pub(
-            &mut node,
-            &format!("uncertain/{}", k.name()),
-            types::ours("UncertainParameter"),
-            latched_qos(),
-        )?;
-        param_pubs.insert(k, node.create_publisher(&t, Some(q)).map_err(dds("pub"))?);
-    }
-
-    // The tracked channels: their surrogates are built before the node is discovered.
-    let mut tracking = TrackingIo::create(
-        &mut node,
-        &names,
-        &tracking_cfg,
-        builder.channels(),
-        &settings,
-        now(),
-    )?;
-
-    // Subscriptions, each forwarded into the event loop.
-    fn sub<M: DeserializeOwned + Serialize + 'static>(
-        node: &mut ros2_client::Node,
-        full: &str,
-        ty: MessageTypeName,
-        qos: QosProfile,
-    ) -> Result<Subscription<M>, NodeError> {
-        let t = node
-            .create_topic(&topic_name(full)?, ty, &qos)
-            .map_err(dds("topic"))?;
-        node.create_subscription(&t, Some(qos)).map_err(dds("sub"))
-    }
-    let s: Subscription<Float64> = sub(
-        &mut node,
-        &names.resolve("shaft_speed"),
-        types::float64(),
-        telemetry_qos(),
-    )?;
-    forward(s, tx.clone(), "shaft_speed", |m| Event::Speed(m.data));
-    let measured = names.resolve("vibration/measured");
-    match settings.measurement_type {
-        MeasurementType::Float64 => {
-            let s: Subscription<Float64> =
-                sub(&mut node, &measured, types::float64(), telemetry_qos())?;
-            forward(s, tx.clone(), "vibration/measured", |m| {
-                Event::Measured(m.data)
-            });
-        }
-        MeasurementType::Stamped => {
-            let s: Subscription<Measurement> = sub(
-                &mut node,
-                &measured,
-                types::ours("Measurement"),
-                telemetry_qos(),
-            )?;
-            forward(s, tx.clone(), "vibration/measured", |m| {
-                Event::Measured(m.amplitude)
-            });
-        }
-    }
-    for k in UncertainParameter::NODE {
-        let name = names.resolve(&format!("uncertain/{}", k.name()));
-        let s: Subscription<UncertainParameterMsg> = sub(
-            &mut node,
-            &name,
-            types::ours("UncertainParameter"),
-            latched_qos(),
-        )?;
-        forward(s, tx.clone(), "uncertain", move |m| Event::Uncertain(k, m));
-    }
-    if tracking.is_some() {
-        let s: Subscription<crate::msgs::Waveform> = sub(
-            &mut node,
-            &names.resolve("vibration/waveform"),
-            types::ours("Waveform"),
-            waveform_qos(),
-        )?;
-        forward(s, tx.clone(), "vibration/waveform", |m| {
-            Event::Waveform(Box::new(m))
-        });
-        let s: Subscription<crate::msgs::Keyphasor> = sub(
-            &mut node,
-            &names.resolve("keyphasor"),
-            types::ours("Keyphasor"),
-            waveform_qos(),
-        )?;
-        forward(s, tx.clone(), "keyphasor", |m| {
-            Event::Pulses(m.pulses.iter().map(Time::as_secs_f64).collect())
-        });
-    }
-    let s: Subscription<Empty> = sub(
-        &mut node,
-        &names.resolve("~/acknowledge"),
-        types::empty(),
-        reliable_qos(10),
-    )?;
-    forward(s, tx.clone(), "~/acknowledge", |_| Event::Acknowledge);
-    for (name, command) in [
-        ("~/calibration/start", CalibrationCommand::Start),
-        ("~/calibration/restore", CalibrationCommand::Restore),
-    ] {
-        serve_trigger(
-            &mut node,
-            &names.resolve(name),
-            command,
-            tx.clone(),
-            Event::Command,
-        )
-        .map_err(NodeError::Dds)?;
-    }
     drop(tx);
-
     let spinner = node.spinner().map_err(dds("spinner"))?;
     let spin = tokio::spawn(spinner.spin());
-
-    let header = || Header {
-        stamp: stamp_now(),
-        frame_id: String::new(),
-    };
-    let mut monitor = Monitor::new(settings.clone(), now());
-    let _ = alarm_pub.async_publish(monitor.alarm_msg(header())).await;
-    let _ = cal_pub
-        .async_publish(commissioner.to_msg(header(), slot.snapshot().id()))
-        .await;
-    let mut undecodable = 0u64;
-    let mut undecodable_topic = "";
-    let mut echoes = Echoes::default();
-    let period = Duration::from_secs_f64(settings.diagnostics_period);
-    let mut tick = tokio::time::interval(period);
-    tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
+    let mut el = EventLoop::assemble(node, core, wiring, start, false);
+    el.start().await;
     let mut shutdown = std::pin::pin!(shutdown);
-    let source = format!("node {fqn} commissioning");
-    let unix_now = || {
-        std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .map_or(0.0, |d| d.as_secs_f64())
-    };
-
-    loop {
-        tokio::select! {
-            _ = &mut shutdown => break,
-            _ = tick.tick() => {
-                let model = slot.snapshot();
-                let mut d = monitor.diagnostics(now(), &fqn, &rebuilder.status(), model.id(), header());
-                if let Some(s) = d.status.first_mut() {
-                    s.values.push(crate::msgs::KeyValue {
-                        key: "undecodable".into(),
-                        value: undecodable.to_string(),
-                    });
-                    s.values.push(crate::msgs::KeyValue {
-                        key: "last_undecodable_topic".into(),
-                        value: undecodable_topic.into(),
-                    });
-                }
-                d.status.push(calibration_status(&commissioner, &fqn, &settings.hardware_id, calibration_error.as_deref()));
-                if let Some(tr) = &tracking {
-                    d.status.extend(tr.statuses(now(), &fqn));
-                }
-                let _ = diag_pub.async_publish(d).await;
-                let _ = alarm_pub.async_publish(monitor.alarm_msg(header())).await;
-                if let Some(tr) = &tracking {
-                    tr.publish_alarms().await;
-                }
-                if commissioner.phase() == Phase::Learning {
-                    let _ = cal_pub.async_publish(commissioner.to_msg(header(), model.id())).await;
-                }
-            }
-            ev = rx.recv() => {
-                let Some(ev) = ev else { break };
-                let mut alarm_changed = false;
-                let mut publish_calibration = false;
-                match ev {
-                    Event::Speed(raw) => {
-                        let model = slot.snapshot();
-                        let t = now();
-                        if let Ok((p, changed)) = monitor.on_speed(t, raw, &*model, header()) {
-                            commissioner.on_speed(t, p.shaft_speed);
-                            if let Some(tr) = &mut tracking {
-                                tr.on_speed(unix_now(), p.shaft_speed);
-                            }
-                            let _ = pred_pub.async_publish(p).await;
-                            alarm_changed = changed;
-                        }
-                    }
-                    Event::Measured(m) => {
-                        let t = now();
-                        if let Ok(changed) = monitor.on_measurement(t, m) {
-                            alarm_changed = changed;
-                            let model = slot.snapshot();
-                            let prior = monitor.settings().uncertain_params();
-                            if let Some(job) = commissioner.on_measurement(t, m, &model, &prior, &source, unix_now()) {
-                                rebuilder.submit(job);
-                                publish_calibration = true;
-                            }
-                        }
-                    }
-                    Event::Waveform(w) => {
-                        if let Some(tr) = &mut tracking {
-                            tr.on_waveform(now(), &w).await;
-                        }
-                    }
-                    Event::Pulses(p) => {
-                        if let Some(tr) = &mut tracking {
-                            tr.on_pulses(&p);
-                        }
-                    }
-                    Event::Acknowledge => {
-                        alarm_changed = monitor.acknowledge();
-                        if let Some(tr) = &mut tracking {
-                            tr.acknowledge().await;
-                        }
-                    }
-                    Event::Uncertain(k, u) => {
-                        if echoes.is_echo(k, u.scale, u.deviation) {
-                            // Our own publication of a calibration: not a new prior.
-                        } else if monitor.on_uncertain(k, u.scale, u.deviation).is_ok() {
-                            // Mirror into the declared parameters so `ros2 param get` agrees;
-                            // the set actions come back as Param events (deduplicated below).
-                            let _ = node.set_parameter(&format!("{}.scale", k.name()), ParameterValue::Double(u.scale));
-                            let _ = node.set_parameter(&format!("{}.deviation", k.name()), ParameterValue::Double(u.deviation));
-                        }
-                    }
-                    Event::Param(name, v) => {
-                        // Already validated by the parameter service; a refusal is counted.
-                        // Only a change acts (a set action may repeat the value in force).
-                        let before = monitor.settings().calibration.clone();
-                        if let (Ok(Effect::Calibration), true) = (
-                            monitor.on_param(&name, &v),
-                            before != monitor.settings().calibration,
-                        ) {
-                            let prior = monitor.settings().uncertain_params();
-                            match name.as_str() {
-                                "calibration.commissioning" => {
-                                    commissioner.set_mode(monitor.settings().calibration.commissioning);
-                                }
-                                _ => {
-                                    let file = monitor.settings().calibration.file.clone();
-                                    if file.is_empty() {
-                                        rebuilder.submit(commissioner.clear(&prior));
-                                        if let Some(tr) = &mut tracking {
-                                            tr.uncalibrated();
-                                        }
-                                        requested = prior;
-                                    } else {
-                                        match read_store(Path::new(&file)) {
-                                            Ok(Some(store)) => {
-                                                if let Some(job) = commissioner.load(store) {
-                                                    rebuilder.submit(job);
-                                                }
-                                                calibration_error = None;
-                                            }
-                                            Ok(None) => calibration_error = Some(format!("calibration file {file} does not exist (it is written at the next calibration)")),
-                                            Err(e) => calibration_error = Some(e),
-                                        }
-                                    }
-                                }
-                            }
-                            publish_calibration = true;
-                        }
-                    }
-                    Event::Command(CommandRequest { command, reply }) => {
-                        let prior = monitor.settings().uncertain_params();
-                        let resp = match command {
-                            CalibrationCommand::Start => {
-                                rebuilder.submit(commissioner.start(&prior));
-                                if let Some(tr) = &mut tracking {
-                                    tr.uncalibrated();
-                                }
-                                requested = prior;
-                                TriggerResponse { success: true, message: "learning: the prior band serves until the new calibration is ready".into() }
-                            }
-                            CalibrationCommand::Restore => match commissioner.restore() {
-                                Ok((job, _)) => {
-                                    rebuilder.submit(job);
-                                    save(&monitor.settings().calibration.file, &commissioner, &mut calibration_error);
-                                    TriggerResponse { success: true, message: "restoring the previous calibration".into() }
-                                }
-                                Err(e) => TriggerResponse { success: false, message: e },
-                            },
-                        };
-                        let _ = reply.send(resp);
-                        publish_calibration = true;
-                    }
-                    Event::Worker(ev) => {
-                        // A failed prior band: its change is taken back, so that a later valid
-                        // update is not built with the value that failed, and `ros2 param get`
-                        // shows the settings in force.
-                        if let (WorkerEvent::Failed { prior: Some(failed), .. }, Some(in_force)) = (&*ev, rebuilder.status().params) {
-                            for k in monitor.revert_failed(failed, &in_force) {
-                                let p = in_force.get(k);
-                                let _ = node.set_parameter(&format!("{}.scale", k.name()), ParameterValue::Double(p.scale));
-                                let _ = node.set_parameter(&format!("{}.deviation", k.name()), ParameterValue::Double(p.deviation));
-                            }
-                            requested = in_force;
-                        }
-                        let changes = commissioner.on_event(&ev);
-                        if changes.store {
-                            save(&monitor.settings().calibration.file, &commissioner, &mut calibration_error);
-                        }
-                        if changes.calibrated {
-                            if let Some(tr) = &mut tracking {
-                                tr.calibrated(&commissioner.posterior_parameters(), commissioner.in_force());
-                            }
-                            for (k, scale, deviation) in commissioner.posterior_parameters() {
-                                echoes.published(k, scale, deviation);
-                                if let Some(p) = param_pubs.get(&k) {
-                                    let _ = p.async_publish(UncertainParameterMsg { header: header(), scale, deviation }).await;
-                                }
-                            }
-                        }
-                        publish_calibration = true;
-                    }
-                    Event::Undecodable(topic) => {
-                        undecodable += 1;
-                        undecodable_topic = topic;
-                    }
-                }
-                let want = monitor.settings().uncertain_params();
-                if want != requested && commissioner.serves_prior() {
-                    requested = want;
-                    rebuilder.request(want);
-                }
-                if let Some(tr) = &mut tracking {
-                    tr.request(want);
-                }
-                if publish_calibration {
-                    let _ = cal_pub.async_publish(commissioner.to_msg(header(), slot.snapshot().id())).await;
-                }
-                if alarm_changed {
-                    let _ = alarm_pub.async_publish(monitor.alarm_msg(header())).await;
-                }
-            }
-        }
-    }
-    node.stop_spinner();
+    el.serve(&mut rx, &mut shutdown, None).await;
+    el.info("shutting down");
+    el.node.stop_spinner();
     spin.abort();
     Ok(())
 }
 
-/// Writes the store to `file` (if set), recording a failure for the diagnostics.
-fn save(file: &str, c: &Commissioner, error: &mut Option<String>) {
-    if file.is_empty() {
-        return;
-    }
-    *error = write_store(Path::new(file), c.store()).err();
-}
-
 /// The calibration's `/diagnostics` status: OK when calibrated or learning, WARN after a refusal
 /// or a file error.
-fn calibration_status(
+pub(crate) fn calibration_status(
     c: &Commissioner,
     fqn: &str,
     hardware_id: &str,

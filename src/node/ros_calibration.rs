@@ -11,24 +11,32 @@ use ros2_client::{Message, Name, Node, ServiceMapping, ServiceTypeName};
 use tokio::sync::{mpsc, oneshot};
 
 use crate::calibration::CalibrationStore;
+use crate::msgs::UncertainParameter as UncertainParameterMsg;
 use crate::msgs::{TriggerRequest, TriggerResponse};
 use crate::node::band::UncertainParameter;
+use crate::node::ros_loop::{Changes, EventLoop};
+use crate::node::worker::WorkerEvent;
+use crate::ros_args::LogLevel;
+use ros2_client::ParameterValue;
 
 impl Message for TriggerRequest {}
 impl Message for TriggerResponse {}
 
 /// What a `std_srvs/Trigger` service of the node asks for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum CalibrationCommand {
+pub enum TriggerCommand {
     /// `~/calibration/start`: gather fresh healthy data and calibrate again (after maintenance).
-    Start,
+    CalibrationStart,
     /// `~/calibration/restore`: serve the previous calibration again.
-    Restore,
+    CalibrationRestore,
+    /// `~/acknowledge` (the service beside the topic): acknowledge a latched alarm, with an
+    /// answer saying what it did.
+    Acknowledge,
 }
 
 /// A service call on its way to the event loop, with the way back for the answer.
 pub struct CommandRequest {
-    pub command: CalibrationCommand,
+    pub command: TriggerCommand,
     pub reply: oneshot::Sender<TriggerResponse>,
 }
 
@@ -37,10 +45,10 @@ pub struct CommandRequest {
 pub fn serve_trigger<E: Send + 'static>(
     node: &mut Node,
     name: &str,
-    command: CalibrationCommand,
+    command: TriggerCommand,
     tx: mpsc::UnboundedSender<E>,
     wrap: fn(CommandRequest) -> E,
-) -> Result<(), String> {
+) -> Result<tokio::task::JoinHandle<()>, String> {
     let qos = super::ros::reliable_qos(10);
     let n = Name::parse(name).map_err(|e| format!("service name {name}: {e:?}"))?;
     let server = node
@@ -52,7 +60,7 @@ pub fn serve_trigger<E: Send + 'static>(
             qos,
         )
         .map_err(|e| format!("service {name}: {e:?}"))?;
-    tokio::task::spawn_local(async move {
+    Ok(tokio::task::spawn_local(async move {
         let mut requests = std::pin::pin!(server.receive_request_stream());
         while let Some(r) = requests.next().await {
             let Ok((id, _req)) = r else { continue };
@@ -66,8 +74,7 @@ pub fn serve_trigger<E: Send + 'static>(
             });
             let _ = server.async_send_response(id, resp).await;
         }
-    });
-    Ok(())
+    }))
 }
 
 /// Reads the calibration file; `Ok(None)` when it does not exist.
@@ -122,6 +129,144 @@ impl Echoes {
             true
         } else {
             false
+        }
+    }
+}
+
+/// The calibration's side of the event loop: the Trigger services, and the rebuild worker's
+/// results (new bands, calibrations and their refusals).
+impl EventLoop {
+    pub(crate) async fn on_command(
+        &mut self,
+        command: TriggerCommand,
+        ch: &mut Changes,
+    ) -> TriggerResponse {
+        let prior = self.monitor.settings().uncertain_params();
+        let ok = |message: String| TriggerResponse {
+            success: true,
+            message,
+        };
+        match command {
+            TriggerCommand::CalibrationStart => {
+                self.rebuilder.submit(self.commissioner.start(&prior));
+                if let Some(tr) = &mut self.tracking {
+                    tr.uncalibrated();
+                }
+                self.requested = prior;
+                ch.calibration = true;
+                self.info("calibration/start: learning again; the prior band serves meanwhile");
+                ok("learning: the prior band serves until the new calibration is ready".into())
+            }
+            TriggerCommand::CalibrationRestore => match self.commissioner.restore() {
+                Ok((job, _)) => {
+                    self.rebuilder.submit(job);
+                    self.save();
+                    ch.calibration = true;
+                    self.info("calibration/restore: the previous calibration serves again");
+                    ok("restoring the previous calibration".into())
+                }
+                Err(e) => TriggerResponse {
+                    success: false,
+                    message: e,
+                },
+            },
+            TriggerCommand::Acknowledge => {
+                let before = self.monitor.verdict();
+                self.acknowledge(ch).await;
+                let after = self.monitor.verdict();
+                ok(if before.latched && !after.latched {
+                    format!("acknowledged: alarm {:?} → {:?}", before.state, after.state)
+                } else {
+                    format!(
+                        "nothing latched to acknowledge (alarm {:?}; a latch clears only once the condition has)",
+                        after.state
+                    )
+                })
+            }
+        }
+    }
+
+    pub(crate) async fn on_worker(&mut self, ev: WorkerEvent, ch: &mut Changes) {
+        match &ev {
+            WorkerEvent::PriorBuilt { id, .. } => {
+                self.info(&format!("surrogate {id} in force (prior band)"))
+            }
+            WorkerEvent::Calibrated {
+                id, calibration_id, ..
+            } => self.info(&format!(
+                "calibration {calibration_id} in force (surrogate {id}): {}",
+                self.commissioner.message()
+            )),
+            WorkerEvent::CalibrationRefused { .. } => self.warn(&format!(
+                "calibration refused: {}",
+                self.commissioner.message()
+            )),
+            WorkerEvent::Failed { job, reason, .. } => self.log.log(
+                LogLevel::Error,
+                self.stamp(),
+                &format!("{job} failed, the band in force stays: {reason}"),
+            ),
+        }
+        // A failed prior band: its change is taken back, so that a later valid update is not
+        // built with the value that failed, and `ros2 param get` shows the settings in force.
+        if let (
+            WorkerEvent::Failed {
+                prior: Some(failed),
+                ..
+            },
+            Some(in_force),
+        ) = (&ev, self.rebuilder.status().params)
+        {
+            for k in self.monitor.revert_failed(failed, &in_force) {
+                let p = in_force.get(k);
+                let _ = self.node.set_parameter(
+                    &format!("{}.scale", k.name()),
+                    ParameterValue::Double(p.scale),
+                );
+                let _ = self.node.set_parameter(
+                    &format!("{}.deviation", k.name()),
+                    ParameterValue::Double(p.deviation),
+                );
+            }
+            self.requested = in_force;
+        }
+        let changes = self.commissioner.on_event(&ev);
+        if changes.store {
+            self.save();
+        }
+        if changes.calibrated {
+            if let Some(tr) = &mut self.tracking {
+                tr.calibrated(
+                    &self.commissioner.posterior_parameters(),
+                    self.commissioner.in_force(),
+                );
+            }
+            for (k, scale, deviation) in self.commissioner.posterior_parameters() {
+                self.echoes.published(k, scale, deviation);
+                if let Some(p) = self.pubs.uncertain.get(&k) {
+                    let _ = p
+                        .async_publish(UncertainParameterMsg {
+                            header: self.header(),
+                            scale,
+                            deviation,
+                        })
+                        .await;
+                }
+            }
+        }
+        ch.calibration = true;
+    }
+
+    /// Writes the calibration store to the calibration file (if set), recording a failure for
+    /// the diagnostics.
+    pub(crate) fn save(&mut self) {
+        let file = &self.monitor.settings().calibration.file;
+        if file.is_empty() {
+            return;
+        }
+        self.calibration_error = write_store(Path::new(file), self.commissioner.store()).err();
+        if let Some(e) = &self.calibration_error {
+            self.log.log(LogLevel::Error, self.stamp(), e);
         }
     }
 }

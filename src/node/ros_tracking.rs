@@ -22,6 +22,7 @@ use crate::msgs::{AlarmState, DiagnosticStatus, Header, OrderTrack, Prediction, 
 use crate::node::band::{
     Band, BandModel, BandModelBuilder, ParamSetting, UncertainParameter, UncertainParams,
 };
+use crate::node::latched::Latched;
 use crate::node::monitor::ChannelInfo;
 use crate::node::tracked::Tracking;
 use crate::node::worker::Rebuilder;
@@ -71,7 +72,7 @@ struct ChannelIo {
     configured_load: bool,
     tracked: Publisher<OrderTrack>,
     prediction: Publisher<Prediction>,
-    alarm: Publisher<AlarmState>,
+    alarm: Latched<AlarmState>,
 }
 
 /// The tracked channels of a running node.
@@ -121,7 +122,15 @@ impl TrackingIo {
             let full = |leaf: &str| names.resolve(&format!("~/{}/{leaf}", info.name));
             let tracked = publisher(node, &full("tracked"), "OrderTrack", reliable_qos(100))?;
             let prediction = publisher(node, &full("prediction"), "Prediction", reliable_qos(100))?;
-            let alarm = publisher(node, &full("alarm"), "AlarmState", latched_qos())?;
+            let qos = latched_qos();
+            let t = node
+                .create_topic(
+                    &topic_name(&full("alarm"))?,
+                    types::ours("AlarmState"),
+                    &qos,
+                )
+                .map_err(dds("topic"))?;
+            let alarm = Latched::new(node, t, qos)?;
             channels.push(ChannelIo {
                 rebuilder,
                 calibration,
@@ -150,18 +159,18 @@ impl TrackingIo {
 
     /// A waveform at node time `now` [s]: publishes every block it completed (a refusal is
     /// counted and reported in the diagnostics).
-    pub async fn on_waveform(&mut self, now: f64, w: &Waveform) {
+    pub async fn on_waveform(&mut self, node: &mut Node, now: f64, w: &Waveform) {
         let models = self.models();
         let Ok(outs) = self.tracking.on_waveform(now, w, &models) else {
             return;
         };
         for o in outs {
-            let c = &self.channels[o.channel];
+            let c = &mut self.channels[o.channel];
             let _ = c.tracked.async_publish(o.track).await;
             let _ = c.prediction.async_publish(o.prediction).await;
             if o.alarm_changed {
                 let msg = self.tracking.alarm_msg(o.channel, header());
-                let _ = c.alarm.async_publish(msg).await;
+                c.alarm.publish(node, msg).await;
             }
         }
     }
@@ -177,20 +186,18 @@ impl TrackingIo {
     }
 
     /// Acknowledges every channel's alarm and publishes those that changed.
-    pub async fn acknowledge(&mut self) {
+    pub async fn acknowledge(&mut self, node: &mut Node) {
         for i in self.tracking.acknowledge() {
             let msg = self.tracking.alarm_msg(i, header());
-            let _ = self.channels[i].alarm.async_publish(msg).await;
+            self.channels[i].alarm.publish(node, msg).await;
         }
     }
 
-    /// Every channel's alarm state (the periodic heartbeat of the latched topics).
-    pub async fn publish_alarms(&self) {
-        for (i, c) in self.channels.iter().enumerate() {
-            let _ = c
-                .alarm
-                .async_publish(self.tracking.alarm_msg(i, header()))
-                .await;
+    /// Every channel's first alarm state (then one at each change: the topics are latched).
+    pub async fn publish_initial(&mut self, node: &mut Node) {
+        for i in 0..self.channels.len() {
+            let msg = self.tracking.alarm_msg(i, header());
+            self.channels[i].alarm.publish(node, msg).await;
         }
     }
 

@@ -23,13 +23,13 @@ pub use system::{MeshDampingScaling, MeshTerm, ParametricSystem, Scales, Support
 /// Errors of the forced-response layer; each names the offending quantity and its value.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ResponseError {
-    #[error("shaft speed {value} rad/s must be finite and > 0")]
+    #[error("shaft speed {value:?} rad/s must be finite and > 0")]
     BadSpeed { value: f64 },
-    #[error("excitation order {value} must be finite and > 0")]
+    #[error("excitation order {value:?} must be finite and > 0")]
     BadOrder { value: f64 },
     #[error("order {order}: the configured load is an unbalance, which is synchronous and takes no order")]
     OrderForUnbalance { order: f64 },
-    #[error("{field} = {value} must be finite and > 0")]
+    #[error("{field} = {value:?} must be finite and > 0")]
     BadLoad { field: &'static str, value: f64 },
     #[error("output DOF {dof} does not exist (the system has {ndof} DOFs)")]
     NoSuchDof { dof: usize, ndof: usize },

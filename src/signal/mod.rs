@@ -92,19 +92,19 @@ pub const MAX_SAMPLE_RATE: f64 = 1.0e7;
 /// A refused input, or a condition reported without refusing anything (see [`SignalError::is_refusal`]).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SignalError {
-    #[error("configuration {field} = {value}: {expected}")]
+    #[error("configuration {field} = {value:?}: {expected}")]
     Config {
         field: &'static str,
         value: f64,
         expected: &'static str,
     },
-    #[error("sample_rate = {value} Hz: must be finite, > 0 and ≤ 10 MHz")]
+    #[error("sample_rate = {value:?} Hz: must be finite, > 0 and ≤ 10 MHz")]
     SampleRate { value: f64 },
-    #[error("waveform t0 = {value} s is not finite")]
+    #[error("waveform t0 = {value:?} s is not finite")]
     StartTime { value: f64 },
     #[error("empty waveform block at t0 = {t0} s")]
     EmptyBlock { t0: f64 },
-    #[error("waveform block at t0 = {t0} s: samples[{index}] = {value} is not finite")]
+    #[error("waveform block at t0 = {t0} s: samples[{index}] = {value:?} is not finite")]
     NonFiniteSample { t0: f64, index: usize, value: f64 },
     #[error(
         "waveform block at t0 = {t0} s overlaps the previous block, which ends at {previous_end} s, by {by} s"
@@ -116,13 +116,13 @@ pub enum SignalError {
     Gap { t0: f64, previous_end: f64, by: f64 },
     #[error("sample_rate changed from {from} Hz to {to} Hz at t0 = {t0} s: partial block reset")]
     RateChange { t0: f64, from: f64, to: f64 },
-    #[error("keyphasor pulse t = {value} s is not finite")]
+    #[error("keyphasor pulse t = {value:?} s is not finite")]
     PulseTime { value: f64 },
     #[error("keyphasor pulse t = {t} s is not after the previous pulse at {previous} s")]
     PulseOrder { t: f64, previous: f64 },
-    #[error("speed sample time t = {value} s is not finite")]
+    #[error("speed sample time t = {value:?} s is not finite")]
     SpeedTime { value: f64 },
-    #[error("speed sample at t = {t} s: speed = {value} rad/s must be finite and ≥ 0")]
+    #[error("speed sample at t = {t} s: speed = {value:?} rad/s must be finite and ≥ 0")]
     Speed { t: f64, value: f64 },
     #[error("speed sample t = {t} s is not after the previous sample at {previous} s")]
     SpeedOrder { t: f64, previous: f64 },

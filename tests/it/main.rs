@@ -5,6 +5,8 @@ mod calibration;
 mod channels;
 mod cli;
 mod config;
+#[cfg(feature = "ros")]
+mod install;
 mod layering;
 mod mcap_damage;
 mod model;

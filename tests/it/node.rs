@@ -415,18 +415,19 @@ fn alarm_raises_latches_and_is_acknowledged() {
     let p = peer.wait_for_prediction(w, T);
     let threshold = p.alarm_threshold;
     assert_eq!(threshold, oscillator(&params, 1).predict(w).upper * 1.1);
+    // The alarm is published at each change (latched): the state in force is the last received.
+    let last = std::cell::RefCell::new(None);
     let last_alarm = |peer: &Peer, ms: u64, measured: f64| -> AlarmState {
         let t0 = Instant::now();
-        let mut last = None;
         while t0.elapsed() < Duration::from_millis(ms) {
             peer.speed.publish(Float64 { data: w }).unwrap();
             peer.measured.publish(Float64 { data: measured }).unwrap();
             std::thread::sleep(Duration::from_millis(10));
             if let Some(a) = drain(&peer.alarm).pop() {
-                last = Some(a);
+                *last.borrow_mut() = Some(a);
             }
         }
-        last.expect("no alarm message")
+        last.borrow().clone().expect("no alarm message")
     };
     let a = last_alarm(&peer, 600, 0.5 * threshold);
     assert_eq!((a.state, a.asserted), (0, false));
@@ -724,5 +725,10 @@ fn rclpy_receives_rotor_predictions() {
 }
 
 mod calibration;
+mod citizen;
+mod journal;
+mod lifecycle;
+mod params;
+mod ros_run;
 mod signals;
 mod tracking;

@@ -194,7 +194,7 @@ fn bad_csv_gets_the_line_number() {
         "{stdout}"
     );
     assert!(
-        stdout.contains("sample 100 at 1.960 s: measured amplitude = -0.000001 m: negative"),
+        stdout.contains("sample 100 at 1.960 s: measured amplitude = -1e-6 m: negative"),
         "{stdout}"
     );
     let _ = std::fs::remove_dir_all(out);

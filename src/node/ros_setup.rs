@@ -1,0 +1,380 @@
+//! Putting the node together over DDS, in the parts a managed node takes apart again: the
+//! surrogate side ([`Core`]: rebuild worker, commissioning, a stored calibration), the node on the
+//! network with its declared parameters ([`make_node`]), and its topics and services
+//! ([`Wiring`]). A plain node builds them in that order before it appears; a managed one appears
+//! first and builds the core and the wiring at `configure`, dropping both at `cleanup`
+//! (`src/node/ros_managed.rs`).
+
+use std::collections::HashMap;
+use std::path::Path;
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+
+use futures::StreamExt;
+use ros2_client::qos::{Durability, History};
+use ros2_client::{
+    Context, MessageTypeName, Node, NodeName, NodeOptions, QosProfile, Subscription,
+};
+use serde::{de::DeserializeOwned, Serialize};
+use tokio::sync::mpsc;
+use tokio::task::JoinHandle;
+
+use super::ros::{
+    dds, from_ros, latched_qos, reliable_qos, telemetry_qos, to_ros, topic_name, types,
+    waveform_qos, NodeError,
+};
+use crate::config::node::{MeasurementType, NodeSettings, SpeedType};
+use crate::config::{CalibrationConfig, TrackingConfig};
+use crate::msgs::{
+    Clock as ClockMsg, Empty, Float64, Measurement, ShaftSpeed, Time,
+    UncertainParameter as UncertainParameterMsg,
+};
+use crate::node::band::{BandModelBuilder, SurrogateSlot};
+use crate::node::commissioning::Commissioner;
+use crate::node::latched::Latched;
+use crate::node::ros_calibration::{read_store, serve_trigger, TriggerCommand};
+use crate::node::ros_loop::{Event, Publishers};
+use crate::node::ros_tracking::TrackingIo;
+use crate::node::worker::Rebuilder;
+use crate::ros_args::{LogSettings, NameResolver};
+use crate::surrogate::UncertainParameter;
+
+/// Local tasks (subscription forwarders, service servers) that end with what owns them.
+#[derive(Default)]
+pub struct TaskSet(Vec<JoinHandle<()>>);
+
+impl TaskSet {
+    pub fn push(&mut self, t: JoinHandle<()>) {
+        self.0.push(t);
+    }
+}
+
+impl Drop for TaskSet {
+    fn drop(&mut self) {
+        for t in &self.0 {
+            t.abort();
+        }
+    }
+}
+
+/// The surrogate side of the node.
+pub(crate) struct Core {
+    pub rebuilder: Rebuilder,
+    pub slot: Arc<SurrogateSlot>,
+    pub commissioner: Commissioner,
+    /// Why the calibration file could not be read, if it could not.
+    pub calibration_error: Option<String>,
+}
+
+/// Builds the first surrogate for `settings` (blocking: about a second for the rotor), starts
+/// the rebuild worker, whose results come back on `tx`, and loads a stored calibration.
+pub(crate) fn build_core(
+    builder: &Arc<dyn BandModelBuilder>,
+    settings: &NodeSettings,
+    calibration: &CalibrationConfig,
+    tx: &mpsc::UnboundedSender<Event>,
+) -> Result<Core, NodeError> {
+    let txw = tx.clone();
+    let rebuilder = Rebuilder::start_with(
+        builder.clone(),
+        settings.uncertain_params(),
+        Some(Box::new(move |ev| {
+            let _ = txw.send(Event::Worker(Box::new(ev)));
+        })),
+    )
+    .map_err(NodeError::Surrogate)?;
+    let slot = rebuilder.slot();
+    let range = builder
+        .speed_range()
+        .unwrap_or((1e-3, settings.max_speed.max(1.0)));
+    let mut commissioner =
+        Commissioner::new(settings.calibration.commissioning, calibration, range)
+            .map_err(NodeError::Surrogate)?;
+    // A calibration kept from an earlier run (or made by `calibrate`) serves from the start.
+    let mut calibration_error: Option<String> = None;
+    let file = settings.calibration.file.clone();
+    if !file.is_empty() {
+        match read_store(Path::new(&file)) {
+            Ok(Some(store)) => {
+                if let Some(job) = commissioner.load(store) {
+                    rebuilder.submit(job);
+                    rebuilder.wait_idle(Duration::from_secs(60));
+                }
+            }
+            Ok(None) => {}
+            Err(e) => calibration_error = Some(e),
+        }
+    }
+    Ok(Core {
+        rebuilder,
+        slot,
+        commissioner,
+        calibration_error,
+    })
+}
+
+/// The node on the network, with its declared parameters: the validator checks a change
+/// against the settings in force, the set action records it (in the returned shared settings,
+/// which a managed node configures from) and tells the event loop; the parameter services
+/// are ours (`src/node/ros_params.rs`).
+pub(crate) fn make_node(
+    ctx: &Context,
+    names: &NameResolver,
+    settings: &NodeSettings,
+    log: LogSettings,
+    tx: &mpsc::UnboundedSender<Event>,
+) -> Result<(Node, Arc<Mutex<NodeSettings>>), NodeError> {
+    let shared = Arc::new(Mutex::new(settings.clone()));
+    let mut opts = NodeOptions::new()
+        .enable_rosout(log.rosout)
+        .start_parameter_services(false);
+    for (n, v) in settings.to_params() {
+        opts = opts.declare_parameter(&n, to_ros(&v));
+    }
+    let (sv, sa, txp) = (shared.clone(), shared.clone(), tx.clone());
+    let opts = opts
+        .parameter_validator(Box::new(move |name, value| {
+            let v =
+                from_ros(value).ok_or_else(|| format!("{name}: unsupported value {value:?}"))?;
+            let mut s = sv.lock().unwrap_or_else(|e| e.into_inner()).clone();
+            s.apply_param(name, &v)
+                .map(|_| ())
+                .map_err(|e| e.to_string())
+        }))
+        .parameter_set_action(Box::new(move |name, value| {
+            let v =
+                from_ros(value).ok_or_else(|| format!("{name}: unsupported value {value:?}"))?;
+            let mut s = sa.lock().unwrap_or_else(|e| e.into_inner());
+            s.apply_param(name, &v).map_err(|e| e.to_string())?;
+            let _ = txp.send(Event::Param(name.to_string(), v));
+            Ok(())
+        }));
+    let node_name =
+        NodeName::new(&names.namespace, &names.node_name).map_err(|e| NodeError::Name {
+            name: names.fqn(),
+            reason: format!("{e:?}"),
+        })?;
+    let mut node = ctx.new_node(node_name, opts).map_err(dds("node"))?;
+    crate::node::ros_params::serve_parameters(&mut node, &names.fqn(), tx.clone(), Event::Params)
+        .map_err(NodeError::Dds)?;
+    Ok((node, shared))
+}
+
+/// The topics and services of a configured node.
+pub(crate) struct Wiring {
+    pub pubs: Publishers,
+    pub tracking: Option<TrackingIo>,
+    pub tasks: TaskSet,
+}
+
+/// Creates the publishers, the tracked channels (their surrogates are built here), the
+/// subscriptions and the Trigger services; samples and calls go to the event loop on `tx`.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn wire(
+    node: &mut Node,
+    names: &NameResolver,
+    settings: &NodeSettings,
+    tracking_cfg: &TrackingConfig,
+    builder: &Arc<dyn BandModelBuilder>,
+    tx: &mpsc::UnboundedSender<Event>,
+    now: f64,
+) -> Result<Wiring, NodeError> {
+    let mut tasks = TaskSet::default();
+    // Publishers.
+    let mk_topic = |node: &mut Node, name: &str, ty: MessageTypeName, qos: QosProfile| {
+        let t = node
+            .create_topic(&topic_name(&names.resolve(name))?, ty, &qos)
+            .map_err(dds("topic"))?;
+        Ok::<_, NodeError>((t, qos))
+    };
+    let (t, q) = mk_topic(
+        node,
+        "~/prediction",
+        types::ours("Prediction"),
+        reliable_qos(100),
+    )?;
+    let prediction = node.create_publisher(&t, Some(q)).map_err(dds("pub"))?;
+    let (t, q) = mk_topic(node, "~/alarm", types::ours("AlarmState"), latched_qos())?;
+    let alarm = Latched::new(node, t, q)?;
+    let (t, q) = mk_topic(
+        node,
+        "~/calibration",
+        types::ours("Calibration"),
+        latched_qos(),
+    )?;
+    let calibration_pub = node.create_publisher(&t, Some(q)).map_err(dds("pub"))?;
+    let (t, q) = mk_topic(
+        node,
+        "/diagnostics",
+        types::diagnostic_array(),
+        reliable_qos(10),
+    )?;
+    let diagnostics = node.create_publisher(&t, Some(q)).map_err(dds("pub"))?;
+    let mut uncertain = HashMap::new();
+    for k in UncertainParameter::NODE {
+        let (t, q) = mk_topic(
+            node,
+            &format!("uncertain/{}", k.name()),
+            types::ours("UncertainParameter"),
+            latched_qos(),
+        )?;
+        uncertain.insert(k, node.create_publisher(&t, Some(q)).map_err(dds("pub"))?);
+    }
+
+    // The tracked channels: their surrogates are built before the node is discovered.
+    let tracking =
+        TrackingIo::create(node, names, tracking_cfg, builder.channels(), settings, now)?;
+
+    // Subscriptions, each forwarded into the event loop.
+    let speed = names.resolve("shaft_speed");
+    match settings.speed_type {
+        SpeedType::Float64 => {
+            let s: Subscription<Float64> = sub(node, &speed, types::float64(), telemetry_qos())?;
+            tasks.push(forward(s, tx.clone(), "shaft_speed", |m| {
+                Event::Speed(m.data, None)
+            }));
+        }
+        SpeedType::Stamped => {
+            let s: Subscription<ShaftSpeed> =
+                sub(node, &speed, types::ours("ShaftSpeed"), telemetry_qos())?;
+            tasks.push(forward(s, tx.clone(), "shaft_speed", |m| {
+                Event::Speed(m.speed, Some(m.header))
+            }));
+        }
+    }
+    let measured = names.resolve("vibration/measured");
+    match settings.measurement_type {
+        MeasurementType::Float64 => {
+            let s: Subscription<Float64> = sub(node, &measured, types::float64(), telemetry_qos())?;
+            tasks.push(forward(s, tx.clone(), "vibration/measured", |m| {
+                Event::Measured(m.data, None)
+            }));
+        }
+        MeasurementType::Stamped => {
+            let s: Subscription<Measurement> =
+                sub(node, &measured, types::ours("Measurement"), telemetry_qos())?;
+            tasks.push(forward(s, tx.clone(), "vibration/measured", |m| {
+                Event::Measured(m.amplitude, Some(m.header.stamp))
+            }));
+        }
+    }
+    // `/clock` as rclcpp reads it (rosgraph_msgs/Clock, best effort, keep last 1), whatever
+    // use_sim_time says, so that switching it on at run time takes effect at once.
+    let s: Subscription<ClockMsg> = sub(
+        node,
+        "/clock",
+        types::clock(),
+        QosProfile::subscription_default()
+            .reliability_best_effort()
+            .durability(Durability::Volatile)
+            .history(History::KeepLast { depth: 1 }),
+    )?;
+    tasks.push(forward(s, tx.clone(), "/clock", |m| Event::Clock(m.clock)));
+    for k in UncertainParameter::NODE {
+        let name = names.resolve(&format!("uncertain/{}", k.name()));
+        let s: Subscription<UncertainParameterMsg> = sub(
+            node,
+            &name,
+            types::ours("UncertainParameter"),
+            latched_qos(),
+        )?;
+        tasks.push(forward(s, tx.clone(), "uncertain", move |m| {
+            Event::Uncertain(k, m)
+        }));
+    }
+    if tracking.is_some() {
+        let s: Subscription<crate::msgs::Waveform> = sub(
+            node,
+            &names.resolve("vibration/waveform"),
+            types::ours("Waveform"),
+            waveform_qos(),
+        )?;
+        tasks.push(forward(s, tx.clone(), "vibration/waveform", |m| {
+            Event::Waveform(Box::new(m))
+        }));
+        let s: Subscription<crate::msgs::Keyphasor> = sub(
+            node,
+            &names.resolve("keyphasor"),
+            types::ours("Keyphasor"),
+            waveform_qos(),
+        )?;
+        tasks.push(forward(s, tx.clone(), "keyphasor", |m| {
+            Event::Pulses(m.pulses.iter().map(Time::as_secs_f64).collect())
+        }));
+    }
+    let s: Subscription<Empty> = sub(
+        node,
+        &names.resolve("~/acknowledge"),
+        types::empty(),
+        reliable_qos(10),
+    )?;
+    tasks.push(forward(s, tx.clone(), "~/acknowledge", |_| {
+        Event::Acknowledge
+    }));
+    for (name, command) in [
+        ("~/acknowledge", TriggerCommand::Acknowledge),
+        ("~/calibration/start", TriggerCommand::CalibrationStart),
+        ("~/calibration/restore", TriggerCommand::CalibrationRestore),
+    ] {
+        tasks.push(
+            serve_trigger(
+                node,
+                &names.resolve(name),
+                command,
+                tx.clone(),
+                Event::Command,
+            )
+            .map_err(NodeError::Dds)?,
+        );
+    }
+    Ok(Wiring {
+        pubs: Publishers {
+            prediction,
+            alarm,
+            calibration: calibration_pub,
+            diagnostics,
+            uncertain,
+        },
+        tracking,
+        tasks,
+    })
+}
+
+/// Subscribes to `full` with `qos`.
+fn sub<M: DeserializeOwned + Serialize + 'static>(
+    node: &mut Node,
+    full: &str,
+    ty: MessageTypeName,
+    qos: QosProfile,
+) -> Result<Subscription<M>, NodeError> {
+    let t = node
+        .create_topic(&topic_name(full)?, ty, &qos)
+        .map_err(dds("topic"))?;
+    node.create_subscription(&t, Some(qos)).map_err(dds("sub"))
+}
+
+/// Forwards every sample of `sub` into the event loop as `f(sample)`.
+fn forward<M, F>(
+    sub: Subscription<M>,
+    tx: mpsc::UnboundedSender<Event>,
+    what: &'static str,
+    f: F,
+) -> JoinHandle<()>
+where
+    M: DeserializeOwned + Send + 'static,
+    F: Fn(M) -> Event + Send + 'static,
+{
+    // `Subscription` is not `Sync`, so its stream is not `Send`: forwarders are local tasks.
+    tokio::task::spawn_local(async move {
+        let mut stream = std::pin::pin!(sub.async_stream());
+        while let Some(r) = stream.next().await {
+            let ev = match r {
+                Ok((m, _info)) => f(m),
+                Err(_) => Event::Undecodable(what),
+            };
+            if tx.send(ev).is_err() {
+                break;
+            }
+        }
+    })
+}
