@@ -214,6 +214,24 @@ fn cases() -> Vec<Case> {
             },
         ),
         case(
+            "shaft_speed",
+            "gearbox_monitor_msgs/msg/ShaftSpeed",
+            ShaftSpeed {
+                header: header("tacho_1"),
+                speed: 612.5,
+            },
+        ),
+        case(
+            "clock",
+            "rosgraph_msgs/msg/Clock",
+            Clock {
+                clock: Time {
+                    sec: 7000,
+                    nanosec: 250_000_000,
+                },
+            },
+        ),
+        case(
             "float64",
             "std_msgs/msg/Float64",
             Float64 { data: -1.0e300 },
