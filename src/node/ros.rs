@@ -157,7 +157,13 @@ pub(crate) fn from_ros(v: &ParameterValue) -> Option<ParamValue> {
 
 /// Wall-clock stamp for a header.
 pub fn stamp_now() -> Time {
-    super::ros_loop::system_now()
+    let d = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap_or_default();
+    Time {
+        sec: d.as_secs().min(i32::MAX as u64) as i32,
+        nanosec: d.subsec_nanos(),
+    }
 }
 
 pub(crate) fn topic_name(full: &str) -> Result<Name, NodeError> {

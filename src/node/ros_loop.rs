@@ -25,7 +25,7 @@ use crate::node::journal::{finite, Entry, EntryKind, Journal, Recovered};
 use crate::node::latched::Latched;
 use crate::node::logger::NodeLog;
 use crate::node::monitor::Monitor;
-use crate::node::ros::Start;
+use crate::node::ros::{stamp_now, Start};
 use crate::node::ros_calibration::{read_store, CommandRequest, Echoes};
 use crate::node::ros_lifecycle::LifecycleRequest;
 use crate::node::ros_setup::{Core, TaskSet, Wiring};
@@ -135,19 +135,8 @@ pub(crate) struct Changes {
     pub calibration: bool,
 }
 
-/// The system clock now, as a ROS time.
-pub fn system_now() -> Time {
-    let d = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .unwrap_or_default();
-    Time {
-        sec: d.as_secs().min(i32::MAX as u64) as i32,
-        nanosec: d.subsec_nanos(),
-    }
-}
-
 fn unix_now() -> f64 {
-    system_now().as_secs_f64()
+    stamp_now().as_secs_f64()
 }
 
 impl EventLoop {
@@ -302,13 +291,13 @@ impl EventLoop {
     /// A header stamped with the node's ROS time.
     pub fn header(&self) -> Header {
         Header {
-            stamp: self.clock.stamp(system_now()),
+            stamp: self.stamp(),
             frame_id: String::new(),
         }
     }
 
     pub(crate) fn stamp(&self) -> Time {
-        self.clock.stamp(system_now())
+        self.clock.stamp(stamp_now())
     }
 
     pub fn info(&self, msg: &str) {
@@ -512,13 +501,15 @@ impl EventLoop {
     /// Appends an entry for the main alarm to the journal (before the state is published); a
     /// failure is logged and reported in `/diagnostics`, and the node goes on.
     pub fn journal(&mut self, kind: EntryKind, before: Verdict) {
-        let Some(j) = &mut self.journal else { return };
+        if self.journal.is_none() {
+            return;
+        }
         let after = self.monitor.verdict();
-        let m = self.monitor.alarm_msg(Header::default());
+        let m = self.monitor.alarm_msg(self.header());
         let entry = Entry {
             kind,
             unix_time: unix_now(),
-            stamp: self.clock.stamp(system_now()).as_secs_f64(),
+            stamp: m.header.stamp.as_secs_f64(),
             node: self.fqn.clone(),
             channel: m.channel.clone(),
             from: format!("{:?}", before.state),
@@ -531,9 +522,9 @@ impl EventLoop {
             surrogate_id: m.surrogate_id,
             calibration_id: m.calibration_id,
         };
-        if let Err(e) = j.append(&entry) {
-            let stamp = self.stamp();
-            self.log.log(LogLevel::Error, stamp, &e);
+        let written = self.journal.as_mut().map(|j| j.append(&entry));
+        if let Some(Err(e)) = written {
+            self.log.log(LogLevel::Error, m.header.stamp, &e);
         }
     }
 

@@ -79,8 +79,8 @@ pub(crate) async fn run_managed(
                     }
                 }
                 ev = rx.recv() => {
-                    let settings = shared.lock().unwrap_or_else(|e| e.into_inner()).clone();
                     if let Some(Event::Params(req)) = ev {
+                        let settings = shared.lock().unwrap_or_else(|e| e.into_inner()).clone();
                         for (name, v) in crate::node::ros_params::answer(&node, &settings, req) {
                             let mut s = shared.lock().unwrap_or_else(|e| e.into_inner());
                             let _ = s.apply_param(&name, &v);

@@ -135,19 +135,25 @@ pub struct Peer {
     _ctx: Context,
 }
 
+/// A peer's own Context on `domain` (loopback only) with a node `name` in it (no rosout).
+pub fn peer_node(domain: u16, name: &str) -> (Context, ros2_client::Node) {
+    let env = RosEnv {
+        domain_id: domain,
+        discovery_range: gearbox_monitor::ros_args::DiscoveryRange::Localhost,
+    };
+    let ctx = ros::context(&env).unwrap();
+    let node = ctx
+        .new_node(
+            NodeName::new("/", name).unwrap(),
+            NodeOptions::new().enable_rosout(false),
+        )
+        .unwrap();
+    (ctx, node)
+}
+
 impl Peer {
     pub fn new(domain: u16) -> Self {
-        let env = RosEnv {
-            domain_id: domain,
-            discovery_range: gearbox_monitor::ros_args::DiscoveryRange::Localhost,
-        };
-        let ctx = ros::context(&env).unwrap();
-        let mut node = ctx
-            .new_node(
-                NodeName::new("/", &format!("peer_{domain}")).unwrap(),
-                NodeOptions::new().enable_rosout(false),
-            )
-            .unwrap();
+        let (ctx, mut node) = peer_node(domain, &format!("peer_{domain}"));
         let publ = |name: &str, ty, qos: QosProfile| {
             let t = node
                 .create_topic(&Name::parse(name).unwrap(), ty, &qos)

@@ -24,17 +24,7 @@ struct SimPeer {
 
 impl SimPeer {
     fn new(domain: u16, speed_type: SpeedType) -> Self {
-        let env = RosEnv {
-            domain_id: domain,
-            discovery_range: gearbox_monitor::ros_args::DiscoveryRange::Localhost,
-        };
-        let ctx = ros::context(&env).unwrap();
-        let mut node = ctx
-            .new_node(
-                NodeName::new("/", &format!("sim_peer_{domain}")).unwrap(),
-                NodeOptions::new().enable_rosout(false),
-            )
-            .unwrap();
+        let (ctx, mut node) = peer_node(domain, &format!("sim_peer_{domain}"));
         let topic = |name: &str, ty, qos: &QosProfile| {
             node.create_topic(&Name::parse(name).unwrap(), ty, qos)
                 .unwrap()
@@ -102,17 +92,7 @@ fn sim_settings() -> NodeSettings {
 /// A transient-local subscription of `~/alarm` made now, on its own Context (a late joiner),
 /// and everything it receives within `wait`.
 fn late_joiner(domain: u16, wait: Duration) -> Vec<AlarmState> {
-    let env = RosEnv {
-        domain_id: domain,
-        discovery_range: gearbox_monitor::ros_args::DiscoveryRange::Localhost,
-    };
-    let ctx = ros::context(&env).unwrap();
-    let mut node = ctx
-        .new_node(
-            NodeName::new("/", &format!("late_{domain}")).unwrap(),
-            NodeOptions::new().enable_rosout(false),
-        )
-        .unwrap();
+    let (_ctx, mut node) = peer_node(domain, &format!("late_{domain}"));
     // A deep reader history: whatever the writer holds arrives.
     let qos = ros::latched_qos().history(ros2_client::qos::History::KeepLast { depth: 100 });
     let t = node

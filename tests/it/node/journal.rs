@@ -88,18 +88,11 @@ fn every_published_alarm_event_is_journaled_and_a_latch_survives_kill_9() {
     let text = std::fs::read_to_string(&journal).unwrap();
     let r = parse(&text);
     assert_eq!(r.damaged, 0, "{text}");
-    let journaled: Vec<&str> = text
+    let journaled: Vec<String> = text
         .lines()
         .filter_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())
         .filter(|v| v["kind"] == "transition")
-        .map(|v| match v["to"].as_str().unwrap() {
-            "Normal" => "Normal",
-            "Pending" => "Pending",
-            "Active" => "Active",
-            "Clearing" => "Clearing",
-            "Latched" => "Latched",
-            other => panic!("state {other}"),
-        })
+        .map(|v| v["to"].as_str().unwrap().to_string())
         .collect();
     // Every state change published before the kill is in the journal, in order (the journal
     // may hold one more: written, then killed before it went out).
