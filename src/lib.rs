@@ -16,6 +16,7 @@ pub mod report;
 pub mod response;
 pub mod ros_args;
 pub mod sample;
+pub mod security;
 pub mod signal;
 pub mod study;
 pub mod surrogate;

@@ -19,8 +19,8 @@ cargo fmt --all -- --check
 cargo clippy --release --all-targets -- -D warnings
 cargo clippy --release --no-default-features --all-targets -- -D warnings
 
-step "numerical core without the ROS feature"
-cargo test --release --no-default-features
+step "numerical core without the ROS feature (its unit tests; clippy above built every target without it)"
+cargo test --release --no-default-features --lib
 
 step "with the ROS feature, inside a loopback-only network namespace"
 cargo test --release --no-run
@@ -40,8 +40,11 @@ bash tests/interop/order.sh
 step "the HTML reports in headless Chromium"
 bash tests/interop/report.sh
 
-step "the node over DDS, with rclpy, inside a loopback-only network namespace"
+step "the node over DDS, with rclpy and DDS Security, inside a loopback-only network namespace"
 bash tests/interop/node.sh
+
+step "a fleet of 5 node processes, one killed and restarted, inside a loopback-only network namespace"
+bash tests/interop/fleet.sh
 
 step "the demo end to end, and a replay of its recording, inside a loopback-only network namespace"
 bash tests/interop/demo.sh

@@ -13,6 +13,8 @@ pub mod demo;
 pub mod demo_raw;
 #[cfg(feature = "ros")]
 pub mod install;
+#[cfg(feature = "security")]
+pub mod keystore;
 pub mod out;
 pub mod plant;
 pub mod raw;
@@ -46,6 +48,9 @@ pub enum Command {
     /// The node as an ament package under a prefix, for `ros2 run` and `ros2 launch`.
     #[cfg(feature = "ros")]
     Install(install::InstallArgs),
+    /// A DDS Security (SROS2) keystore and its enclaves, made with OpenSSL.
+    #[cfg(feature = "security")]
+    Keystore(keystore::KeystoreArgs),
     /// The monitor over recorded telemetry (CSV or rosbag2 MCAP), offline: CSV and a plot.
     Replay(replay::ReplayArgs),
     /// Bayesian calibration of the model to the machine, from a healthy recording.
@@ -108,6 +113,8 @@ fn dispatch() -> anyhow::Result<()> {
         Command::Run(a) => run::run(a, &ros),
         #[cfg(feature = "ros")]
         Command::Install(a) => install::run(&a),
+        #[cfg(feature = "security")]
+        Command::Keystore(a) => keystore::run(&a),
         Command::Uq(a) => uq::run(a),
         Command::ValidateCalibration(a) => validate::run(&a),
     }

@@ -60,6 +60,10 @@ pub fn run(args: RunArgs, ros_args: &[String]) -> anyhow::Result<()> {
         &cfg.node.namespace,
         &ros,
     ))?;
+    // So is DDS Security that is enforced but cannot be had (the node checks again, for callers
+    // of `ros::run`).
+    let security = crate::security::SecurityRequest::from_vars(&env, ros.enclave.as_deref())?;
+    crate::security::resolve(&security, cfg!(feature = "security"))?;
     let rt = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
         .enable_all()

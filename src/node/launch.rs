@@ -7,6 +7,7 @@ use std::collections::HashMap;
 use crate::config::node::{NodeSettings, SettingsError};
 use crate::config::{CalibrationConfig, Config, TrackingConfig};
 use crate::ros_args::{parse_params_file, NameResolver, RosArgs, RosArgsError, RosEnv};
+use crate::security::SecurityRequest;
 
 /// Everything the node needs to start, resolved.
 #[derive(Debug, Clone, PartialEq)]
@@ -14,6 +15,8 @@ pub struct Launch {
     pub settings: NodeSettings,
     pub names: NameResolver,
     pub env: RosEnv,
+    /// DDS Security (SROS2): `ROS_SECURITY_*` and `--enclave` ([`crate::security`]).
+    pub security: SecurityRequest,
     /// `--log-level` and where the log goes.
     pub log: crate::ros_args::LogSettings,
     /// A managed (lifecycle) node: it appears Unconfigured and waits for `configure`/`activate`
@@ -114,6 +117,7 @@ pub fn launch(
         settings,
         names,
         env: RosEnv::from_vars(env)?,
+        security: SecurityRequest::from_vars(env, ros_args.enclave.as_deref())?,
         log: crate::ros_args::LogSettings {
             level: ros_args.log_level,
             rosout: ros_args.rosout_logs,

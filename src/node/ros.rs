@@ -46,6 +46,7 @@ use crate::node::launch::Launch;
 use crate::node::ros_loop::{Event, EventLoop};
 use crate::node::ros_setup::{build_core, make_node, wire};
 use crate::ros_args::{ParamValue, RosEnv};
+use crate::security::Resolved;
 
 /// Why the node could not start or had to stop.
 #[derive(Debug, thiserror::Error)]
@@ -58,6 +59,9 @@ pub enum NodeError {
     Surrogate(String),
     #[error("{0}")]
     Journal(String),
+    /// DDS Security refused: enforced without a usable enclave, or an enclave RustDDS rejects.
+    #[error("{0}")]
+    Security(String),
 }
 
 pub(crate) fn dds<E: std::fmt::Debug>(what: &str) -> impl FnOnce(E) -> NodeError + '_ {
@@ -65,13 +69,34 @@ pub(crate) fn dds<E: std::fmt::Debug>(what: &str) -> impl FnOnce(E) -> NodeError
 }
 
 /// A Context for the environment: domain id, and loopback only when `ROS_LOCALHOST_ONLY=1` or
-/// `ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST|OFF`.
+/// `ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST|OFF`. No DDS Security.
 pub fn context(env: &RosEnv) -> Result<Context, NodeError> {
+    context_for(env, &Resolved::Off)
+}
+
+/// A Context for the environment, secured with the enclave of `security` when it is
+/// [`Resolved::Secure`]: RustDDS's builtin plugins validate our identity and permissions here,
+/// so an enclave they reject (a certificate of another CA, a tampered document) stops the node
+/// before it joins the domain.
+pub fn context_for(env: &RosEnv, security: &Resolved) -> Result<Context, NodeError> {
     let mut b = DomainParticipantBuilder::new(env.domain_id);
     if env.localhost_only() {
         b = b.with_only_networks([Ipv4Addr::LOCALHOST]);
     }
-    let dp = b.build().map_err(dds("domain participant"))?;
+    #[cfg(feature = "security")]
+    if let Resolved::Secure(e) = security {
+        use ros2_client::dds::rustdds::DomainParticipantSecurityConfigFiles as Files;
+        // sros2 writes keys unencrypted (PKCS#8): no password.
+        b = b.builtin_security(Files::with_ros_default_names(&e.dir, String::new()));
+    }
+    let dp = b.build().map_err(|err| match security {
+        Resolved::Secure(e) => NodeError::Security(format!(
+            "DDS Security: enclave `{}` ({}) refused: {err}",
+            e.name,
+            e.dir.display()
+        )),
+        _ => dds("domain participant")(err),
+    })?;
     Context::from_domain_participant(dp).map_err(dds("context"))
 }
 
@@ -141,7 +166,9 @@ pub(crate) fn to_ros(v: &ParamValue) -> ParameterValue {
     }
 }
 
-pub(crate) fn from_ros(v: &ParameterValue) -> Option<ParamValue> {
+/// A parameter value as the node takes it from ros2-client (`None`: not set, or a byte array,
+/// which no node parameter is). Public for the fuzz harness (fuzz/src/lib.rs).
+pub fn from_ros(v: &ParameterValue) -> Option<ParamValue> {
     Some(match v.clone() {
         ParameterValue::Boolean(b) => ParamValue::Bool(b),
         ParameterValue::Integer(i) => ParamValue::Integer(i),
@@ -199,6 +226,8 @@ pub(crate) struct Start {
     pub clock: NodeClock,
     pub journal: Option<Journal>,
     pub recovered: Option<Recovered>,
+    /// DDS Security as resolved before anything was built.
+    pub security: Resolved,
 }
 
 async fn run_local(
@@ -206,6 +235,10 @@ async fn run_local(
     builder: Arc<dyn BandModelBuilder>,
     shutdown: impl Future<Output = ()>,
 ) -> Result<(), NodeError> {
+    // DDS Security first: an enforced enclave that is missing stops the node before the
+    // surrogate build, naming what is missing.
+    let security = crate::security::resolve(&launch.security, cfg!(feature = "security"))
+        .map_err(|e| NodeError::Security(e.to_string()))?;
     let settings = &launch.settings;
     let clock = NodeClock::new(
         if settings.use_sim_time {
@@ -233,6 +266,7 @@ async fn run_local(
         clock,
         journal,
         recovered,
+        security,
     };
     if start.launch.managed {
         return super::ros_managed::run_managed(start, shutdown).await;
@@ -240,7 +274,7 @@ async fn run_local(
     let (tx, mut rx) = mpsc::unbounded_channel::<Event>();
     let l = &start.launch;
     let core = build_core(&start.builder, &l.settings, &l.calibration, &tx)?;
-    let ctx = context(&l.env)?;
+    let ctx = context_for(&l.env, &start.security)?;
     let (mut node, _shared) = make_node(&ctx, &l.names, &l.settings, l.log, &tx)?;
     let now = start.clock.clone().now(start.t0.elapsed().as_secs_f64());
     let wiring = wire(

@@ -32,6 +32,7 @@ use crate::node::ros_setup::{Core, TaskSet, Wiring};
 use crate::node::ros_tracking::TrackingIo;
 use crate::node::worker::{Rebuilder, WorkerEvent};
 use crate::ros_args::{LogLevel, ParamValue};
+use crate::security::Resolved;
 use crate::surrogate::UncertainParameter;
 
 /// One input of the event loop.
@@ -108,6 +109,8 @@ pub(crate) struct EventLoop {
     started: Instant,
     /// Parameters accepted but not applied (`qos_overrides.*`), logged at start.
     not_applied: Vec<String>,
+    /// DDS Security as resolved at start-up (said in the readiness line).
+    security: Resolved,
     /// What the journal held at start-up, until [`EventLoop::start`] acts on it.
     recovered: Option<Recovered>,
     tick: tokio::time::Interval,
@@ -155,6 +158,7 @@ impl EventLoop {
             mut clock,
             journal,
             recovered,
+            security,
             ..
         } = start;
         let settings = launch.settings;
@@ -189,6 +193,7 @@ impl EventLoop {
             started,
             recovered,
             not_applied: launch.not_applied,
+            security,
             tick: interval(period),
             period,
         }
@@ -227,14 +232,23 @@ impl EventLoop {
                 self.not_applied.join(", ")
             ));
         }
+        if let Resolved::Unsecured { why } = &self.security {
+            self.warn(&format!(
+                "DDS Security asked for (ROS_SECURITY_ENABLE=true) but {why}: running WITHOUT security (ROS_SECURITY_STRATEGY=Permissive)"
+            ));
+        }
         self.publish_initial().await;
         self.info(&format!(
-            "ready in {:.2} s: surrogate {} in force, time from {}{}",
+            "ready in {:.2} s: surrogate {} in force, time from {}{}{}",
             self.started.elapsed().as_secs_f64(),
             self.slot.snapshot().id(),
             match self.clock.source() {
                 TimeSource::Simulated => "/clock (use_sim_time)",
                 TimeSource::System => "the system clock",
+            },
+            match &self.security {
+                Resolved::Secure(e) => format!("; DDS Security on, enclave {}", e.name),
+                _ => String::new(),
             },
             if self.managed {
                 "; inactive until activated"

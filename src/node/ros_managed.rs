@@ -20,7 +20,7 @@ use std::future::Future;
 
 use tokio::sync::mpsc;
 
-use super::ros::{context, dds, stamp_now, NodeError, Start};
+use super::ros::{context_for, dds, stamp_now, NodeError, Start};
 use crate::node::lifecycle::{Callback, Lifecycle};
 use crate::node::ros_lifecycle::{
     answer_query, serve_lifecycle, stamp_ns, ChangeRequest, LifecyclePublisher, LifecycleRequest,
@@ -37,7 +37,7 @@ pub(crate) async fn run_managed(
     let (tx, mut rx) = mpsc::unbounded_channel::<Event>();
     let (ltx, mut lrx) = mpsc::unbounded_channel::<LifecycleRequest>();
     let l = &start.launch;
-    let ctx = context(&l.env)?;
+    let ctx = context_for(&l.env, &start.security)?;
     let (mut node, shared) = make_node(&ctx, &l.names, &l.settings, l.log, &tx)?;
     let fqn = l.names.fqn();
     let events = serve_lifecycle(&mut node, &fqn, ltx, |r| r).map_err(NodeError::Dds)?;
@@ -147,6 +147,7 @@ pub(crate) async fn run_managed(
             clock,
             journal,
             recovered: start.recovered.take(),
+            security: start.security.clone(),
         };
         let mut el = EventLoop::assemble(node, core, wiring, next, true);
         el.start().await;

@@ -455,7 +455,9 @@ fn prefix(bytes: &[u8], pos: usize) -> (u8, u64) {
 fn body_range(pos: usize, len: u64, limit: usize) -> Option<std::ops::Range<usize>> {
     let start = pos + RECORD_PREFIX;
     let len = usize::try_from(len).ok()?;
-    (len <= limit.checked_sub(start)?).then_some(start..start + len)
+    // `then`, not `then_some`: the end is computed only once it is known to be in range (a
+    // length near 2^64 overflowed `start + len` before the comparison refused it).
+    (len <= limit.checked_sub(start)?).then(|| start..start + len)
 }
 
 /// Decompresses a chunk within the budget, checks its CRC and visits its records.

@@ -98,7 +98,16 @@ def main():
     resp = future.result()
     if resp is None:
         fail("no answer from acknowledge")
-    wait(lambda: alarms, "alarm state after the acknowledgement")
+    # The state in force may reach us once more before NORMAL does: each state is handed over
+    # to a fresh latched writer (src/node/latched.rs), and a writer matched late delivers its
+    # one sample late. So wait for the state to settle rather than take the first one.
+    t0 = time.monotonic()
+    settled = lambda: alarms and alarms[-1].state == AlarmState.STATE_NORMAL  # noqa: E731
+    while time.monotonic() - t0 < 10.0 and not settled():
+        rclpy.spin_once(node, timeout_sec=0.02)
+    spin_for(0.5)
+    if not alarms:
+        fail("no alarm state after the acknowledgement")
     print(json.dumps({
         "late_states": late_states,
         "prediction_stamp": [p.header.stamp.sec, p.header.stamp.nanosec],
@@ -108,6 +117,7 @@ def main():
         "ack_success": resp.success,
         "ack_message": resp.message,
         "state_after_ack": alarms[-1].state,
+        "states_after_ack": [a.state for a in alarms],
     }))
     node.destroy_node()
     rclpy.shutdown()

@@ -5,6 +5,7 @@ mod calibration;
 mod channels;
 mod cli;
 mod config;
+mod fuzz_mutation;
 #[cfg(feature = "ros")]
 mod install;
 mod layering;
@@ -19,6 +20,8 @@ mod plot;
 mod replay;
 mod report;
 mod response;
+#[cfg(feature = "security")]
+mod secure_exchange;
 mod signal;
 mod study;
 mod surrogate;

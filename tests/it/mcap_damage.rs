@@ -238,7 +238,7 @@ fn unchunked(file: &[u8]) -> Vec<u8> {
     w.into_inner().into_inner()
 }
 
-fn raw_recording(messages: usize, samples: usize) -> Vec<(f64, RawMessage)> {
+pub(crate) fn raw_recording(messages: usize, samples: usize) -> Vec<(f64, RawMessage)> {
     let t0 = 1_767_225_600.0;
     let mut v = Vec::new();
     for k in 0..messages {

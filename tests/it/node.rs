@@ -736,5 +736,7 @@ mod journal;
 mod lifecycle;
 mod params;
 mod ros_run;
+#[cfg(feature = "security")]
+pub(crate) mod security;
 mod signals;
 mod tracking;

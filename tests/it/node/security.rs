@@ -1,0 +1,389 @@
+//! DDS Security (SROS2) end to end (issue 13): `gearbox_monitor run` as a process under
+//! `ROS_SECURITY_STRATEGY=Enforce`, with a keystore made by `gearbox_monitor keystore`, against
+//! peers that are second ros2-client participants in this process (RustDDS's builtin plugins:
+//! no independent DDS with security support installs here — the PyPI FastDDS and CycloneDDS
+//! builds carry no security plugins; README §DDS Security says how that was checked).
+//!
+//! The matrix: an enrolled peer exchanges speed and predictions with the node; a peer without
+//! credentials, and one whose credentials another CA signed, neither receive predictions nor get
+//! a speed accepted; permissions that do not grant a topic are enforced; Enforce without a usable
+//! enclave refuses to start, saying why; Permissive without one runs unsecured, saying so.
+//! `#[ignore]`d: tests/interop/node.sh runs them inside `unshare --net`.
+
+use super::*;
+use gearbox_monitor::security::{Enclave, Resolved};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+
+const BIN: &str = env!("CARGO_BIN_EXE_gearbox_monitor");
+
+fn keystore(args: &[&str]) {
+    let out = Command::new(BIN)
+        .arg("keystore")
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "keystore {args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+/// A keystore with enclaves `/gearbox_monitor` (everything), `/peer` (everything) and
+/// `/limited` (may publish `/shaft_speed` only), for `domain`, with `--protection protection`.
+pub(crate) fn make_keystore(root: &Path, domain: u16, protection: &str) {
+    let _ = std::fs::remove_dir_all(root);
+    let (r, d) = (root.to_str().unwrap(), domain.to_string());
+    keystore(&["create", r, "--domain", &d, "--protection", protection]);
+    keystore(&["enclave", r, "/gearbox_monitor", "--domain", &d]);
+    keystore(&["enclave", r, "/peer", "--domain", &d]);
+    keystore(&[
+        "enclave",
+        r,
+        "/limited",
+        "--domain",
+        &d,
+        "--publish",
+        "/shaft_speed",
+    ]);
+}
+
+fn node_env(cmd: &mut Command, domain: u16, ks: &Path, strategy: &str) {
+    cmd.env("ROS_DOMAIN_ID", domain.to_string())
+        .env("ROS_LOCALHOST_ONLY", "1")
+        .env("RUST_LOG", "error")
+        .env("RUST_BACKTRACE", "0")
+        .env("ROS_SECURITY_ENABLE", "true")
+        .env("ROS_SECURITY_STRATEGY", strategy)
+        .env("ROS_SECURITY_KEYSTORE", ks);
+}
+
+pub(crate) fn start_node(domain: u16, ks: &Path, log: &Path) -> Child {
+    let mut cmd = Command::new(BIN);
+    cmd.args(["run", "--ros-args", "--enclave", "/gearbox_monitor"]);
+    node_env(&mut cmd, domain, ks, "Enforce");
+    cmd.stdout(Stdio::null())
+        .stderr(Stdio::from(std::fs::File::create(log).unwrap()))
+        .spawn()
+        .unwrap()
+}
+
+/// A node run that must end by itself within `timeout` (a refusal).
+fn run_to_end(domain: u16, ks: &Path, strategy: &str, enclave: &str, timeout: Duration) -> Output {
+    let mut cmd = Command::new(BIN);
+    cmd.args(["run", "--ros-args", "--enclave", enclave]);
+    node_env(&mut cmd, domain, ks, strategy);
+    let mut child = cmd
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let t0 = Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if t0.elapsed() > timeout {
+            let _ = child.kill();
+            panic!("still running after {timeout:?}");
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    child.wait_with_output().unwrap()
+}
+
+/// A peer participant: secured with `enclave` of `ks`, or plain.
+pub(crate) struct SecurePeer {
+    speed: Option<Publisher<Float64>>,
+    prediction: Option<Subscription<Prediction>>,
+    /// Why a subscription to the predictions was refused, if it was.
+    pub(crate) refused: Option<String>,
+    /// Why a publisher of the speed was refused, if it was.
+    pub(crate) speed_refused: Option<String>,
+    _node: ros2_client::Node,
+    _ctx: Context,
+}
+
+pub(crate) fn peer(domain: u16, name: &str, enclave: Option<(&Path, &str)>) -> SecurePeer {
+    let env = RosEnv {
+        domain_id: domain,
+        discovery_range: gearbox_monitor::ros_args::DiscoveryRange::Localhost,
+    };
+    let security = match enclave {
+        Some((ks, e)) => Resolved::Secure(Enclave {
+            name: e.into(),
+            dir: ks.join("enclaves").join(e.trim_start_matches('/')),
+        }),
+        None => Resolved::Off,
+    };
+    let ctx = ros::context_for(&env, &security).unwrap();
+    let mut node = ctx
+        .new_node(
+            NodeName::new("/", name).unwrap(),
+            NodeOptions::new().enable_rosout(false),
+        )
+        .unwrap();
+    let qos = ros::reliable_qos(1000);
+    let t_speed = node
+        .create_topic(
+            &Name::parse("/shaft_speed").unwrap(),
+            types::float64(),
+            &qos,
+        )
+        .unwrap();
+    let (speed, speed_refused) = match node.create_publisher(&t_speed, Some(qos.clone())) {
+        Ok(p) => (Some(p), None),
+        Err(e) => (None, Some(format!("{e:?}"))),
+    };
+    // Access control may refuse the topic itself, or the reader on it.
+    let (prediction, refused) = match node
+        .create_topic(
+            &Name::parse("/gearbox_monitor/prediction").unwrap(),
+            types::ours("Prediction"),
+            &qos,
+        )
+        .map_err(|e| format!("{e:?}"))
+        .and_then(|t| {
+            node.create_subscription(&t, Some(qos))
+                .map_err(|e| format!("{e:?}"))
+        }) {
+        Ok(s) => (Some(s), None),
+        Err(e) => (None, Some(e)),
+    };
+    SecurePeer {
+        speed,
+        speed_refused,
+        prediction,
+        refused,
+        _node: node,
+        _ctx: ctx,
+    }
+}
+
+impl SecurePeer {
+    pub(crate) fn publish(&self, w: f64) {
+        if let Some(p) = &self.speed {
+            let _ = p.publish(Float64 { data: w });
+        }
+    }
+    pub(crate) fn predictions(&self) -> Vec<Prediction> {
+        self.prediction.as_ref().map(drain).unwrap_or_default()
+    }
+}
+
+pub(crate) fn temp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("gm_sec_{name}_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+#[test]
+#[ignore = "starts DDS: run tests/interop/node.sh (inside unshare --net)"]
+fn enforce_without_a_usable_enclave_refuses_to_start_and_says_why() {
+    let domain = 78;
+    let dir = temp("enforce");
+    let ks = dir.join("keystore");
+    make_keystore(&ks, domain, "encrypt");
+    let quick = Duration::from_secs(60);
+    // 1. No such enclave: refused before the surrogate is built.
+    let out = run_to_end(domain, &ks, "Enforce", "/absent", quick);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{err}");
+    assert!(
+        err.contains("enclave `/absent` has no directory") && err.contains("refusing to start"),
+        "{err}"
+    );
+    assert!(
+        !err.contains("built in"),
+        "refused before the surrogate build: {err}"
+    );
+    // 2. A file missing.
+    std::fs::remove_file(ks.join("enclaves/peer/key.pem")).unwrap();
+    let out = run_to_end(domain, &ks, "Enforce", "/peer", quick);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && err.contains("lacks key.pem"),
+        "{err}"
+    );
+    // 3. An identity another CA signed: RustDDS refuses to validate it.
+    let foreign = dir.join("foreign");
+    make_keystore(&foreign, domain, "encrypt");
+    for f in ["cert.pem", "key.pem"] {
+        std::fs::copy(
+            foreign.join("enclaves/gearbox_monitor").join(f),
+            ks.join("enclaves/gearbox_monitor").join(f),
+        )
+        .unwrap();
+    }
+    let out = run_to_end(domain, &ks, "Enforce", "/gearbox_monitor", quick);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{err}");
+    assert!(
+        err.contains("enclave `/gearbox_monitor`") && err.contains("refused"),
+        "{err}"
+    );
+    // 4. A permissions document changed after signing.
+    let p = ks.join("enclaves/limited/permissions.p7s");
+    let text = std::fs::read_to_string(&p).unwrap();
+    std::fs::write(
+        &p,
+        text.replacen("<default>DENY</default>", "<default>ALLOW</default>", 1),
+    )
+    .unwrap();
+    let out = run_to_end(domain, &ks, "Enforce", "/limited", quick);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && err.contains("enclave `/limited`") && err.contains("refused"),
+        "{err}"
+    );
+    // 5. A value rcl would read as "off" is refused, naming it.
+    let mut cmd = Command::new(BIN);
+    cmd.args(["run"]);
+    node_env(&mut cmd, domain, &ks, "Enforce");
+    let out = cmd.env("ROS_SECURITY_ENABLE", "True").output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && err.contains("ROS_SECURITY_ENABLE=`True`"),
+        "{err}"
+    );
+    // 6. Permissive without an enclave: runs, unsecured, and says so.
+    let mut cmd = Command::new(BIN);
+    cmd.args(["run", "--ros-args", "--enclave", "/absent"]);
+    node_env(&mut cmd, domain, &ks, "Permissive");
+    let log = dir.join("permissive.log");
+    let mut child = cmd
+        .stdout(Stdio::null())
+        .stderr(Stdio::from(std::fs::File::create(&log).unwrap()))
+        .spawn()
+        .unwrap();
+    let t0 = Instant::now();
+    let mut text = String::new();
+    while t0.elapsed() < quick && !text.contains("ready in") {
+        std::thread::sleep(Duration::from_millis(100));
+        text = std::fs::read_to_string(&log).unwrap();
+    }
+    let _ = child.kill();
+    let _ = child.wait();
+    assert!(text.contains("ready in"), "{text}");
+    assert!(
+        text.contains("running WITHOUT security") && text.contains("/absent"),
+        "{text}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+#[ignore = "starts DDS: run tests/interop/node.sh (inside unshare --net)"]
+fn permissions_that_do_not_grant_a_topic_are_enforced() {
+    let domain = 79;
+    let dir = temp("permissions");
+    let ks = dir.join("keystore");
+    make_keystore(&ks, domain, "encrypt");
+    // `/limited` may publish the speed and nothing else: its reader of the predictions is
+    // refused by its own access control, from the signed document.
+    let limited = peer(domain, "limited", Some((&ks, "/limited")));
+    assert!(
+        limited.speed_refused.is_none(),
+        "{:?}",
+        limited.speed_refused
+    );
+    let why = limited
+        .refused
+        .clone()
+        .expect("a reader its permissions do not grant");
+    assert!(
+        why.contains("not allowed by security") && why.contains("rt/gearbox_monitor/prediction"),
+        "{why}"
+    );
+    // `/peer` (every topic) may do both; a participant without security is not checked.
+    let full = peer(domain, "full", Some((&ks, "/peer")));
+    assert!(full.refused.is_none() && full.speed_refused.is_none());
+    // The same enclave with a grant for another domain may not join this one at all.
+    let other = dir.join("other");
+    make_keystore(&other, domain + 1, "encrypt");
+    let env = RosEnv {
+        domain_id: domain,
+        discovery_range: gearbox_monitor::ros_args::DiscoveryRange::Localhost,
+    };
+    let e = ros::context_for(
+        &env,
+        &Resolved::Secure(Enclave {
+            name: "/peer".into(),
+            dir: other.join("enclaves/peer"),
+        }),
+    )
+    .err()
+    .expect("a grant for another domain");
+    assert!(e.to_string().contains("enclave `/peer`"), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+#[ignore = "starts DDS: run tests/interop/node.sh (inside unshare --net)"]
+fn only_enrolled_permitted_participants_exchange_with_a_secured_node() {
+    exchange_matrix(75, "none");
+}
+
+/// The matrix under a keystore of `protection` on `domain`.
+pub(crate) fn exchange_matrix(domain: u16, protection: &str) {
+    let dir = temp(&format!("matrix_{protection}"));
+    let ks = dir.join("keystore");
+    make_keystore(&ks, domain, protection);
+    let foreign = dir.join("foreign");
+    make_keystore(&foreign, domain, protection); // the same enclave names, another CA
+    let log = dir.join("node.log");
+    let mut node = start_node(domain, &ks, &log);
+    let enrolled = peer(domain, "enrolled", Some((&ks, "/peer")));
+    let plain = peer(domain, "plain", None);
+    let impostor = peer(domain, "impostor", Some((&foreign, "/peer")));
+    let limited = peer(domain, "limited", Some((&ks, "/limited")));
+    // Each publishes its own speed, so the node's predictions say whose sample it took.
+    let (w_enrolled, w_plain, w_impostor, w_limited) = (600.0, 610.0, 620.0, 630.0);
+    let mut seen: HashMap<&str, Vec<f64>> = HashMap::new();
+    let t0 = Instant::now();
+    let mut first = None;
+    while t0.elapsed() < Duration::from_secs(60) {
+        enrolled.publish(w_enrolled);
+        plain.publish(w_plain);
+        impostor.publish(w_impostor);
+        limited.publish(w_limited);
+        std::thread::sleep(Duration::from_millis(20));
+        for (who, p) in [
+            ("enrolled", &enrolled),
+            ("plain", &plain),
+            ("impostor", &impostor),
+        ] {
+            seen.entry(who)
+                .or_default()
+                .extend(p.predictions().iter().map(|p| p.shaft_speed));
+        }
+        let e = &seen["enrolled"];
+        if first.is_none() && e.contains(&w_enrolled) && e.contains(&w_limited) {
+            first = Some(t0.elapsed());
+        }
+        // After both allowed speeds came back, watch five more seconds for any leak.
+        if first.is_some_and(|f| t0.elapsed() > f + Duration::from_secs(5)) {
+            break;
+        }
+    }
+    let _ = node.kill();
+    let _ = node.wait();
+    let stderr = std::fs::read_to_string(&log).unwrap();
+    assert!(
+        stderr.contains("DDS Security on, enclave /gearbox_monitor"),
+        "the node says it is secured: {stderr}"
+    );
+    assert!(first.is_some(), "the enrolled peer got predictions of its own and the limited peer's speed: {seen:?}\n{stderr}");
+    let e = &seen["enrolled"];
+    // Unauthenticated and foreign-CA participants: their speeds never reached the node, and
+    // nothing reached them.
+    assert!(!e.contains(&w_plain) && !e.contains(&w_impostor), "{e:?}");
+    assert!(seen["plain"].is_empty(), "{:?}", seen["plain"]);
+    assert!(seen["impostor"].is_empty(), "{:?}", seen["impostor"]);
+    // The limited enclave may publish the speed (accepted above) but not read predictions.
+    let why = limited
+        .refused
+        .expect("a subscription its permissions do not grant");
+    assert!(why.to_lowercase().contains("security"), "{why}");
+    assert!(enrolled.refused.is_none() && plain.refused.is_none());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
