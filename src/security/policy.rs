@@ -170,8 +170,8 @@ pub enum Protection {
     #[default]
     Encrypt,
     /// No cryptographic transform: only authenticated participants whose permissions grant a
-    /// topic are matched on it, but the bytes on the wire are in clear. Between two RustDDS 0.15.1
-    /// participants this is the only kind under which data flows (README §DDS Security).
+    /// topic are matched on it, but the bytes on the wire are in clear. Between the node and a
+    /// ros2-client peer this is the only kind under which data flows so far (README §DDS Security).
     None,
 }
 
