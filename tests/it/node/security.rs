@@ -341,7 +341,7 @@ pub(crate) fn exchange_matrix(domain: u16, protection: &str) {
     let mut seen: HashMap<&str, Vec<f64>> = HashMap::new();
     let t0 = Instant::now();
     let mut first = None;
-    while t0.elapsed() < Duration::from_secs(60) {
+    while t0.elapsed() < Duration::from_secs(150) {
         enrolled.publish(w_enrolled);
         plain.publish(w_plain);
         impostor.publish(w_impostor);
