@@ -19,8 +19,8 @@ use gearbox_monitor::node::ros::{self, types};
 use gearbox_monitor::node::ros_lifecycle::{
     answer_query, serve_lifecycle, stamp_ns, LifecycleRequest,
 };
-use gearbox_monitor::ros_args::{DiscoveryRange, RosArgs, RosEnv};
-use ros2_client::{Name, NodeName, NodeOptions, Publisher, Subscription};
+use gearbox_monitor::ros_args::RosArgs;
+use ros2_client::{Name, Publisher, Subscription};
 use serde_json::Value;
 use tokio::sync::{mpsc, oneshot};
 
@@ -238,17 +238,7 @@ fn stand_in(domain: u16, stop: oneshot::Receiver<()>) -> std::thread::JoinHandle
             .unwrap();
         let local = tokio::task::LocalSet::new();
         rt.block_on(local.run_until(async move {
-            let ctx = ros::context(&RosEnv {
-                domain_id: domain,
-                discovery_range: DiscoveryRange::Localhost,
-            })
-            .unwrap();
-            let mut node = ctx
-                .new_node(
-                    NodeName::new("/", "gearbox_monitor").unwrap(),
-                    NodeOptions::new().enable_rosout(false),
-                )
-                .unwrap();
+            let (_ctx, mut node) = super::peer_node(domain, "gearbox_monitor");
             let (tx, mut rx) = mpsc::unbounded_channel();
             let events = serve_lifecycle(
                 &mut node,

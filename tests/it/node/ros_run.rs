@@ -11,8 +11,7 @@ use std::time::{Duration, Instant};
 
 use gearbox_monitor::msgs::{Float64, Prediction};
 use gearbox_monitor::node::ros::{self, types};
-use gearbox_monitor::ros_args::{DiscoveryRange, RosEnv};
-use ros2_client::{Name, NodeName, NodeOptions};
+use ros2_client::Name;
 
 use super::drain;
 use crate::install::{fresh_dir, install, PKG};
@@ -105,17 +104,7 @@ fn ros2_run_finds_and_starts_the_installed_node() {
         s
     });
     // A peer in this process: /plant/shaft_speed in, /plant/gm_run/prediction out.
-    let ctx = ros::context(&RosEnv {
-        domain_id: domain,
-        discovery_range: DiscoveryRange::Localhost,
-    })
-    .unwrap();
-    let mut node = ctx
-        .new_node(
-            NodeName::new("/", "ros_run_peer").unwrap(),
-            NodeOptions::new().enable_rosout(false),
-        )
-        .unwrap();
+    let (ctx, mut node) = super::peer_node(domain, "ros_run_peer");
     let qos = ros::reliable_qos(1000);
     let speed_t = node
         .create_topic(

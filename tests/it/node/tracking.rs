@@ -11,9 +11,9 @@ use gearbox_monitor::msgs::*;
 use gearbox_monitor::node::launch::launch;
 use gearbox_monitor::node::ros::{self, types};
 use gearbox_monitor::node::rotor::RotorNodeBuilder;
-use gearbox_monitor::ros_args::{DiscoveryRange, RosArgs, RosEnv};
+use gearbox_monitor::ros_args::RosArgs;
 use gearbox_monitor::surrogate::RotorBandBuilder;
-use ros2_client::{Name, NodeName, NodeOptions, Publisher, Subscription};
+use ros2_client::{Name, Publisher, Subscription};
 
 use super::drain;
 use crate::tracking::{channel, record, setup, waveform, T0};
@@ -47,17 +47,7 @@ fn waveforms_over_dds_give_each_channel_its_tracked_vector_and_band() {
     };
     let _node = ros::NodeThread::spawn(l, Arc::new(builder)).unwrap();
 
-    let ctx = ros::context(&RosEnv {
-        domain_id: domain,
-        discovery_range: DiscoveryRange::Localhost,
-    })
-    .unwrap();
-    let mut node = ctx
-        .new_node(
-            NodeName::new("/", "waveform_peer").unwrap(),
-            NodeOptions::new().enable_rosout(false),
-        )
-        .unwrap();
+    let (_ctx, mut node) = super::peer_node(domain, "waveform_peer");
     let reliable = ros::reliable_qos(1000);
     let topic = |name: &str, ty: &str| {
         node.create_topic(&Name::parse(name).unwrap(), types::ours(ty), &reliable)
