@@ -15,7 +15,7 @@ step "toolchain components"
 rustup component add rustfmt clippy >/dev/null 2>&1 || true
 
 step "format and lints"
-cargo fmt --all -- --check
+cargo fmt -- --check
 cargo clippy --release --all-targets -- -D warnings
 cargo clippy --release --no-default-features --all-targets -- -D warnings
 

@@ -32,8 +32,9 @@ pub enum KeystoreCommand {
         /// DDS domain of the governance (default: ROS_DOMAIN_ID, else 0).
         #[arg(long)]
         domain: Option<u16>,
-        /// encrypt: sros2's governance (discovery and data encrypted, RTPS signed); none:
-        /// authentication and access control only, bytes in clear (README §DDS Security).
+        /// encrypt: sros2's governance (discovery and data encrypted, RTPS signed); sign:
+        /// everything signed, nothing encrypted; none: authentication and access control only,
+        /// bytes in clear (README §DDS Security).
         #[arg(long, value_enum, default_value_t = ProtectionArg::Encrypt)]
         protection: ProtectionArg,
     },
@@ -65,6 +66,7 @@ pub enum KeystoreCommand {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum ProtectionArg {
     Encrypt,
+    Sign,
     None,
 }
 
@@ -72,6 +74,7 @@ impl From<ProtectionArg> for Protection {
     fn from(p: ProtectionArg) -> Self {
         match p {
             ProtectionArg::Encrypt => Protection::Encrypt,
+            ProtectionArg::Sign => Protection::Sign,
             ProtectionArg::None => Protection::None,
         }
     }
@@ -106,6 +109,7 @@ pub fn run(args: &KeystoreArgs) -> anyhow::Result<()> {
                 keystore.display(),
                 match protection {
                     ProtectionArg::Encrypt => "discovery and data encrypted",
+                    ProtectionArg::Sign => "discovery and data signed, NOT encrypted: readable on the wire, but not forgeable",
                     ProtectionArg::None => "authenticated and access-controlled, but NOT encrypted: bytes in clear on the wire",
                 }
             );

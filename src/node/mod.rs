@@ -31,6 +31,8 @@ pub mod ros_managed;
 #[cfg(feature = "ros")]
 pub mod ros_params;
 #[cfg(feature = "ros")]
+pub mod ros_service;
+#[cfg(feature = "ros")]
 pub mod ros_setup;
 #[cfg(feature = "ros")]
 pub mod ros_tracking;

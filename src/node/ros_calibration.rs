@@ -6,8 +6,7 @@
 use std::collections::HashMap;
 use std::path::Path;
 
-use futures::StreamExt;
-use ros2_client::{Message, Name, Node, ServiceMapping, ServiceTypeName};
+use ros2_client::{Message, Node, ServiceTypeName};
 use tokio::sync::{mpsc, oneshot};
 
 use crate::calibration::CalibrationStore;
@@ -15,6 +14,7 @@ use crate::msgs::UncertainParameter as UncertainParameterMsg;
 use crate::msgs::{TriggerRequest, TriggerResponse};
 use crate::node::band::UncertainParameter;
 use crate::node::ros_loop::{Changes, EventLoop};
+use crate::node::ros_service::forward_service;
 use crate::node::worker::WorkerEvent;
 use crate::ros_args::LogLevel;
 use ros2_client::ParameterValue;
@@ -49,32 +49,17 @@ pub fn serve_trigger<E: Send + 'static>(
     tx: mpsc::UnboundedSender<E>,
     wrap: fn(CommandRequest) -> E,
 ) -> Result<tokio::task::JoinHandle<()>, String> {
-    let qos = super::ros::reliable_qos(10);
-    let n = Name::parse(name).map_err(|e| format!("service name {name}: {e:?}"))?;
-    let server = node
-        .create_server::<TriggerRequest, TriggerResponse>(
-            ServiceMapping::Enhanced,
-            &n,
-            &ServiceTypeName::new("std_srvs", "Trigger"),
-            qos.clone(),
-            qos,
-        )
-        .map_err(|e| format!("service {name}: {e:?}"))?;
-    Ok(tokio::task::spawn_local(async move {
-        let mut requests = std::pin::pin!(server.receive_request_stream());
-        while let Some(r) = requests.next().await {
-            let Ok((id, _req)) = r else { continue };
-            let (reply, answer) = oneshot::channel();
-            if tx.send(wrap(CommandRequest { command, reply })).is_err() {
-                break;
-            }
-            let resp = answer.await.unwrap_or(TriggerResponse {
-                success: false,
-                message: "the node is stopping".into(),
-            });
-            let _ = server.async_send_response(id, resp).await;
-        }
-    }))
+    forward_service(
+        node,
+        name,
+        ServiceTypeName::new("std_srvs", "Trigger"),
+        tx,
+        move |_: TriggerRequest, reply| wrap(CommandRequest { command, reply }),
+        Some(|| TriggerResponse {
+            success: false,
+            message: "the node is stopping".into(),
+        }),
+    )
 }
 
 /// Reads the calibration file; `Ok(None)` when it does not exist.

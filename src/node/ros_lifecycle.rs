@@ -15,14 +15,12 @@
 //! publisher.) The `Node` is not `Send` and the machine lives in the event loop: every request
 //! goes there over a channel with a oneshot for the answer, as [`super::ros_calibration`] does.
 
-use futures::StreamExt;
-use ros2_client::{
-    Message, MessageTypeName, Name, Node, Publisher, ServiceMapping, ServiceTypeName,
-};
+use ros2_client::{Message, MessageTypeName, Name, Node, Publisher, ServiceTypeName};
 use serde::{Deserialize, Serialize};
 use tokio::sync::{mpsc, oneshot};
 
 use crate::node::lifecycle::{self as lc, Edge, Lifecycle, Request};
+use crate::node::ros_service::forward_service;
 
 /// `lifecycle_msgs/msg/State`.
 #[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -361,32 +359,15 @@ where
     Resp: Message + 'static,
     E: Send + 'static,
 {
-    let full = format!("{fqn}/{service}");
-    let qos = super::ros::reliable_qos(10);
-    let n = Name::parse(&full).map_err(|e| format!("service name {full}: {e:?}"))?;
-    let server = node
-        .create_server::<Req, Resp>(
-            ServiceMapping::Enhanced,
-            &n,
-            &ServiceTypeName::new("lifecycle_msgs", ty),
-            qos.clone(),
-            qos,
-        )
-        .map_err(|e| format!("service {full}: {e:?}"))?;
-    tokio::task::spawn_local(async move {
-        let mut requests = std::pin::pin!(server.receive_request_stream());
-        while let Some(r) = requests.next().await {
-            let Ok((id, req)) = r else { continue };
-            let (reply, answer) = oneshot::channel();
-            if tx.send(wrap(make(req, reply))).is_err() {
-                let _ = server.async_send_response(id, fallback()).await;
-                break;
-            }
-            let resp = answer.await.unwrap_or_else(|_| fallback());
-            let _ = server.async_send_response(id, resp).await;
-        }
-    });
-    Ok(())
+    forward_service(
+        node,
+        &format!("{fqn}/{service}"),
+        ServiceTypeName::new("lifecycle_msgs", ty),
+        tx,
+        move |req, reply| wrap(make(req, reply)),
+        Some(fallback),
+    )
+    .map(drop)
 }
 
 #[cfg(test)]

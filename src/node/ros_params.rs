@@ -17,7 +17,6 @@
 //! answer, and the loop calls [`answer`] (as `serve_trigger` does for the calibration services).
 
 use super::ros::from_ros;
-use futures::StreamExt;
 use ros2_client::parameters::{
     raw, NumericRange, Parameter, ParameterDescriptor, ParameterType, ParameterValue,
 };
@@ -27,11 +26,12 @@ use ros2_client::rcl_interfaces::{
     ListParametersResponse, ListParametersResult, SetParametersAtomicallyResponse,
     SetParametersRequest, SetParametersResponse,
 };
-use ros2_client::{Message, Name, Node, ServiceMapping, ServiceTypeName};
+use ros2_client::{Message, Node, ServiceTypeName};
 use tokio::sync::{mpsc, oneshot};
 
 use crate::config::node::NodeSettings;
 use crate::config::node_params::{self, ParamRange};
+use crate::node::ros_service::forward_service;
 use crate::ros_args::ParamValue;
 
 /// The parameter ros2-client's store keeps itself: it runs no validator or set action for it, so
@@ -141,32 +141,15 @@ where
     Resp: Message + 'static,
     E: Send + 'static,
 {
-    let qos = super::ros::reliable_qos(10);
-    let full = format!("{}/{service}", fqn.trim_end_matches('/'));
-    let n = Name::parse(&full).map_err(|e| format!("service name {full}: {e:?}"))?;
-    let server = node
-        .create_server::<Req, Resp>(
-            ServiceMapping::Enhanced,
-            &n,
-            &ServiceTypeName::new("rcl_interfaces", ty),
-            qos.clone(),
-            qos,
-        )
-        .map_err(|e| format!("service {full}: {e:?}"))?;
-    tokio::task::spawn_local(async move {
-        let mut requests = std::pin::pin!(server.receive_request_stream());
-        while let Some(r) = requests.next().await {
-            let Ok((id, req)) = r else { continue };
-            let (reply, answer) = oneshot::channel();
-            if tx.send(wrap(make(req, reply))).is_err() {
-                break;
-            }
-            if let Ok(resp) = answer.await {
-                let _ = server.async_send_response(id, resp).await;
-            }
-        }
-    });
-    Ok(())
+    forward_service(
+        node,
+        &format!("{}/{service}", fqn.trim_end_matches('/')),
+        ServiceTypeName::new("rcl_interfaces", ty),
+        tx,
+        move |req, reply| wrap(make(req, reply)),
+        None,
+    )
+    .map(drop)
 }
 
 /// Answers `req` from the node's parameters, `settings` being the settings in force (the event

@@ -169,9 +169,11 @@ pub enum Protection {
     /// sros2's default governance: discovery, liveliness and data encrypted, RTPS messages signed.
     #[default]
     Encrypt,
+    /// Everything signed (AES-GMAC), nothing encrypted: a participant without the keys can neither
+    /// forge nor alter a message, but can read it (a packet capture stays legible).
+    Sign,
     /// No cryptographic transform: only authenticated participants whose permissions grant a
-    /// topic are matched on it, but the bytes on the wire are in clear. Between the node and a
-    /// ros2-client peer this is the only kind under which data flows so far (README §DDS Security).
+    /// topic are matched on it, but the bytes on the wire are in clear and unprotected.
     None,
 }
 
@@ -179,13 +181,15 @@ impl Protection {
     fn kinds(self) -> (&'static str, &'static str) {
         match self {
             Protection::Encrypt => ("ENCRYPT", "SIGN"),
+            Protection::Sign => ("SIGN", "SIGN"),
             Protection::None => ("NONE", "NONE"),
         }
     }
 }
 
 /// The governance document for `domain`: sros2's default (policy/defaults/dds/governance.xml)
-/// under [`Protection::Encrypt`]; the same rules with every protection kind NONE otherwise.
+/// under [`Protection::Encrypt`]; the same rules with every protection kind SIGN, or NONE, under
+/// the other two.
 pub fn governance_xml(domain: u16, protection: Protection) -> String {
     let (e, rtps) = protection.kinds();
     format!(
@@ -298,6 +302,11 @@ mod tests {
         assert!(
             g.contains("<data_protection_kind>ENCRYPT<")
                 && g.contains("<rtps_protection_kind>SIGN<")
+        );
+        let g = governance_xml(7, Protection::Sign);
+        assert!(
+            g.contains("<data_protection_kind>SIGN<") && !g.contains("ENCRYPT"),
+            "{g}"
         );
         let g = governance_xml(7, Protection::None);
         assert!(g.contains("<allow_unauthenticated_participants>false"));

@@ -21,7 +21,6 @@ mod replay;
 mod report;
 mod response;
 #[cfg(feature = "security")]
-mod secure_exchange;
 mod signal;
 mod study;
 mod surrogate;

@@ -137,11 +137,20 @@ pub struct Peer {
 
 /// A peer's own Context on `domain` (loopback only) with a node `name` in it (no rosout).
 pub fn peer_node(domain: u16, name: &str) -> (Context, ros2_client::Node) {
+    peer_node_secured(domain, name, &gearbox_monitor::security::Resolved::Off)
+}
+
+/// [`peer_node`] with the DDS Security `security` resolves to.
+pub fn peer_node_secured(
+    domain: u16,
+    name: &str,
+    security: &gearbox_monitor::security::Resolved,
+) -> (Context, ros2_client::Node) {
     let env = RosEnv {
         domain_id: domain,
         discovery_range: gearbox_monitor::ros_args::DiscoveryRange::Localhost,
     };
-    let ctx = ros::context(&env).unwrap();
+    let ctx = ros::context_for(&env, security).unwrap();
     let node = ctx
         .new_node(
             NodeName::new("/", name).unwrap(),

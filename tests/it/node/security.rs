@@ -4,10 +4,13 @@
 //! no independent DDS with security support installs here — the PyPI FastDDS and CycloneDDS
 //! builds carry no security plugins; README §DDS Security says how that was checked).
 //!
-//! The matrix: an enrolled peer exchanges speed and predictions with the node; a peer without
+//! The matrix, under sros2's encrypting governance and under authentication and access control
+//! alone: an enrolled peer exchanges speed and predictions with the node; a peer without
 //! credentials, and one whose credentials another CA signed, neither receive predictions nor get
 //! a speed accepted; permissions that do not grant a topic are enforced; Enforce without a usable
 //! enclave refuses to start, saying why; Permissive without one runs unsecured, saying so.
+//! Secured payloads of every length get through, encrypted or signed (the RustDDS fix in
+//! vendor/rustdds/PATCHES.md).
 //! `#[ignore]`d: tests/interop/node.sh runs them inside `unshare --net`.
 
 use super::*;
@@ -103,24 +106,7 @@ pub(crate) struct SecurePeer {
 }
 
 pub(crate) fn peer(domain: u16, name: &str, enclave: Option<(&Path, &str)>) -> SecurePeer {
-    let env = RosEnv {
-        domain_id: domain,
-        discovery_range: gearbox_monitor::ros_args::DiscoveryRange::Localhost,
-    };
-    let security = match enclave {
-        Some((ks, e)) => Resolved::Secure(Enclave {
-            name: e.into(),
-            dir: ks.join("enclaves").join(e.trim_start_matches('/')),
-        }),
-        None => Resolved::Off,
-    };
-    let ctx = ros::context_for(&env, &security).unwrap();
-    let mut node = ctx
-        .new_node(
-            NodeName::new("/", name).unwrap(),
-            NodeOptions::new().enable_rosout(false),
-        )
-        .unwrap();
+    let (ctx, mut node) = secured_node(domain, name, enclave);
     let qos = ros::reliable_qos(1000);
     let t_speed = node
         .create_topic(
@@ -156,6 +142,23 @@ pub(crate) fn peer(domain: u16, name: &str, enclave: Option<(&Path, &str)>) -> S
         _node: node,
         _ctx: ctx,
     }
+}
+
+/// A participant on `domain` (localhost only), secured with `enclave` of a keystore or plain, and
+/// a node `name` on it.
+fn secured_node(
+    domain: u16,
+    name: &str,
+    enclave: Option<(&Path, &str)>,
+) -> (Context, ros2_client::Node) {
+    let security = match enclave {
+        Some((ks, e)) => Resolved::Secure(Enclave {
+            name: e.into(),
+            dir: ks.join("enclaves").join(e.trim_start_matches('/')),
+        }),
+        None => Resolved::Off,
+    };
+    peer_node_secured(domain, name, &security)
 }
 
 impl SecurePeer {
@@ -323,6 +326,84 @@ fn only_enrolled_permitted_participants_exchange_with_a_secured_node() {
     exchange_matrix(75, "none");
 }
 
+/// The same matrix under sros2's own governance: discovery, liveliness and data encrypted, RTPS
+/// messages signed. It failed with the crates.io RustDDS 0.15.1, whose readers could not decrypt
+/// the node's predictions (vendor/rustdds/PATCHES.md).
+#[test]
+#[ignore = "starts DDS: run tests/interop/node.sh (inside unshare --net)"]
+fn only_enrolled_permitted_participants_exchange_under_sros2s_encrypting_governance() {
+    exchange_matrix(77, "encrypt");
+}
+
+/// std_msgs/String, for payloads of any length.
+#[derive(serde::Serialize, serde::Deserialize, Debug, Clone, PartialEq)]
+struct Text {
+    data: String,
+}
+impl ros2_client::Message for Text {}
+
+/// RustDDS 0.15.1 lost every secured sample whose encoded payload is not a multiple of 4 bytes
+/// long: it looked for the CryptoFooter at the very end of the payload, which RTPS pads to 4
+/// bytes (vendor/rustdds/PATCHES.md). Strings of 0-7 characters make CDR payloads of 9-16 bytes,
+/// every length modulo 4 twice; each must arrive under encryption (AES-GCM, whose content gives
+/// its own length) and under signing only (AES-GMAC, where the padding is found by the MAC).
+#[test]
+#[ignore = "starts DDS: run tests/interop/node.sh (inside unshare --net)"]
+fn secured_payloads_of_every_length_modulo_4_arrive() {
+    for (domain, protection) in [(68, "encrypt"), (69, "sign")] {
+        let dir = temp(&format!("payload_{protection}"));
+        let ks = dir.join("keystore");
+        make_keystore(&ks, domain, protection);
+        let (_ca, mut a) = secured_node(domain, "writer", Some((&ks, "/peer")));
+        let (_cb, mut b) = secured_node(domain, "reader", Some((&ks, "/gearbox_monitor")));
+        // Best effort: a reliable reader would stall behind the first lost sample, hiding which
+        // lengths get through.
+        let qos = ros::telemetry_qos();
+        let name = Name::parse("/lengths").unwrap();
+        let ty = ros2_client::MessageTypeName::new("std_msgs", "String");
+        let ta = a.create_topic(&name, ty.clone(), &qos).unwrap();
+        let tb = b.create_topic(&name, ty, &qos).unwrap();
+        let w: Publisher<Text> = a.create_publisher(&ta, Some(qos.clone())).unwrap();
+        let r: Subscription<Text> = b.create_subscription(&tb, Some(qos)).unwrap();
+        let sent: Vec<String> = (0..8).map(|n| "x".repeat(n)).collect();
+        let mut got = std::collections::BTreeSet::new();
+        let t0 = Instant::now();
+        while got.len() < sent.len() && t0.elapsed() < Duration::from_secs(90) {
+            for t in &sent {
+                let _ = w.publish(Text { data: t.clone() });
+            }
+            std::thread::sleep(Duration::from_millis(100));
+            got.extend(drain(&r).into_iter().map(|t| t.data.len()));
+        }
+        let lost: Vec<usize> = (0..sent.len()).filter(|n| !got.contains(n)).collect();
+        assert!(
+            lost.is_empty(),
+            "{protection}: strings of these lengths never arrived: {lost:?} (received {got:?})"
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
+
+/// Waits up to 180 s for `needle` in the log a node process writes; panics, with the log, if the
+/// node exits or the time runs out first.
+fn wait_for_line(log: &Path, needle: &str, node: &mut Child) {
+    let t0 = Instant::now();
+    loop {
+        let text = std::fs::read_to_string(log).unwrap_or_default();
+        if text.contains(needle) {
+            return;
+        }
+        if let Some(status) = node.try_wait().unwrap() {
+            panic!("the node exited ({status}) before saying `{needle}`: {text}");
+        }
+        if t0.elapsed() > Duration::from_secs(180) {
+            let _ = node.kill();
+            panic!("no `{needle}` from the node in 180 s: {text}");
+        }
+        std::thread::sleep(Duration::from_millis(100));
+    }
+}
+
 /// The matrix under a keystore of `protection` on `domain`.
 pub(crate) fn exchange_matrix(domain: u16, protection: &str) {
     let dir = temp(&format!("matrix_{protection}"));
@@ -332,6 +413,9 @@ pub(crate) fn exchange_matrix(domain: u16, protection: &str) {
     make_keystore(&foreign, domain, protection); // the same enclave names, another CA
     let log = dir.join("node.log");
     let mut node = start_node(domain, &ks, &log);
+    // The window below counts from the node's readiness line, not from its start: a loaded
+    // machine can take most of a minute for the surrogate build (seen in CI).
+    wait_for_line(&log, "DDS Security on, enclave /gearbox_monitor", &mut node);
     let enrolled = peer(domain, "enrolled", Some((&ks, "/peer")));
     let plain = peer(domain, "plain", None);
     let impostor = peer(domain, "impostor", Some((&foreign, "/peer")));
@@ -341,7 +425,7 @@ pub(crate) fn exchange_matrix(domain: u16, protection: &str) {
     let mut seen: HashMap<&str, Vec<f64>> = HashMap::new();
     let t0 = Instant::now();
     let mut first = None;
-    while t0.elapsed() < Duration::from_secs(150) {
+    while t0.elapsed() < Duration::from_secs(120) {
         enrolled.publish(w_enrolled);
         plain.publish(w_plain);
         impostor.publish(w_impostor);
