@@ -35,7 +35,7 @@ fn keystore(args: &[&str]) {
 
 /// A keystore with enclaves `/gearbox_monitor` (everything), `/peer` (everything) and
 /// `/limited` (may publish `/shaft_speed` only), for `domain`, with `--protection protection`.
-pub(crate) fn make_keystore(root: &Path, domain: u16, protection: &str) {
+fn make_keystore(root: &Path, domain: u16, protection: &str) {
     let _ = std::fs::remove_dir_all(root);
     let (r, d) = (root.to_str().unwrap(), domain.to_string());
     keystore(&["create", r, "--domain", &d, "--protection", protection]);
@@ -62,7 +62,7 @@ fn node_env(cmd: &mut Command, domain: u16, ks: &Path, strategy: &str) {
         .env("ROS_SECURITY_KEYSTORE", ks);
 }
 
-pub(crate) fn start_node(domain: u16, ks: &Path, log: &Path) -> Child {
+fn start_node(domain: u16, ks: &Path, log: &Path) -> Child {
     let mut cmd = Command::new(BIN);
     cmd.args(["run", "--ros-args", "--enclave", "/gearbox_monitor"]);
     node_env(&mut cmd, domain, ks, "Enforce");
@@ -94,18 +94,18 @@ fn run_to_end(domain: u16, ks: &Path, strategy: &str, enclave: &str, timeout: Du
 }
 
 /// A peer participant: secured with `enclave` of `ks`, or plain.
-pub(crate) struct SecurePeer {
+struct SecurePeer {
     speed: Option<Publisher<Float64>>,
     prediction: Option<Subscription<Prediction>>,
     /// Why a subscription to the predictions was refused, if it was.
-    pub(crate) refused: Option<String>,
+    refused: Option<String>,
     /// Why a publisher of the speed was refused, if it was.
-    pub(crate) speed_refused: Option<String>,
+    speed_refused: Option<String>,
     _node: ros2_client::Node,
     _ctx: Context,
 }
 
-pub(crate) fn peer(domain: u16, name: &str, enclave: Option<(&Path, &str)>) -> SecurePeer {
+fn peer(domain: u16, name: &str, enclave: Option<(&Path, &str)>) -> SecurePeer {
     let (ctx, mut node) = secured_node(domain, name, enclave);
     let qos = ros::reliable_qos(1000);
     let t_speed = node
@@ -162,17 +162,17 @@ fn secured_node(
 }
 
 impl SecurePeer {
-    pub(crate) fn publish(&self, w: f64) {
+    fn publish(&self, w: f64) {
         if let Some(p) = &self.speed {
             let _ = p.publish(Float64 { data: w });
         }
     }
-    pub(crate) fn predictions(&self) -> Vec<Prediction> {
+    fn predictions(&self) -> Vec<Prediction> {
         self.prediction.as_ref().map(drain).unwrap_or_default()
     }
 }
 
-pub(crate) fn temp(name: &str) -> PathBuf {
+fn temp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("gm_sec_{name}_{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
@@ -258,15 +258,10 @@ fn enforce_without_a_usable_enclave_refuses_to_start_and_says_why() {
         .stderr(Stdio::from(std::fs::File::create(&log).unwrap()))
         .spawn()
         .unwrap();
-    let t0 = Instant::now();
-    let mut text = String::new();
-    while t0.elapsed() < quick && !text.contains("ready in") {
-        std::thread::sleep(Duration::from_millis(100));
-        text = std::fs::read_to_string(&log).unwrap();
-    }
+    wait_for_line(&log, "ready in", &mut child, quick);
     let _ = child.kill();
     let _ = child.wait();
-    assert!(text.contains("ready in"), "{text}");
+    let text = std::fs::read_to_string(&log).unwrap();
     assert!(
         text.contains("running WITHOUT security") && text.contains("/absent"),
         "{text}"
@@ -384,9 +379,9 @@ fn secured_payloads_of_every_length_modulo_4_arrive() {
     }
 }
 
-/// Waits up to 180 s for `needle` in the log a node process writes; panics, with the log, if the
-/// node exits or the time runs out first.
-fn wait_for_line(log: &Path, needle: &str, node: &mut Child) {
+/// Waits up to `timeout` for `needle` in the log a node process writes; panics, with the log, if
+/// the node exits or the time runs out first.
+fn wait_for_line(log: &Path, needle: &str, node: &mut Child, timeout: Duration) {
     let t0 = Instant::now();
     loop {
         let text = std::fs::read_to_string(log).unwrap_or_default();
@@ -396,16 +391,16 @@ fn wait_for_line(log: &Path, needle: &str, node: &mut Child) {
         if let Some(status) = node.try_wait().unwrap() {
             panic!("the node exited ({status}) before saying `{needle}`: {text}");
         }
-        if t0.elapsed() > Duration::from_secs(180) {
+        if t0.elapsed() > timeout {
             let _ = node.kill();
-            panic!("no `{needle}` from the node in 180 s: {text}");
+            panic!("no `{needle}` from the node in {timeout:?}: {text}");
         }
         std::thread::sleep(Duration::from_millis(100));
     }
 }
 
 /// The matrix under a keystore of `protection` on `domain`.
-pub(crate) fn exchange_matrix(domain: u16, protection: &str) {
+fn exchange_matrix(domain: u16, protection: &str) {
     let dir = temp(&format!("matrix_{protection}"));
     let ks = dir.join("keystore");
     make_keystore(&ks, domain, protection);
@@ -415,7 +410,12 @@ pub(crate) fn exchange_matrix(domain: u16, protection: &str) {
     let mut node = start_node(domain, &ks, &log);
     // The window below counts from the node's readiness line, not from its start: a loaded
     // machine can take most of a minute for the surrogate build (seen in CI).
-    wait_for_line(&log, "DDS Security on, enclave /gearbox_monitor", &mut node);
+    wait_for_line(
+        &log,
+        "DDS Security on, enclave /gearbox_monitor",
+        &mut node,
+        Duration::from_secs(180),
+    );
     let enrolled = peer(domain, "enrolled", Some((&ks, "/peer")));
     let plain = peer(domain, "plain", None);
     let impostor = peer(domain, "impostor", Some((&foreign, "/peer")));
