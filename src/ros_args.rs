@@ -156,8 +156,8 @@ pub struct RosArgs {
     pub params: Vec<(String, ParamValue)>,
     /// `--log-level L`: the least severity logged (default info).
     pub log_level: LogLevel,
-    /// `--log-level NAME:=L` for a logger other than the node's own: kept, but only the node's own
-    /// logger exists here.
+    /// `--log-level NAME:=L`: the level of one logger (the node's own, by its logger name, or
+    /// `rustdds`, RustDDS's records: src/node/dds_log.rs), in order (later wins).
     pub logger_levels: Vec<(String, LogLevel)>,
     /// `--disable-rosout-logs` turns this off.
     pub rosout_logs: bool,
@@ -165,6 +165,32 @@ pub struct RosArgs {
     pub stdout_logs: bool,
     /// `-e/--enclave E`: the security enclave (an absolute name).
     pub enclave: Option<String>,
+}
+
+/// The logger name of a node: `/plant/gearbox_monitor` → `plant.gearbox_monitor`.
+pub fn logger_name(fqn: &str) -> String {
+    fqn.trim_start_matches('/').replace('/', ".")
+}
+
+impl RosArgs {
+    /// The least severity that logger `name` logs: its own `--log-level NAME:=L` (the last one
+    /// given), else `--log-level L`, as rcl reads them.
+    pub fn level_of(&self, name: &str) -> LogLevel {
+        self.logger_levels
+            .iter()
+            .rev()
+            .find(|(n, _)| n == name)
+            .map_or(self.log_level, |(_, l)| *l)
+    }
+
+    /// The level given to logger `name` itself, if any.
+    pub fn own_level_of(&self, name: &str) -> Option<LogLevel> {
+        self.logger_levels
+            .iter()
+            .rev()
+            .find(|(n, _)| n == name)
+            .map(|(_, l)| *l)
+    }
 }
 
 impl Default for RosArgs {

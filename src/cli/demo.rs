@@ -125,6 +125,12 @@ impl CalView {
 /// Runs `demo`.
 pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
     let t_setup = Instant::now();
+    // RustDDS's own faults (not its routine noise) on stderr, as `run` shows them.
+    crate::node::dds_log::install(
+        crate::node::dds_log::Pass::Curated,
+        true,
+        std::env::var("GEARBOX_DDS_DEBUG_LOG").ok().as_deref(),
+    );
     let (mut cfg, _rs, plant, _bands) = args.plant.build(&PlantDefaults::DEMO)?;
     let truth = plant.truth;
     let fault = plant.config.fault;

@@ -47,6 +47,14 @@ pub fn run(args: RunArgs, ros_args: &[String]) -> anyhow::Result<()> {
     let cfg = load_config(args.config.as_deref())?;
     let ros = parse_ros_args(ros_args).context("--ros-args")?;
     let env: HashMap<String, String> = std::env::vars().collect();
+    // RustDDS's own records into the node's log (curated unless `--log-level rustdds:=L`).
+    use crate::node::dds_log;
+    dds_log::install(
+        ros.own_level_of(dds_log::LOGGER)
+            .map_or(dds_log::Pass::Curated, dds_log::Pass::AtLeast),
+        ros.stdout_logs,
+        env.get("GEARBOX_DDS_DEBUG_LOG").map(String::as_str),
+    );
     let mut files = Vec::new();
     for p in &ros.params_files {
         let path = expand_home(p, &env);

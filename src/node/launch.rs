@@ -119,7 +119,7 @@ pub fn launch(
         env: RosEnv::from_vars(env)?,
         security: SecurityRequest::from_vars(env, ros_args.enclave.as_deref())?,
         log: crate::ros_args::LogSettings {
-            level: ros_args.log_level,
+            level: ros_args.level_of(&crate::ros_args::logger_name(&fqn)),
             rosout: ros_args.rosout_logs,
             stderr: ros_args.stdout_logs,
         },
@@ -201,7 +201,7 @@ pub fn check_names(names: &NameResolver) -> Result<(), LaunchError> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::ros_args::{parse_ros_args, split_ros_args};
+    use crate::ros_args::{parse_ros_args, split_ros_args, LogLevel};
 
     #[test]
     fn files_then_overrides_then_names() {
@@ -246,6 +246,42 @@ mod tests {
         assert!(
             e.contains("b.yaml") && e.contains("bearing_damping.deviation") && e.contains("1.2"),
             "{e}"
+        );
+    }
+
+    #[test]
+    fn the_nodes_own_log_level_is_its_loggers() {
+        let env = HashMap::new();
+        let level = |args: &[&str]| {
+            let argv: Vec<String> = std::iter::once("--ros-args")
+                .chain(args.iter().copied())
+                .map(String::from)
+                .collect();
+            let (_, ros) = split_ros_args(&argv);
+            launch(
+                NodeSettings::default(),
+                &parse_ros_args(&ros).unwrap(),
+                &[],
+                &env,
+            )
+            .unwrap()
+            .log
+            .level
+        };
+        assert_eq!(level(&[]), LogLevel::Info);
+        assert_eq!(
+            level(&["--log-level", "gearbox_monitor:=warn"]),
+            LogLevel::Warn
+        );
+        assert_eq!(level(&["--log-level", "other:=debug"]), LogLevel::Info);
+        assert_eq!(
+            level(&[
+                "-r",
+                "__ns:=/plant",
+                "--log-level",
+                "plant.gearbox_monitor:=error"
+            ]),
+            LogLevel::Error
         );
     }
 

@@ -37,10 +37,7 @@ struct Throttle {
     held: u64,
 }
 
-/// The logger name of a node: `/plant/gearbox_monitor` → `plant.gearbox_monitor`.
-pub fn logger_name(fqn: &str) -> String {
-    fqn.trim_start_matches('/').replace('/', ".")
-}
+pub use crate::ros_args::logger_name;
 
 impl NodeLog {
     pub fn new(
@@ -64,7 +61,9 @@ impl NodeLog {
     }
 
     /// Logs `msg` at `level`; `/rosout` stamped `stamp` (the node's ROS time, simulated with
-    /// `use_sim_time`), the console with the system time.
+    /// `use_sim_time`), the console with the system time. `/rosout` names the caller's file and
+    /// line, as rclcpp's macros do.
+    #[track_caller]
     pub fn log(&self, level: LogLevel, stamp: Time, msg: &str) {
         if !self.enabled(level) {
             return;
@@ -85,20 +84,22 @@ impl NodeLog {
         }
         if let Some(h) = &self.rosout {
             let nanos = stamp.sec as i64 * 1_000_000_000 + stamp.nanosec as i64;
+            let at = std::panic::Location::caller();
             h.rosout_raw(
                 ros2_client::builtin_interfaces::Time::from_nanos(nanos),
                 to_rosout(level),
                 &self.name,
                 msg,
-                file!(),
+                at.file(),
                 "",
-                0,
+                at.line(),
             );
         }
     }
 
     /// Logs `msg` of kind `kind` unless one of that kind went out less than [`THROTTLE`] ago at
     /// monitor time `t` [s]; held-back messages are counted into the next one.
+    #[track_caller]
     pub fn throttled(
         &mut self,
         kind: &'static str,
@@ -129,7 +130,7 @@ impl NodeLog {
     }
 }
 
-fn to_rosout(l: LogLevel) -> ros2_client::log::LogLevel {
+pub(crate) fn to_rosout(l: LogLevel) -> ros2_client::log::LogLevel {
     use ros2_client::log::LogLevel as R;
     match l {
         LogLevel::Debug => R::Debug,

@@ -15,7 +15,7 @@ pub mod tracked;
 pub mod worker;
 
 #[cfg(feature = "ros")]
-pub mod latched;
+pub mod dds_log;
 #[cfg(feature = "ros")]
 pub mod logger;
 #[cfg(feature = "ros")]

@@ -22,7 +22,6 @@ use crate::node::band::{SurrogateSlot, UncertainParams};
 use crate::node::clock::{NodeClock, TimeSource};
 use crate::node::commissioning::{Commissioner, Phase};
 use crate::node::journal::{finite, Entry, EntryKind, Journal, Recovered};
-use crate::node::latched::Latched;
 use crate::node::logger::NodeLog;
 use crate::node::monitor::Monitor;
 use crate::node::ros::{stamp_now, Start};
@@ -64,7 +63,7 @@ pub(crate) enum Event {
 /// The node's publishers.
 pub(crate) struct Publishers {
     pub prediction: Publisher<Prediction>,
-    pub alarm: Latched<AlarmState>,
+    pub alarm: Publisher<AlarmState>,
     pub calibration: Publisher<CalibrationMsg>,
     pub diagnostics: Publisher<DiagnosticArray>,
     pub uncertain: HashMap<UncertainParameter, Publisher<UncertainParameterMsg>>,
@@ -165,6 +164,9 @@ impl EventLoop {
         let fqn = launch.names.fqn();
         let now = clock.now(t0.elapsed().as_secs_f64());
         let rosout = launch.log.rosout.then(|| node.logging_handle());
+        if launch.log.rosout {
+            crate::node::dds_log::attach_rosout(node.logging_handle());
+        }
         let period = Duration::from_secs_f64(settings.diagnostics_period);
         EventLoop {
             hardware_id: settings.hardware_id.clone(),
@@ -314,10 +316,12 @@ impl EventLoop {
         self.clock.stamp(stamp_now())
     }
 
+    #[track_caller]
     pub fn info(&self, msg: &str) {
         self.log.log(LogLevel::Info, self.stamp(), msg);
     }
 
+    #[track_caller]
     pub(crate) fn warn(&self, msg: &str) {
         self.log.log(LogLevel::Warn, self.stamp(), msg);
     }
@@ -325,9 +329,9 @@ impl EventLoop {
     /// The first states: alarm and calibration, for late joiners.
     pub async fn publish_initial(&mut self) {
         let msg = self.monitor.alarm_msg(self.header());
-        self.pubs.alarm.publish(&mut self.node, msg).await;
+        let _ = self.pubs.alarm.async_publish(msg).await;
         if let Some(tr) = &mut self.tracking {
-            tr.publish_initial(&mut self.node).await;
+            tr.publish_initial().await;
         }
         self.publish_calibration().await;
     }
@@ -428,7 +432,7 @@ impl EventLoop {
             Event::Waveform(w) => {
                 let now = self.now();
                 if let Some(tr) = &mut self.tracking {
-                    tr.on_waveform(&mut self.node, now, &w).await;
+                    tr.on_waveform(now, &w).await;
                 }
             }
             Event::Pulses(p) => {
@@ -508,7 +512,7 @@ impl EventLoop {
                 self.journal(EntryKind::Transition, alarm_before);
             }
             let msg = self.monitor.alarm_msg(self.header());
-            self.pubs.alarm.publish(&mut self.node, msg).await;
+            let _ = self.pubs.alarm.async_publish(msg).await;
         }
     }
 
@@ -605,7 +609,7 @@ impl EventLoop {
         ch.alarm |= self.monitor.acknowledge();
         self.journal(EntryKind::Acknowledged, before);
         if let Some(tr) = &mut self.tracking {
-            tr.acknowledge(&mut self.node).await;
+            tr.acknowledge().await;
         }
     }
 

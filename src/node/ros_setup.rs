@@ -31,7 +31,6 @@ use crate::msgs::{
 };
 use crate::node::band::{BandModelBuilder, SurrogateSlot};
 use crate::node::commissioning::Commissioner;
-use crate::node::latched::Latched;
 use crate::node::ros_calibration::{read_store, serve_trigger, TriggerCommand};
 use crate::node::ros_loop::{Event, Publishers};
 use crate::node::ros_tracking::TrackingIo;
@@ -195,7 +194,7 @@ pub(crate) fn wire(
     )?;
     let prediction = node.create_publisher(&t, Some(q)).map_err(dds("pub"))?;
     let (t, q) = mk_topic(node, "~/alarm", types::ours("AlarmState"), latched_qos())?;
-    let alarm = Latched::new(node, t, q)?;
+    let alarm = node.create_publisher(&t, Some(q)).map_err(dds("pub"))?;
     let (t, q) = mk_topic(
         node,
         "~/calibration",

@@ -22,7 +22,6 @@ use crate::msgs::{AlarmState, DiagnosticStatus, Header, OrderTrack, Prediction, 
 use crate::node::band::{
     Band, BandModel, BandModelBuilder, ParamSetting, UncertainParameter, UncertainParams,
 };
-use crate::node::latched::Latched;
 use crate::node::monitor::ChannelInfo;
 use crate::node::tracked::Tracking;
 use crate::node::worker::Rebuilder;
@@ -72,7 +71,7 @@ struct ChannelIo {
     configured_load: bool,
     tracked: Publisher<OrderTrack>,
     prediction: Publisher<Prediction>,
-    alarm: Latched<AlarmState>,
+    alarm: Publisher<AlarmState>,
 }
 
 /// The tracked channels of a running node.
@@ -122,15 +121,7 @@ impl TrackingIo {
             let full = |leaf: &str| names.resolve(&format!("~/{}/{leaf}", info.name));
             let tracked = publisher(node, &full("tracked"), "OrderTrack", reliable_qos(100))?;
             let prediction = publisher(node, &full("prediction"), "Prediction", reliable_qos(100))?;
-            let qos = latched_qos();
-            let t = node
-                .create_topic(
-                    &topic_name(&full("alarm"))?,
-                    types::ours("AlarmState"),
-                    &qos,
-                )
-                .map_err(dds("topic"))?;
-            let alarm = Latched::new(node, t, qos)?;
+            let alarm = publisher(node, &full("alarm"), "AlarmState", latched_qos())?;
             channels.push(ChannelIo {
                 rebuilder,
                 calibration,
@@ -159,7 +150,7 @@ impl TrackingIo {
 
     /// A waveform at node time `now` [s]: publishes every block it completed (a refusal is
     /// counted and reported in the diagnostics).
-    pub async fn on_waveform(&mut self, node: &mut Node, now: f64, w: &Waveform) {
+    pub async fn on_waveform(&mut self, now: f64, w: &Waveform) {
         let models = self.models();
         let Ok(outs) = self.tracking.on_waveform(now, w, &models) else {
             return;
@@ -170,7 +161,7 @@ impl TrackingIo {
             let _ = c.prediction.async_publish(o.prediction).await;
             if o.alarm_changed {
                 let msg = self.tracking.alarm_msg(o.channel, header());
-                c.alarm.publish(node, msg).await;
+                let _ = c.alarm.async_publish(msg).await;
             }
         }
     }
@@ -186,18 +177,18 @@ impl TrackingIo {
     }
 
     /// Acknowledges every channel's alarm and publishes those that changed.
-    pub async fn acknowledge(&mut self, node: &mut Node) {
+    pub async fn acknowledge(&mut self) {
         for i in self.tracking.acknowledge() {
             let msg = self.tracking.alarm_msg(i, header());
-            self.channels[i].alarm.publish(node, msg).await;
+            let _ = self.channels[i].alarm.async_publish(msg).await;
         }
     }
 
     /// Every channel's first alarm state (then one at each change: the topics are latched).
-    pub async fn publish_initial(&mut self, node: &mut Node) {
+    pub async fn publish_initial(&mut self) {
         for i in 0..self.channels.len() {
             let msg = self.tracking.alarm_msg(i, header());
-            self.channels[i].alarm.publish(node, msg).await;
+            let _ = self.channels[i].alarm.async_publish(msg).await;
         }
     }
 

@@ -110,6 +110,23 @@ fn log_levels_as_rcl_reads_them() {
     let a = parse_ros_args(&s(&["--log-level", "rcl:=debug"])).unwrap();
     assert_eq!(a.log_level, LogLevel::Info, "another logger's level");
     assert_eq!(a.logger_levels, vec![("rcl".to_string(), LogLevel::Debug)]);
+    // A logger's own level wins over the default, the last one given wins, others get the default.
+    let a = parse_ros_args(&s(&[
+        "--log-level",
+        "error",
+        "--log-level",
+        "plant.gearbox_monitor:=debug",
+        "--log-level",
+        "plant.gearbox_monitor:=warn",
+    ]))
+    .unwrap();
+    assert_eq!(a.level_of("plant.gearbox_monitor"), LogLevel::Warn);
+    assert_eq!(a.level_of("rustdds"), LogLevel::Error);
+    assert_eq!(a.own_level_of("rustdds"), None);
+    assert_eq!(
+        logger_name("/plant/gearbox_monitor"),
+        "plant.gearbox_monitor"
+    );
     assert_eq!(LogLevel::Warn.code(), 30, "rcl_interfaces/msg/Log WARN");
     let a = parse_ros_args(&s(&["--enclave", "/gearbox"])).unwrap();
     assert_eq!(a.enclave.as_deref(), Some("/gearbox"));

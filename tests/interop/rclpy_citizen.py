@@ -98,9 +98,7 @@ def main():
     resp = future.result()
     if resp is None:
         fail("no answer from acknowledge")
-    # The state in force may reach us once more before NORMAL does: each state is handed over
-    # to a fresh latched writer (src/node/latched.rs), and a writer matched late delivers its
-    # one sample late. So wait for the state to settle rather than take the first one.
+    # Wait for the state to settle (an acknowledgement may pass through more than one state).
     t0 = time.monotonic()
     settled = lambda: alarms and alarms[-1].state == AlarmState.STATE_NORMAL  # noqa: E731
     while time.monotonic() - t0 < 10.0 and not settled():
@@ -108,16 +106,25 @@ def main():
     spin_for(0.5)
     if not alarms:
         fail("no alarm state after the acknowledgement")
+    # What `ros2 topic info` counts: the alarm topic's publishers in rmw's graph (which reads the
+    # node's writers from ros_discovery_info and DDS discovery), after several alarm states.
+    alarm_publishers = node.count_publishers(f"{NODE}/alarm")
+    ids = [(a.header.stamp.sec, a.header.stamp.nanosec, a.state) for a in alarms]
+    repeated = sum(1 for x, y in zip(ids, ids[1:]) if x == y)
     print(json.dumps({
         "late_states": late_states,
         "prediction_stamp": [p.header.stamp.sec, p.header.stamp.nanosec],
         "rosout_warn_from_node": True,
         "rosout_warn_text": warn.msg,
+        "rosout_warn_file": warn.file,
+        "rosout_warn_line": warn.line,
         "rosout_below_warn": len(below),
         "ack_success": resp.success,
         "ack_message": resp.message,
         "state_after_ack": alarms[-1].state,
         "states_after_ack": [a.state for a in alarms],
+        "alarm_publishers": alarm_publishers,
+        "states_received_twice": repeated,
     }))
     node.destroy_node()
     rclpy.shutdown()

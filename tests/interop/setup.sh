@@ -17,6 +17,9 @@ if [ ! -x "$VENV/bin/python" ]; then
 fi
 "$VENV/bin/pip" install --quiet ros-jazzy-rclpy ros-jazzy-std-msgs ros-jazzy-std-srvs ros-jazzy-diagnostic-msgs \
   ros-jazzy-rmw-fastrtps-cpp
+# CycloneDDS (its Python binding, which bundles libddsc): the second DDS of the network tests
+# (tests/net/peer.py).
+"$VENV/bin/pip" install --quiet cyclonedds==11.0.1
 # Python classes of our own messages (gearbox_monitor_msgs), without colcon.
 sh "$(dirname "$0")/build_msgs.sh"
 # Smoke test inside a private network namespace (rclpy.init starts DDS).

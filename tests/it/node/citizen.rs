@@ -217,13 +217,21 @@ fn a_late_joiner_receives_exactly_the_current_alarm_state() {
                 })
                 .unwrap();
             std::thread::sleep(Duration::from_millis(10));
-            seen.extend(drain(&peer.alarm).into_iter().map(|a| a.state));
+            seen.extend(drain(&peer.alarm));
         }
     }
+    let states: Vec<u8> = seen.iter().map(|a| a.state).collect();
     assert!(
-        seen.len() >= 4 && seen.last() == Some(&(State::Latched as u8)),
-        "the states published: {seen:?}"
+        states.len() >= 4 && states.last() == Some(&(State::Latched as u8)),
+        "the states published: {states:?}"
     );
+    // A live reader gets each state once (a writer per state delivered each twice).
+    let mut ids: Vec<_> = seen
+        .iter()
+        .map(|a| (a.header.stamp.sec, a.header.stamp.nanosec, a.state))
+        .collect();
+    ids.dedup();
+    assert_eq!(ids.len(), seen.len(), "a state received twice: {states:?}");
     let late = late_joiner(72, Duration::from_secs(2));
     let states: Vec<u8> = late.iter().map(|a| a.state).collect();
     assert_eq!(
@@ -439,6 +447,14 @@ fn rclpy_citizen() {
     // /rosout: the refused speed at WARN from this node; nothing below WARN (--log-level warn).
     assert_eq!(v["rosout_warn_from_node"], true, "{v}");
     assert_eq!(v["rosout_below_warn"], 0, "{v}");
+    // ... naming the line that logged it, as rclcpp's macros do (not the logger's own file).
+    let file = v["rosout_warn_file"].as_str().unwrap();
+    assert!(
+        file.starts_with("src/")
+            && !file.ends_with("logger.rs")
+            && v["rosout_warn_line"].as_u64() > Some(0),
+        "{v}"
+    );
     // The Trigger service acknowledged the latch, and the alarm went back to NORMAL.
     assert_eq!(v["ack_success"], true, "{v}");
     assert!(
@@ -446,4 +462,7 @@ fn rclpy_citizen() {
         "{v}"
     );
     assert_eq!(v["state_after_ack"], State::Normal as u8, "{v}");
+    // One alarm writer in rmw's graph (`ros2 topic info`), each state received once live.
+    assert_eq!(v["alarm_publishers"], 1, "{v}");
+    assert_eq!(v["states_received_twice"], 0, "{v}");
 }

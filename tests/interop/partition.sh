@@ -1,0 +1,19 @@
+#!/bin/sh
+# The node across a virtual network that fails (tests/net/partition.py): three hosts (node, plant,
+# subscriber) in network namespaces this script makes, joined by veth pairs through a bridge in a
+# namespace of its own, so nothing touches the machine's interfaces (docs/design.md §DDS). The plant
+# and the subscriber are cut off for longer than their DDS lease, for less, and 10 % of the plant's
+# frames are dropped; after each heal the node must serve again by itself. Twice: a CycloneDDS plant
+# with an rclpy (FastDDS) subscriber, and the other way round, both with a 3 s lease so that the
+# partitions can be short (benches/network.sh runs the DDS defaults with longer ones).
+# Needs root, iproute2 and nftables, and the venv of tests/interop/setup.sh (rclpy, cyclonedds).
+set -eu
+cd "$(dirname "$0")/../.."
+PY="${GEARBOX_RCLPY_PYTHON:-${GEARBOX_ROS_VENV:-$HOME/.cache/gearbox_monitor/ros-venv}/bin/python}"
+export RUST_LOG="${RUST_LOG:-error}"
+cargo build --release --bin gearbox_monitor
+for pair in "cyclone rclpy" "rclpy cyclone"; do
+  set -- $pair
+  python3 tests/net/partition.py --bin target/release/gearbox_monitor --python "$PY" \
+    --plant "$1" --sub "$2" --lease 3 --cut 10 --recover 15 --loss 10 --loss-time 10
+done

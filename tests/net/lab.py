@@ -1,0 +1,141 @@
+"""A virtual network of hosts for DDS tests: network namespaces joined by veth pairs through a bridge.
+
+Every host is a network namespace of its own with loopback and one interface `eth0` (10.77.N.i/24); the
+bridge lives in a namespace of its own (the "switch"), so nothing touches the machine's own interfaces
+and no traffic can leave the namespaces this lab made (docs/design.md §DDS). Faults are nftables rules
+on the bridge's ports (this kernel has no netem): a partition drops everything to and from a host's
+port, loss drops a random share of the frames. Delay is not here (tests/net/delay.py would relay).
+
+Used by tests/net/partition.py (CI) and benches/network.sh (the long version). Needs root, iproute2
+and nftables (`apt-get install nftables`).
+"""
+import json
+import os
+import subprocess
+import time
+
+
+def sh(*args, check=True, ns=None, capture=False):
+    cmd = list(args)
+    if ns is not None:
+        cmd = ["ip", "netns", "exec", ns] + cmd
+    r = subprocess.run(cmd, check=False, capture_output=True, text=True)
+    if check and r.returncode != 0:
+        raise RuntimeError(f"`{' '.join(cmd)}` failed ({r.returncode}): {r.stderr.strip()}")
+    return r.stdout if capture else r.returncode
+
+
+class Lab:
+    """Hosts on one bridge. `Lab(["node", "plant", "sub"])` makes namespaces `<tag>-node`, … with
+    addresses 10.77.<subnet>.1, .2, …; `with Lab(...) as lab:` removes them again."""
+
+    def __init__(self, hosts, subnet=None, tag=None):
+        self.tag = tag or f"gbl{os.getpid() % 100000}"
+        self.subnet = subnet if subnet is not None else (os.getpid() % 200) + 20
+        self.hosts = list(hosts)
+        self.switch = f"{self.tag}-sw"
+        self.addr = {h: f"10.77.{self.subnet}.{i + 1}" for i, h in enumerate(self.hosts)}
+        self.cut = set()
+        self.loss = {}
+
+    def ns(self, host):
+        return f"{self.tag}-{host}"
+
+    def port(self, host):
+        return f"p{self.hosts.index(host)}"
+
+    def __enter__(self):
+        try:
+            self.up()
+        except BaseException:
+            self.down()
+            raise
+        return self
+
+    def __exit__(self, *exc):
+        self.down()
+
+    def up(self):
+        sw = self.switch
+        sh("ip", "netns", "add", sw)
+        sh("ip", "-n", sw, "link", "set", "lo", "up")
+        sh("ip", "-n", sw, "link", "add", "br0", "type", "bridge", "mcast_snooping", "0")
+        sh("ip", "-n", sw, "link", "set", "br0", "up")
+        for h in self.hosts:
+            ns, port = self.ns(h), self.port(h)
+            sh("ip", "netns", "add", ns)
+            sh("ip", "-n", ns, "link", "set", "lo", "up")
+            # The pair is made inside the switch's namespace and its far end moved into the host's:
+            # neither end ever exists in the machine's own namespace.
+            sh("ip", "-n", sw, "link", "add", port, "type", "veth", "peer", "name", "eth0", "netns", ns)
+            sh("ip", "-n", sw, "link", "set", port, "master", "br0", "up")
+            sh("ip", "-n", ns, "addr", "add", f"{self.addr[h]}/24", "dev", "eth0")
+            sh("ip", "-n", ns, "link", "set", "eth0", "multicast", "on", "up")
+            sh("ip", "-n", ns, "route", "add", "224.0.0.0/4", "dev", "eth0")
+        # Faults: a set of cut ports, and per-port loss rules (numgen), on the bridge's forward hook.
+        rules = (
+            "table bridge lab {\n"
+            "  set cut { type ifname; }\n"
+            "  chain faults {\n"
+            "    type filter hook forward priority 0; policy accept;\n"
+            "    iifname @cut drop\n"
+            "    oifname @cut drop\n"
+            "  }\n"
+            "}\n"
+        )
+        self.nft_script(rules)
+
+    def down(self):
+        for ns in [self.ns(h) for h in self.hosts] + [self.switch]:
+            pids = subprocess.run(["ip", "netns", "pids", ns], capture_output=True, text=True).stdout.split()
+            for p in pids:
+                subprocess.run(["kill", "-9", p], capture_output=True)
+            sh("ip", "netns", "del", ns, check=False)
+
+    def nft_script(self, text):
+        r = subprocess.run(["ip", "netns", "exec", self.switch, "nft", "-f", "-"], input=text,
+                           capture_output=True, text=True)
+        if r.returncode != 0:
+            raise RuntimeError(f"nft failed: {r.stderr.strip()}\n{text}")
+
+    def partition(self, host):
+        """Cuts `host` off the bridge (both directions)."""
+        self.nft_script(f"add element bridge lab cut {{ {self.port(host)} }}\n")
+        self.cut.add(host)
+
+    def heal(self, host):
+        self.nft_script(f"delete element bridge lab cut {{ {self.port(host)} }}\n")
+        self.cut.discard(host)
+
+    def set_loss(self, host, percent):
+        """Drops `percent` % of the frames to and from `host` at random (0 removes the rule)."""
+        self.nft_script("flush chain bridge lab faults\n"
+                        "add rule bridge lab faults iifname @cut drop\n"
+                        "add rule bridge lab faults oifname @cut drop\n")
+        if percent:
+            self.loss[host] = percent
+        else:
+            self.loss.pop(host, None)
+        for h, pct in self.loss.items():
+            p = self.port(h)
+            self.nft_script(f"add rule bridge lab faults iifname {p} numgen random mod 100 < {int(round(pct))} drop\n"
+                            f"add rule bridge lab faults oifname {p} numgen random mod 100 < {int(round(pct))} drop\n")
+
+    def counters(self):
+        return json.loads(sh("nft", "-j", "list", "ruleset", ns=self.switch, capture=True))
+
+    def spawn(self, host, argv, env=None, **kw):
+        """Starts `argv` on `host` with stdout piped (lines), stderr to a log file if given."""
+        e = dict(os.environ)
+        e.update(env or {})
+        return subprocess.Popen(["ip", "netns", "exec", self.ns(host)] + list(argv), env=e,
+                                stdout=subprocess.PIPE, text=True, bufsize=1, **kw)
+
+
+def wait_until(pred, timeout, step=0.05):
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < timeout:
+        if pred():
+            return True
+        time.sleep(step)
+    return pred()
