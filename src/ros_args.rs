@@ -26,12 +26,52 @@ pub enum ParamValue {
 }
 
 impl ParamValue {
-    /// The value as a double; integers widen (ROS 2 refuses that, we are lenient for `-p k:=1`).
+    /// The value as a double; integers widen. The node takes an integer for a floating-point
+    /// parameter in every way it is set (`-p k:=1`, a parameter file, `ros2 param set k 1`), where
+    /// rclcpp refuses it in every way.
     pub fn as_f64(&self) -> Option<f64> {
         match self {
             ParamValue::Double(v) => Some(*v),
             ParamValue::Integer(v) => Some(*v as f64),
             _ => None,
+        }
+    }
+
+    /// The type's name as ROS 2 says it (`rcl_interfaces/msg/ParameterType`, `ros2 param`).
+    pub fn type_name(&self) -> &'static str {
+        match self {
+            ParamValue::Bool(_) => "bool",
+            ParamValue::Integer(_) => "integer",
+            ParamValue::Double(_) => "double",
+            ParamValue::String(_) => "string",
+            ParamValue::BoolArray(_) => "bool_array",
+            ParamValue::IntegerArray(_) => "integer_array",
+            ParamValue::DoubleArray(_) => "double_array",
+            ParamValue::StringArray(_) => "string_array",
+        }
+    }
+}
+
+/// As `ros2 param get` shows a value: `true`, `1`, `0.5`, `'abc'`, `[1, 2]`.
+impl std::fmt::Display for ParamValue {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        fn list<T>(
+            f: &mut std::fmt::Formatter<'_>,
+            v: &[T],
+            one: impl Fn(&T) -> String,
+        ) -> std::fmt::Result {
+            let items: Vec<String> = v.iter().map(one).collect();
+            write!(f, "[{}]", items.join(", "))
+        }
+        match self {
+            ParamValue::Bool(b) => write!(f, "{b}"),
+            ParamValue::Integer(i) => write!(f, "{i}"),
+            ParamValue::Double(x) => write!(f, "{x:?}"),
+            ParamValue::String(s) => write!(f, "'{s}'"),
+            ParamValue::BoolArray(v) => list(f, v, |b| b.to_string()),
+            ParamValue::IntegerArray(v) => list(f, v, |i| i.to_string()),
+            ParamValue::DoubleArray(v) => list(f, v, |x| format!("{x:?}")),
+            ParamValue::StringArray(v) => list(f, v, |s| format!("'{s}'")),
         }
     }
 }

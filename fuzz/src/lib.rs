@@ -297,7 +297,14 @@ mod dds {
             .iter()
             .filter_map(|c| {
                 let s = cfg.tracking.sensor(&c.sensor)?;
-                Some(channel_info(&c.name, c.order, s.quantity, 11, s.direction))
+                Some(channel_info(
+                    &c.name,
+                    c.order,
+                    s.quantity,
+                    11,
+                    s.direction,
+                    cfg.tracking.tracker.reference,
+                ))
             })
             .collect();
         Tracking::new(&cfg.tracking, infos, &builtin_settings(), 0.0).map_err(|e| e.to_string())

@@ -133,6 +133,7 @@ pub fn simulate_raw(
                     quantity,
                     node,
                     sensor.direction,
+                    cfg.tracking.tracker.reference,
                 ),
                 name: sensor.name.clone(),
                 components: vec![component],

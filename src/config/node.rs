@@ -262,7 +262,7 @@ pub enum SettingsError {
     },
     #[error("parameter `{name}` is not a parameter of this node (known: {known})")]
     Unknown { name: String, known: String },
-    #[error("parameter `{name}` = {value:?}: expected {expected}")]
+    #[error("parameter `{name}` = {value}: expected {expected}")]
     WrongType {
         name: String,
         value: ParamValue,
@@ -588,6 +588,10 @@ impl NodeSettings {
                 next.calibration.commissioning = match value {
                     ParamValue::String(s) if s == "off" => Commissioning::Off,
                     ParamValue::String(s) if s == "learn" => Commissioning::Learn,
+                    // YAML 1.1 reads an unquoted `off` as false, and so do `ros2 param set` and
+                    // `ros2 param load`: false is off, true is learn.
+                    ParamValue::Bool(false) => Commissioning::Off,
+                    ParamValue::Bool(true) => Commissioning::Learn,
                     _ => {
                         return Err(SettingsError::WrongType {
                             name: name.into(),
@@ -707,6 +711,29 @@ mod tests {
         assert_eq!(s.uncertain.bearing_damping, UncertainSetting::default());
         let e = serde_yaml_ng::from_str::<NodeSettings>("alarm: {margn: 0.3}").unwrap_err();
         assert!(e.to_string().contains("margn"), "{e}");
+    }
+
+    #[test]
+    fn commissioning_takes_yamls_off_and_refusals_speak_ros() {
+        let mut s = NodeSettings::default();
+        s.apply_param("calibration.commissioning", &ParamValue::Bool(true))
+            .unwrap();
+        assert_eq!(s.calibration.commissioning, Commissioning::Learn);
+        s.apply_param("calibration.commissioning", &ParamValue::Bool(false))
+            .unwrap();
+        assert_eq!(s.calibration.commissioning, Commissioning::Off);
+        let e = s
+            .apply_param("alarm.margin", &ParamValue::String("abc".into()))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("alarm.margin") && e.contains("= 'abc'"), "{e}");
+        assert!(!e.contains("String("), "{e}");
+        assert_eq!(ParamValue::Integer(1).type_name(), "integer");
+        assert_eq!(ParamValue::Double(0.5).to_string(), "0.5");
+        assert_eq!(
+            ParamValue::StringArray(vec!["a".into()]).to_string(),
+            "['a']"
+        );
     }
 
     #[test]

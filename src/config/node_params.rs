@@ -361,7 +361,7 @@ pub fn check_range(name: &str, value: &ParamValue) -> Result<(), SettingsError> 
         name: name.into(),
         value: match value.as_f64() {
             Some(x) => show(x),
-            None => format!("{value:?}"),
+            None => value.to_string(),
         },
         reason: format!(
             "outside its range {} [{}] (as describe_parameters advertises)",

@@ -54,6 +54,10 @@ pub struct ChannelInfo {
     pub node: u32,
     /// Its direction.
     pub direction: Direction,
+    /// The topics its speed and its measurement come from, as `/diagnostics` names them when they
+    /// go stale (`shaft_speed`, `vibration/measured`; a tracked channel's come from its blocks:
+    /// `keyphasor` or `shaft_speed`, and `vibration/waveform`).
+    pub inputs: [&'static str; 2],
 }
 
 impl ChannelInfo {
@@ -66,6 +70,7 @@ impl ChannelInfo {
             quantity: Quantity::Displacement,
             node: settings.monitored_node,
             direction: settings.direction,
+            inputs: ["shaft_speed", "vibration/measured"],
         }
     }
 }
@@ -393,11 +398,12 @@ impl Monitor {
         let c = self.counters;
         let st = self.fresh.at(now);
         let mut stale = Vec::new();
+        let [speed_input, measurement_input] = self.channel().inputs;
         if st.speed_stale {
-            stale.push("shaft_speed");
+            stale.push(speed_input);
         }
-        if st.measurement_stale {
-            stale.push("vibration/measured");
+        if st.measurement_stale && measurement_input != speed_input {
+            stale.push(measurement_input);
         }
         let inputs = DiagnosticStatus {
             level: if stale.is_empty() {

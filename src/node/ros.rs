@@ -287,15 +287,11 @@ async fn run_local(
         now,
     )?;
     drop(tx);
-    let spinner = node.spinner().map_err(dds("spinner"))?;
-    let spin = tokio::spawn(spinner.spin());
     let mut el = EventLoop::assemble(node, core, wiring, start, false);
     el.start().await;
     let mut shutdown = std::pin::pin!(shutdown);
     el.serve(&mut rx, &mut shutdown, None).await;
     el.info("shutting down");
-    el.node.stop_spinner();
-    spin.abort();
     Ok(())
 }
 

@@ -27,7 +27,7 @@ use crate::node::monitor::Monitor;
 use crate::node::ros::{stamp_now, Start};
 use crate::node::ros_calibration::{read_store, CommandRequest, Echoes};
 use crate::node::ros_lifecycle::LifecycleRequest;
-use crate::node::ros_setup::{Core, TaskSet, Wiring};
+use crate::node::ros_setup::{ClockInput, Core, TaskSet, Wiring};
 use crate::node::ros_tracking::TrackingIo;
 use crate::node::worker::{Rebuilder, WorkerEvent};
 use crate::ros_args::{LogLevel, ParamValue};
@@ -104,6 +104,10 @@ pub(crate) struct EventLoop {
     /// The subscription forwarders and service servers of this configuration (held: dropping
     /// the loop ends them).
     _tasks: TaskSet,
+    /// The `/clock` subscription, while `use_sim_time` is on.
+    clock_input: Option<ClockInput>,
+    /// Into this loop, for inputs made later.
+    self_tx: mpsc::UnboundedSender<Event>,
     /// When the node started, for the readiness line.
     started: Instant,
     /// Parameters accepted but not applied (`qos_overrides.*`), logged at start.
@@ -183,6 +187,8 @@ impl EventLoop {
             tracking: wiring.tracking,
             pubs: wiring.pubs,
             _tasks: wiring.tasks,
+            clock_input: wiring.clock,
+            self_tx: wiring.events,
             echoes: Echoes::default(),
             undecodable: 0,
             undecodable_topic: "",
@@ -651,6 +657,15 @@ impl EventLoop {
         }
         self.info(&format!("parameter {name} set to {v:?}"));
         if before.use_sim_time != after.use_sim_time {
+            // Subscribe to /clock only while it is the time source, as rclcpp does.
+            match (after.use_sim_time, self.clock_input.take()) {
+                (true, None) => match ClockInput::subscribe(&mut self.node, &self.self_tx) {
+                    Ok(c) => self.clock_input = Some(c),
+                    Err(e) => self.warn(&format!("cannot subscribe to /clock: {e}")),
+                },
+                (false, Some(c)) => c.unsubscribe(&mut self.node),
+                (_, kept) => self.clock_input = kept,
+            }
             let s = self.steady();
             self.clock.set_source(
                 if after.use_sim_time {

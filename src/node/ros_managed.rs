@@ -20,13 +20,13 @@ use std::future::Future;
 
 use tokio::sync::mpsc;
 
-use super::ros::{context_for, dds, stamp_now, NodeError, Start};
+use super::ros::{context_for, stamp_now, NodeError, Start};
 use crate::node::lifecycle::{Callback, Lifecycle};
 use crate::node::ros_lifecycle::{
     answer_query, serve_lifecycle, stamp_ns, ChangeRequest, LifecyclePublisher, LifecycleRequest,
 };
 use crate::node::ros_loop::{Event, EventLoop, Exit};
-use crate::node::ros_setup::{build_core, make_node, wire};
+use crate::node::ros_setup::{build_core, make_node, unlist_beyond, wire};
 use crate::ros_args::LogLevel;
 
 /// Runs a managed node until its `shutdown` transition or `shutdown` resolves.
@@ -47,8 +47,6 @@ pub(crate) async fn run_managed(
         l.log.rosout.then(|| node.logging_handle()),
         l.log.stderr,
     );
-    let spinner = node.spinner().map_err(dds("spinner"))?;
-    let spin = tokio::spawn(spinner.spin());
     log.log(
         LogLevel::Info,
         stamp_now(),
@@ -117,6 +115,7 @@ pub(crate) async fn run_managed(
         };
         let now = start.clock.clone().now(start.t0.elapsed().as_secs_f64());
         let l = &start.launch;
+        let unconfigured = node.entity_gids();
         let wiring = match wire(
             &mut node,
             &l.names,
@@ -133,6 +132,7 @@ pub(crate) async fn run_managed(
                     stamp_now(),
                     &format!("configure failed: {e}"),
                 );
+                unlist_beyond(&mut node, &unconfigured);
                 finish(&mut lc, &events, configure, false).await;
                 continue;
             }
@@ -191,6 +191,8 @@ pub(crate) async fn run_managed(
         };
         let (n, clock, journal) = el.into_parts();
         node = n;
+        // Cleaned up or shutting down: what configure made leaves the ROS graph too.
+        unlist_beyond(&mut node, &unconfigured);
         start.clock = clock;
         start.journal = journal;
         if !cleaned {
@@ -200,8 +202,6 @@ pub(crate) async fn run_managed(
     // The answer to a `shutdown` call is on its way in the service's task: let it go out before
     // the node's tasks end with it.
     tokio::time::sleep(std::time::Duration::from_millis(300)).await;
-    node.stop_spinner();
-    spin.abort();
     drop(ctx);
     Ok(())
 }

@@ -16,7 +16,7 @@
 //! task that forwards its requests to the loop as a [`ParamRequest`] with a oneshot for the
 //! answer, and the loop calls [`answer`] (as `serve_trigger` does for the calibration services).
 
-use super::ros::from_ros;
+use super::ros::{from_ros, to_ros};
 use ros2_client::parameters::{
     raw, NumericRange, Parameter, ParameterDescriptor, ParameterType, ParameterValue,
 };
@@ -182,7 +182,13 @@ pub fn answer(
             let _ = reply.send(GetParameterTypesResponse { values });
         }
         ParamRequest::Describe(r, reply) => {
-            let values = r.names.iter().map(|n| descriptor(node, n).into()).collect();
+            // As rclcpp: a name the node does not declare empties the whole answer (its
+            // ParameterNotDeclaredException, which its parameter service catches).
+            let values = if r.names.iter().all(|n| node.get_parameter(n).is_some()) {
+                r.names.iter().map(|n| descriptor(node, n).into()).collect()
+            } else {
+                Vec::new()
+            };
             let _ = reply.send(DescribeParametersResponse { values });
         }
         ParamRequest::Set(r, reply) => {
@@ -231,7 +237,8 @@ fn value(node: &Node, name: &str) -> ParameterValue {
 }
 
 /// The descriptor of `name`: ours, typed from the current value; ros2-client's for a parameter
-/// we do not describe, and its "unknown parameter" (type NOT_SET) for one the node lacks.
+/// we do not describe, and its "unknown parameter" (type NOT_SET) for one the node lacks (not
+/// answered: a request that names one gets no descriptors).
 fn descriptor(node: &Node, name: &str) -> ParameterDescriptor {
     let Some(v) = node.get_parameter(name) else {
         return ParameterDescriptor::unknown(name);
@@ -278,18 +285,50 @@ fn admit(node: &Node, settings: &mut NodeSettings, p: &Parameter) -> Result<Para
     let (now, asked) = (current.to_parameter_type(), p.value.to_parameter_type());
     if asked == ParameterType::NotSet {
         return Err(format!(
-            "parameter {name} cannot be unset (it is a statically typed {now:?})"
+            "parameter {name} cannot be unset (it is a statically typed {})",
+            type_name(now)
         ));
     }
-    if asked != now {
+    let v = from_ros(&p.value).ok_or_else(|| {
+        format!(
+            "parameter {name}: a {} value is not supported here",
+            type_name(asked)
+        )
+    })?;
+    // The same rules as for `-p` and parameter files (`NodeSettings::apply_param`): an integer
+    // for a double, and a bool for `calibration.commissioning` (YAML reads `off` as false).
+    let v = match (now, v) {
+        (ParameterType::Double, ParamValue::Integer(i)) => ParamValue::Double(i as f64),
+        (ParameterType::String, ParamValue::Bool(b)) if name == "calibration.commissioning" => {
+            ParamValue::String(if b { "learn" } else { "off" }.into())
+        }
+        (_, v) => v,
+    };
+    if to_ros(&v).to_parameter_type() != now {
         return Err(format!(
-            "parameter {name} = {:?}: its type is {now:?}, not {asked:?}",
-            p.value
+            "parameter {name} = {v}: its type is {}, not {}",
+            type_name(now),
+            v.type_name()
         ));
     }
-    let v = from_ros(&p.value).ok_or_else(|| format!("parameter {name}: {:?}", p.value))?;
     settings.apply_param(name, &v).map_err(|e| e.to_string())?;
     Ok(v)
+}
+
+/// A parameter type's name as ROS 2 says it.
+fn type_name(t: ParameterType) -> &'static str {
+    match t {
+        ParameterType::NotSet => "not set",
+        ParameterType::Bool => "bool",
+        ParameterType::Integer => "integer",
+        ParameterType::Double => "double",
+        ParameterType::String => "string",
+        ParameterType::ByteArray => "byte_array",
+        ParameterType::BoolArray => "bool_array",
+        ParameterType::IntegerArray => "integer_array",
+        ParameterType::DoubleArray => "double_array",
+        ParameterType::StringArray => "string_array",
+    }
 }
 
 /// Sets an admitted parameter through the node (validator, set action, `/parameter_events`).
@@ -299,7 +338,7 @@ fn set(
     v: ParamValue,
     unannounced: &mut Vec<(String, ParamValue)>,
 ) -> Result<(), String> {
-    node.set_parameter(&p.name, p.value)?;
+    node.set_parameter(&p.name, to_ros(&v))?;
     if p.name == USE_SIM_TIME {
         unannounced.push((p.name, v));
     }

@@ -164,6 +164,67 @@ pub(crate) struct Wiring {
     pub pubs: Publishers,
     pub tracking: Option<TrackingIo>,
     pub tasks: TaskSet,
+    /// The `/clock` subscription, while `use_sim_time` is on.
+    pub clock: Option<ClockInput>,
+    /// Into the event loop, for inputs made later (`/clock` when `use_sim_time` is turned on).
+    pub events: mpsc::UnboundedSender<Event>,
+}
+
+/// The `/clock` subscription, as rclcpp's time source makes it while `use_sim_time` is on
+/// (rosgraph_msgs/Clock, best effort, keep last 1), and drops it when it is turned off.
+pub(crate) struct ClockInput {
+    task: JoinHandle<()>,
+    gid: ros2_client::Gid,
+}
+
+impl ClockInput {
+    /// Subscribes to `/clock`; its samples go to the event loop on `tx`.
+    pub fn subscribe(
+        node: &mut Node,
+        tx: &mpsc::UnboundedSender<Event>,
+    ) -> Result<Self, NodeError> {
+        let s: Subscription<ClockMsg> = sub(
+            node,
+            "/clock",
+            types::clock(),
+            QosProfile::subscription_default()
+                .reliability_best_effort()
+                .durability(Durability::Volatile)
+                .history(History::KeepLast { depth: 1 }),
+        )?;
+        let gid = ros2_client::Gid::from(s.guid());
+        let task = forward(s, tx.clone(), "/clock", |m| Event::Clock(m.clock));
+        Ok(ClockInput { task, gid })
+    }
+
+    /// Unsubscribes: the reader is deleted and leaves the node's entity list.
+    pub fn unsubscribe(self, node: &mut Node) {
+        node.remove_reader(self.gid);
+    }
+}
+
+impl Drop for ClockInput {
+    fn drop(&mut self) {
+        // The forwarder owns the subscription: ending it deletes the reader.
+        self.task.abort();
+    }
+}
+
+/// The readers and writers a node lists (its entity list on `ros_discovery_info`).
+pub(crate) type Listed = (Vec<ros2_client::Gid>, Vec<ros2_client::Gid>);
+
+/// Takes every reader and writer that `node` lists beyond `kept` out of its entity list: those
+/// of a configured node at cleanup, whose DDS entities went with the event loop that owned them.
+/// Without it, ROS 2 graph tools kept listing them (`ros2 service call` then waited for an answer
+/// that never came, and a second configure showed two publishers per topic).
+pub(crate) fn unlist_beyond(node: &mut Node, kept: &Listed) {
+    let (readers, writers) = node.entity_gids();
+    for g in readers.into_iter().filter(|g| !kept.0.contains(g)) {
+        node.remove_reader(g);
+    }
+    for g in writers.into_iter().filter(|g| !kept.1.contains(g)) {
+        node.remove_writer(g);
+    }
 }
 
 /// Creates the publishers, the tracked channels (their surrogates are built here), the
@@ -257,18 +318,11 @@ pub(crate) fn wire(
             }));
         }
     }
-    // `/clock` as rclcpp reads it (rosgraph_msgs/Clock, best effort, keep last 1), whatever
-    // use_sim_time says, so that switching it on at run time takes effect at once.
-    let s: Subscription<ClockMsg> = sub(
-        node,
-        "/clock",
-        types::clock(),
-        QosProfile::subscription_default()
-            .reliability_best_effort()
-            .durability(Durability::Volatile)
-            .history(History::KeepLast { depth: 1 }),
-    )?;
-    tasks.push(forward(s, tx.clone(), "/clock", |m| Event::Clock(m.clock)));
+    let clock = if settings.use_sim_time {
+        Some(ClockInput::subscribe(node, tx)?)
+    } else {
+        None
+    };
     for k in UncertainParameter::NODE {
         let name = names.resolve(&format!("uncertain/{}", k.name()));
         let s: Subscription<UncertainParameterMsg> = sub(
@@ -336,6 +390,8 @@ pub(crate) fn wire(
         },
         tracking,
         tasks,
+        clock,
+        events: tx.clone(),
     })
 }
 

@@ -139,6 +139,7 @@ impl RotorNodeBuilder {
                     b.quantity(),
                     b.monitored_node(),
                     direction,
+                    cfg.tracking.tracker.reference,
                 );
                 Ok((info, Arc::new(b)))
             })

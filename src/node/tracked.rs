@@ -366,15 +366,25 @@ impl Tracking {
     }
 }
 
-/// The info of a tracked channel from its surrogate builder's facts.
+/// The info of a tracked channel from its surrogate builder's facts; its blocks come from the
+/// waveform and the angle `reference`.
 pub fn channel_info(
     name: &str,
     order: f64,
     quantity: crate::sample::Quantity,
     node: usize,
     direction: SensorDirection,
+    reference: crate::config::tracking::AngleReference,
 ) -> ChannelInfo {
+    use crate::config::tracking::AngleReference;
     ChannelInfo {
+        inputs: [
+            match reference {
+                AngleReference::Keyphasor => "keyphasor",
+                AngleReference::Speed => "shaft_speed",
+            },
+            "vibration/waveform",
+        ],
         name: name.into(),
         order,
         quantity,

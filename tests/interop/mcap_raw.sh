@@ -10,7 +10,11 @@ mkdir -p "$DIR/ours" "$DIR/theirs"
 cargo build --release --quiet
 BIN=target/release/gearbox_monitor
 "$BIN" simulate --waveforms --duration 4 --out "$DIR/ours/raw.mcap" >/dev/null
-TRUTH=$("${PYTHON:-python3}" tests/interop/mcap_raw.py "$DIR/ours" "$DIR/theirs" msg/msg | tee /dev/stderr | sed -n 's/^TRUTH=//p')
+# The script's report is shown and its TRUTH= line kept. (Not `tee /dev/stderr`: when stderr is a
+# file, that reopens it and truncates what was logged before.)
+"${PYTHON:-python3}" tests/interop/mcap_raw.py "$DIR/ours" "$DIR/theirs" msg/msg > "$DIR/report.txt"
+cat "$DIR/report.txt" >&2
+TRUTH=$(sed -n 's/^TRUTH=//p' "$DIR/report.txt")
 "$BIN" replay --input "$DIR/theirs/bag" --out "$DIR/replay"
 # Every 1X block after the first: within 1 % of the truth.
 awk -F, -v truth="$TRUTH" 'NR > 1 && $2 == "order1_x" { n++; if (n > 1) { e = ($6 - truth) / truth; if (e < 0) e = -e; if (e > worst) worst = e } }

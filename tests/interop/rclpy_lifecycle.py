@@ -7,7 +7,8 @@ Needs the Python classes of our interface package (tests/interop/build_msgs.sh) 
 2. configure (by label): inactive; still no prediction.
 3. activate: active; predictions arrive.
 4. deactivate: inactive; predictions stop.
-5. cleanup: unconfigured; shutdown (by label): finalized (the node may be gone by then).
+5. cleanup: unconfigured, its topics and services gone from the ROS graph; configure again: each
+   topic once; cleanup; shutdown (by label): finalized (the node may be gone by then).
 Every phase publishes its own speed, so a late prediction of an earlier phase is told apart.
 get_available_transitions is asked in every state; every TransitionEvent is recorded.
 Prints one JSON line with what it saw; the Rust test (tests/it/node/lifecycle.rs) checks it.
@@ -122,6 +123,29 @@ def main():
     spin(0.5)  # what was in flight before the deactivation
     phase("deactivate", deact, 604.0)
     phase("cleanup", change(Transition.TRANSITION_CLEANUP))
+
+    def graph(settle):
+        """What ROS 2 graph tools see of the node's topics and services, once the counts have been
+        steady for `settle` s (up to 10 s)."""
+        t0, last, since = time.monotonic(), None, time.monotonic()
+        while time.monotonic() - t0 < 10.0:
+            spin(0.1)
+            now = {"prediction_publishers": node.count_publishers(f"{NODE}/prediction"),
+                   "speed_subscriptions": node.count_subscribers("/shaft_speed"),
+                   "acknowledge_listed": any(n == f"{NODE}/acknowledge"
+                                             for n, _ in node.get_service_names_and_types())}
+            if now != last:
+                last, since = now, time.monotonic()
+            elif time.monotonic() - since >= settle:
+                break
+        return last
+
+    # After cleanup the topics and services are gone from the graph ...
+    out["graph_after_cleanup"] = graph(1.5)
+    # ... and a second configure makes each of them once.
+    reconfigured = change(Transition.TRANSITION_CONFIGURE)
+    out["graph_after_reconfigure"] = dict(graph(1.5), success=reconfigured)
+    change(Transition.TRANSITION_CLEANUP)
     ok = change(Transition.TRANSITION_UNCONFIGURED_SHUTDOWN, "shutdown")
     # The node may end after shutdown: a short wait for each answer, None if it is gone.
     out["phases"].append({"name": "shutdown", "success": ok, "state": state(3.0),

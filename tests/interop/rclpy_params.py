@@ -9,7 +9,7 @@ rqt_reconfigure rely on:
 1. list_parameters: every name, the `alarm` prefix at depth 2 and the top level at depth 1
    (rclcpp's semantics);
 2. describe_parameters: a description for every parameter, a unit in brackets at the end of every
-   double's, ranges, read-only flags; an unknown name comes back as type NOT_SET;
+   double's, ranges, read-only flags; a request naming an undeclared parameter gets no descriptors, as from rclcpp;
 3. set_parameters: a value outside its range is refused (successful=false, the reason names the
    parameter, the value and the range) and get_parameters shows it unchanged; a value inside is
    accepted and visible; a read-only parameter and a change of type are refused;
@@ -100,9 +100,9 @@ def main():
     top = call("list_parameters", ListParameters.Request(prefixes=[], depth=1)).result.names
 
     # 2. Descriptions.
-    d = call("describe_parameters", DescribeParameters.Request(names=names + ["nonsense"]))
+    d = call("describe_parameters", DescribeParameters.Request(names=names))
     described = {}
-    for desc in d.descriptors[:-1]:
+    for desc in d.descriptors:
         described[desc.name] = {
             "type": desc.type,
             "description": desc.description,
@@ -110,7 +110,9 @@ def main():
             "read_only": desc.read_only,
             "range": [[r.from_value, r.to_value, r.step] for r in desc.floating_point_range],
         }
-    unknown = d.descriptors[-1]
+    # As rclcpp: a name the node does not declare empties the whole answer.
+    with_unknown = call("describe_parameters",
+                        DescribeParameters.Request(names=["alarm.margin", "nonsense"])).descriptors
     types = list(call("get_parameter_types", GetParameterTypes.Request(
         names=["alarm.margin", "hardware_id", "alarm.latching", "nonsense"])).types)
 
@@ -122,7 +124,13 @@ def main():
     margin_after_inside = get("alarm.margin")[0]
     read_only = set1(param("measurement_type", string_value="stamped"))
     measurement_type = get("measurement_type")[0]
-    wrong_type = set1(param("alarm.margin", integer_value=1))
+    wrong_type = set1(param("alarm.margin", string_value="abc"))
+    # The rules of -p and parameter files: an integer for a double, a bool for commissioning
+    # (what `ros2 param set … calibration.commissioning off` sends, YAML reading off as false).
+    integer_for_double = set1(param("stale_timeout", integer_value=3))
+    stale_timeout = get("stale_timeout")[0]
+    commissioning_false = set1(param("calibration.commissioning", bool_value=False))
+    commissioning = get("calibration.commissioning")[0]
     undeclared = set1(param("surrogate.degree", integer_value=3))
     sim_time = set1(param("use_sim_time", bool_value=False))
 
@@ -149,7 +157,7 @@ def main():
         "alarm_depth2": {"names": list(alarm.names), "prefixes": list(alarm.prefixes)},
         "top_depth1": list(top),
         "described": described,
-        "unknown": {"name": unknown.name, "type": unknown.type},
+        "describe_with_unknown": len(with_unknown),
         "types": types,
         "margin_before": margin_before,
         "outside": outside,
@@ -159,6 +167,10 @@ def main():
         "read_only": read_only,
         "measurement_type": measurement_type,
         "wrong_type": wrong_type,
+        "integer_for_double": integer_for_double,
+        "stale_timeout": stale_timeout,
+        "commissioning_false": commissioning_false,
+        "commissioning": commissioning,
         "undeclared": undeclared,
         "use_sim_time": sim_time,
         "atomic_bad": atomic_bad,

@@ -741,6 +741,7 @@ fn rclpy_receives_rotor_predictions() {
 
 mod calibration;
 mod citizen;
+mod graph;
 mod journal;
 mod lifecycle;
 mod params;

@@ -40,6 +40,7 @@ pub fn setup() -> Setup {
             b.quantity(),
             b.monitored_node(),
             sensor.direction,
+            cfg.tracking.tracker.reference,
         ));
     }
     Setup { cfg, models, infos }
@@ -214,6 +215,37 @@ fn each_channel_tracks_its_order_against_its_own_band_and_alarm() {
         "mesh alarm held"
     );
     assert_eq!(tracking.counters().refused_waveforms, 0);
+}
+
+/// A tracked channel whose blocks stop says what it lacks: the waveform and its angle reference,
+/// not the measured-amplitude channel's inputs (issue 23 item 7).
+#[test]
+fn a_tracked_channel_gone_quiet_names_its_own_inputs() {
+    let s = setup();
+    let tracking = Tracking::new(&s.cfg.tracking, s.infos.clone(), &s.cfg.node, 0.0).unwrap();
+    let late = s.cfg.node.stale_timeout + 1.0;
+    for m in tracking.monitors() {
+        let d = m.diagnostics(
+            late,
+            "/gearbox_monitor",
+            &gearbox_monitor::node::worker::RebuildStatus::default(),
+            1,
+            Header::default(),
+        );
+        let inputs = d
+            .status
+            .iter()
+            .find(|st| st.name.ends_with("inputs"))
+            .expect("an inputs status");
+        assert!(
+            inputs.message.contains("vibration/waveform")
+                && inputs.message.contains("keyphasor")
+                && !inputs.message.contains("vibration/measured"),
+            "{}: {}",
+            m.channel().name,
+            inputs.message
+        );
+    }
 }
 
 #[test]

@@ -79,13 +79,17 @@ const STATES: [(u8, &str); 11] = [
 
 /// The transition events of the script's changes (the refused activate publishes none):
 /// (transition id, label, start state id, goal state id).
-const EVENTS: [Row; 10] = [
+const EVENTS: [Row; 14] = [
     (1, "configure", 1, 10),
     (10, "transition_success", 10, 2),
     (3, "activate", 2, 13),
     (30, "transition_success", 13, 3),
     (4, "deactivate", 3, 14),
     (40, "transition_success", 14, 2),
+    (2, "cleanup", 2, 11),
+    (20, "transition_success", 11, 1),
+    (1, "configure", 1, 10),
+    (10, "transition_success", 10, 2),
     (2, "cleanup", 2, 11),
     (20, "transition_success", 11, 1),
     (5, "shutdown", 1, 12),
@@ -154,6 +158,24 @@ fn phase(out: &Value, name: &str, success: Option<bool>, state: u8, predictions:
     }
 }
 
+/// What `ros2 topic info` and `ros2 service list` show of the node (not of the stand-in, whose
+/// topics live as long as it does): nothing of its topics and services after cleanup, each once
+/// after configuring again.
+fn check_graph(out: &Value) {
+    assert_eq!(
+        out["graph_after_cleanup"],
+        serde_json::json!({"prediction_publishers": 0, "speed_subscriptions": 0,
+            "acknowledge_listed": false}),
+        "after cleanup"
+    );
+    assert_eq!(
+        out["graph_after_reconfigure"],
+        serde_json::json!({"prediction_publishers": 1, "speed_subscriptions": 1,
+            "acknowledge_listed": true, "success": true}),
+        "after a second configure"
+    );
+}
+
 /// Everything the script saw, against the contract.
 fn check(out: &Value) {
     let states: Vec<(u64, String)> = out["states"]
@@ -182,6 +204,7 @@ fn check(out: &Value) {
     phase(out, "activate", Some(true), 3, Some(true));
     phase(out, "deactivate", Some(true), 2, Some(false));
     phase(out, "cleanup", Some(true), 1, None);
+
     // After shutdown the node may be gone; if it still answers, it is finalized.
     let last = &out["phases"][6];
     assert_eq!(last["name"], "shutdown");
@@ -217,6 +240,7 @@ fn rclpy_drives_the_managed_node_through_its_lifecycle() {
     let out: Value =
         serde_json::from_str(&line).unwrap_or_else(|e| panic!("not JSON ({e}): {line}"));
     check(&out);
+    check_graph(&out);
     node.stop().expect("the node after shutdown");
 }
 

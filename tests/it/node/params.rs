@@ -99,7 +99,10 @@ fn rclpy_describes_and_sets_parameters() {
         .map(|(n, _)| n)
         .collect();
     assert_eq!(ro, ["journal_file", "measurement_type", "speed_type"]);
-    assert_eq!(j["unknown"]["type"], 0, "unknown name: NOT_SET");
+    assert_eq!(
+        j["describe_with_unknown"], 0,
+        "an undeclared name: no descriptors"
+    );
     assert_eq!(j["types"], serde_json::json!([3, 4, 1, 0]));
 
     // 3. Outside the range: refused, unchanged. Inside: accepted, visible.
@@ -110,7 +113,14 @@ fn rclpy_describes_and_sets_parameters() {
     assert_eq!(j["margin_after_inside"], 0.3);
     refused("read_only", &["parameter measurement_type is read-only"]);
     assert_eq!(j["measurement_type"], "float64");
-    refused("wrong_type", &["alarm.margin"]);
+    refused(
+        "wrong_type",
+        &["alarm.margin = 'abc'", "its type is double, not string"],
+    );
+    accepted("integer_for_double");
+    assert_eq!(j["stale_timeout"], 3.0);
+    accepted("commissioning_false");
+    assert_eq!(j["commissioning"], "off");
     refused("undeclared", &["surrogate.degree"]);
     accepted("use_sim_time");
 
@@ -231,14 +241,10 @@ fn rust_peer_describes_lists_and_sets_atomically() {
     let d = call(
         &describe,
         DescribeParametersRequest {
-            names: vec![
-                "alarm.margin".into(),
-                "calibration.file".into(),
-                "nonsense".into(),
-            ],
+            names: vec!["alarm.margin".into(), "calibration.file".into()],
         },
     );
-    let [margin, file, unknown] = &d.values[..] else {
+    let [margin, file] = &d.values[..] else {
         panic!("{d:?}")
     };
     assert_eq!((margin.r#type, margin.read_only), (3, false));
@@ -249,7 +255,14 @@ fn rust_peer_describes_lists_and_sets_atomically() {
     assert_eq!(file.r#type, 4);
     assert!(file.floating_point_range.is_empty() && file.integer_range.is_empty());
     assert!(file.additional_constraints.contains("empty"), "{file:?}");
-    assert_eq!((unknown.r#type, unknown.name.as_str()), (0, "nonsense"));
+    // A name the node does not declare: no descriptors at all, as rclcpp answers.
+    let d = call(
+        &describe,
+        DescribeParametersRequest {
+            names: vec!["alarm.margin".into(), "nonsense".into()],
+        },
+    );
+    assert!(d.values.is_empty(), "{d:?}");
 
     let l = call(
         &list,
@@ -311,4 +324,53 @@ fn rust_peer_describes_lists_and_sets_atomically() {
         value(d, "surrogate", "surrogate_id") == "2"
     });
     assert_eq!(value(&d, "surrogate", "mesh_stiffness.deviation"), "0.15");
+}
+
+/// The readers of `/clock` a peer discovers, with their type names.
+fn clock_readers(ctx: &Context) -> Vec<String> {
+    ctx.domain_participant()
+        .discovered_readers()
+        .iter()
+        .filter(|r| r.subscription_topic_data.topic_name() == "rt/clock")
+        .map(|r| r.subscription_topic_data.type_name().clone())
+        .collect()
+}
+
+/// `/clock` is read (as rosgraph_msgs/Clock) only while `use_sim_time` is on, as rclcpp's time
+/// source does: turning it on subscribes, turning it off unsubscribes (issue 23 item 4).
+#[test]
+#[ignore = "starts DDS: run tests/interop/node.sh (inside unshare --net)"]
+fn clock_is_subscribed_only_while_use_sim_time_is_on() {
+    let domain = 88;
+    let _node = NodeUnderTest::start(domain, fast_settings(), builder(0));
+    let peer = Peer::new(domain);
+    peer.wait_for_prediction(600.0, T);
+    let mut pp = ParamPeer::new(domain);
+    let set: Client<SetParametersRequest, SetParametersResponse> =
+        pp.client("set_parameters", "SetParameters");
+    let settle = |want: usize| {
+        let t0 = Instant::now();
+        while t0.elapsed() < T && clock_readers(&pp._ctx).len() != want {
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        // and stays so
+        std::thread::sleep(Duration::from_millis(500));
+        clock_readers(&pp._ctx)
+    };
+    assert_eq!(settle(0), Vec::<String>::new(), "use_sim_time false");
+    let sim = |on: bool| SetParametersRequest {
+        parameter: vec![Parameter {
+            name: "use_sim_time".into(),
+            value: ParameterValue::Boolean(on),
+        }
+        .into()],
+    };
+    assert!(call(&set, sim(true)).results[0].successful);
+    assert_eq!(
+        settle(1),
+        ["rosgraph_msgs::msg::dds_::Clock_"],
+        "use_sim_time true"
+    );
+    assert!(call(&set, sim(false)).results[0].successful);
+    assert_eq!(settle(0), Vec::<String>::new(), "use_sim_time false again");
 }
