@@ -77,7 +77,21 @@ pub fn main() -> std::process::ExitCode {
     let stdout_failure = out::finish();
     match (result, stdout_failure) {
         (Err(e), _) => {
-            out::tell!("Error: {e:?}");
+            // The error and its causes, never a backtrace (`{e:?}` prints one when
+            // RUST_BACKTRACE is set in the environment, which an operator did not ask for).
+            let mut text = format!("Error: {e}");
+            let causes: Vec<String> = e.chain().skip(1).map(|c| c.to_string()).collect();
+            match causes.len() {
+                0 => {}
+                1 => text.push_str(&format!("\n\nCaused by:\n    {}", causes[0])),
+                _ => {
+                    text.push_str("\n\nCaused by:");
+                    for (i, c) in causes.iter().enumerate() {
+                        text.push_str(&format!("\n    {i}: {c}"));
+                    }
+                }
+            }
+            out::tell!("{text}");
             std::process::ExitCode::FAILURE
         }
         (Ok(()), Some(e)) => {

@@ -107,16 +107,31 @@ pub fn run(args: RunArgs, ros_args: &[String]) -> anyhow::Result<()> {
         .with_tracking(cfg.tracking.clone());
     l.managed = args.managed;
     let (lo, hi) = builder.builder.options().speed_range;
-    tell!(
-        "gearbox_monitor: node {} on domain {}{}; surrogate over {:.0}–{:.0} r/min, {} grid speeds, built in {:.2} s",
+    let where_ = format!(
+        "node {} on domain {}{}",
         l.names.fqn(),
         l.env.domain_id,
-        if l.env.localhost_only() { ", localhost only" } else { "" },
-        units::to_rpm(lo),
-        units::to_rpm(hi),
-        builder.builder.base_grid().len(),
-        t0.elapsed().as_secs_f64()
+        if l.env.localhost_only() {
+            ", localhost only"
+        } else {
+            ""
+        }
     );
+    let (grid, secs) = (
+        builder.builder.base_grid().len(),
+        t0.elapsed().as_secs_f64(),
+    );
+    let (lo, hi) = (units::to_rpm(lo), units::to_rpm(hi));
+    if l.managed {
+        // A managed node builds its surrogate at `configure`: say what is ready now.
+        tell!(
+            "gearbox_monitor: managed {where_}; model over {lo:.0}–{hi:.0} r/min, {grid} grid speeds, prepared in {secs:.2} s (the surrogate is built at configure)"
+        );
+    } else {
+        tell!(
+            "gearbox_monitor: {where_}; surrogate over {lo:.0}–{hi:.0} r/min, {grid} grid speeds, built in {secs:.2} s"
+        );
+    }
     rt.block_on(async {
         crate::node::ros::run(l, Arc::new(builder), async {
             let sig = (&mut stop).await;

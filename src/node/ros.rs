@@ -286,12 +286,14 @@ async fn run_local(
         &tx,
         now,
     )?;
+    let qos_watch = super::ros_setup::watch_qos(ctx.domain_participant(), tx.clone());
     drop(tx);
     let mut el = EventLoop::assemble(node, core, wiring, start, false);
     el.start().await;
     let mut shutdown = std::pin::pin!(shutdown);
     el.serve(&mut rx, &mut shutdown, None).await;
     el.info("shutting down");
+    qos_watch.abort();
     Ok(())
 }
 

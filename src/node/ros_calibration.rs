@@ -133,6 +133,23 @@ impl EventLoop {
         };
         match command {
             TriggerCommand::CalibrationStart => {
+                // Asking for a calibration is learn mode: `ros2 param get … calibration.
+                // commissioning` says `learn` while the node learns, and after.
+                let learn = crate::config::node::Commissioning::Learn;
+                if self.monitor.settings().calibration.commissioning != learn {
+                    let v = crate::ros_args::ParamValue::String(learn.name().into());
+                    if self
+                        .monitor
+                        .on_param("calibration.commissioning", &v)
+                        .is_ok()
+                    {
+                        self.commissioner.set_mode(learn);
+                        let _ = self.node.set_parameter(
+                            "calibration.commissioning",
+                            ParameterValue::String(learn.name().into()),
+                        );
+                    }
+                }
                 self.rebuilder.submit(self.commissioner.start(&prior));
                 if let Some(tr) = &mut self.tracking {
                     tr.uncalibrated();

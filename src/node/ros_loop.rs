@@ -58,6 +58,9 @@ pub(crate) enum Event {
     Clock(Time),
     /// A sample that did not deserialize, on this topic.
     Undecodable(&'static str),
+    /// A remote endpoint whose QoS cannot match one of the node's (`ros_setup::watch_qos`): the
+    /// warning, in rclcpp's words.
+    IncompatibleQos(String),
 }
 
 /// The node's publishers.
@@ -464,6 +467,7 @@ impl EventLoop {
                 let s = self.steady();
                 self.clock.on_clock(t.as_secs_f64(), s);
             }
+            Event::IncompatibleQos(text) => self.warn(&text),
             Event::Undecodable(topic) => {
                 self.undecodable += 1;
                 self.undecodable_topic = topic;

@@ -41,6 +41,7 @@ pub(crate) async fn run_managed(
     let (mut node, shared) = make_node(&ctx, &l.names, &l.settings, l.log, &tx)?;
     let fqn = l.names.fqn();
     let events = serve_lifecycle(&mut node, &fqn, ltx, |r| r).map_err(NodeError::Dds)?;
+    let qos_watch = crate::node::ros_setup::watch_qos(ctx.domain_participant(), tx.clone());
     let log = crate::node::logger::NodeLog::new(
         l.log.level,
         &fqn,
@@ -202,6 +203,7 @@ pub(crate) async fn run_managed(
     // The answer to a `shutdown` call is on its way in the service's task: let it go out before
     // the node's tasks end with it.
     tokio::time::sleep(std::time::Duration::from_millis(300)).await;
+    qos_watch.abort();
     drop(ctx);
     Ok(())
 }

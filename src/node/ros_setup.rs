@@ -210,6 +210,93 @@ impl Drop for ClockInput {
     }
 }
 
+/// Watches the participant's matching: a remote endpoint whose QoS cannot match one of the
+/// node's (a volatile writer on a transient-local topic, a best-effort writer for a reliable
+/// reader) is warned about once, in the words of rclcpp's default incompatible-QoS callbacks.
+/// Without it the endpoints simply never matched, and nothing said why.
+pub(crate) fn watch_qos(
+    dp: ros2_client::dds::rustdds::DomainParticipant,
+    tx: mpsc::UnboundedSender<Event>,
+) -> JoinHandle<()> {
+    use ros2_client::dds::rustdds::{DomainParticipantStatusEvent as E, StatusEvented};
+    tokio::task::spawn_local(async move {
+        let listener = dp.status_listener();
+        let mut events = std::pin::pin!(listener.as_async_status_stream());
+        let mut told = std::collections::HashSet::new();
+        while let Some(ev) = events.next().await {
+            let text = match ev {
+                E::RemoteWriterQosIncompatible {
+                    remote_writer,
+                    requested_qos,
+                    offered_qos,
+                    ..
+                } if told.insert(remote_writer) => {
+                    let topic = dp
+                        .discovered_writers()
+                        .into_iter()
+                        .find(|w| w.writer_proxy.remote_writer_guid == remote_writer)
+                        .map(|w| w.publication_topic_data.topic_name.clone());
+                    format!(
+                        "New publisher discovered on topic '{}', offering incompatible QoS. No \
+                         messages will be received from it. Last incompatible policy: {}",
+                        ros_topic(topic.as_deref()),
+                        policy_name(offered_qos.compliance_failure_wrt(&requested_qos))
+                    )
+                }
+                E::RemoteReaderQosIncompatible {
+                    remote_reader,
+                    requested_qos,
+                    offered_qos,
+                    ..
+                } if told.insert(remote_reader) => {
+                    let topic = dp
+                        .discovered_readers()
+                        .into_iter()
+                        .find(|r| r.reader_proxy.remote_reader_guid == remote_reader)
+                        .map(|r| r.subscription_topic_data.topic_name().clone());
+                    format!(
+                        "New subscription discovered on topic '{}', requesting incompatible QoS. \
+                         No messages will be sent to it. Last incompatible policy: {}",
+                        ros_topic(topic.as_deref()),
+                        policy_name(offered_qos.compliance_failure_wrt(&requested_qos))
+                    )
+                }
+                _ => continue,
+            };
+            if tx.send(Event::IncompatibleQos(text)).is_err() {
+                break;
+            }
+        }
+    })
+}
+
+/// A DDS topic name as ROS names it: `rt/uncertain/x` → `/uncertain/x`.
+fn ros_topic(dds: Option<&str>) -> String {
+    match dds {
+        Some(t) => match t.strip_prefix("rt") {
+            Some(rest) if rest.starts_with('/') => rest.to_string(),
+            _ => t.to_string(),
+        },
+        None => "?".into(),
+    }
+}
+
+/// A QoS policy's name as rclcpp's callbacks say it (`rmw_qos_policy_kind`).
+fn policy_name(p: Option<ros2_client::dds::rustdds::qos::QosPolicyId>) -> &'static str {
+    use ros2_client::dds::rustdds::qos::QosPolicyId as Q;
+    match p {
+        Some(Q::Durability) => "DURABILITY_QOS_POLICY",
+        Some(Q::Deadline) => "DEADLINE_QOS_POLICY",
+        Some(Q::Liveliness) => "LIVELINESS_QOS_POLICY",
+        Some(Q::Reliability) => "RELIABILITY_QOS_POLICY",
+        Some(Q::History) => "HISTORY_QOS_POLICY",
+        Some(Q::Ownership) => "OWNERSHIP_QOS_POLICY",
+        Some(Q::DestinationOrder) => "DESTINATION_ORDER_QOS_POLICY",
+        Some(_) => "UNKNOWN_QOS_POLICY",
+        None => "INVALID_QOS_POLICY",
+    }
+}
+
 /// The readers and writers a node lists (its entity list on `ros_discovery_info`).
 pub(crate) type Listed = (Vec<ros2_client::Gid>, Vec<ros2_client::Gid>);
 

@@ -5,7 +5,8 @@ Needs the Python classes of our interface package (tests/interop/build_msgs.sh) 
 1. Reads gearbox_monitor_msgs/Calibration on GM_NODE/calibration (reliable, transient-local: a
    late joiner gets the state in force) until it is CALIBRATED.
 2. Calls GM_NODE/calibration/start (std_srvs/srv/Trigger).
-3. Waits for the state LEARNING, with speed samples flowing, and a Prediction from the prior band.
+3. Waits for the state LEARNING, with speed samples flowing, and a Prediction from the prior band;
+   reads the parameter calibration.commissioning (`learn` once a calibration is asked for).
 Prints one JSON line with what it saw; the Rust test checks it.
 """
 import json
@@ -17,6 +18,7 @@ import rclpy
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
+from rcl_interfaces.srv import GetParameters
 from gearbox_monitor_msgs.msg import Calibration, Prediction
 
 NODE = os.environ.get("GM_NODE", "/gearbox_monitor")
@@ -62,6 +64,15 @@ def main():
     preds.clear()
     wait(lambda: any(p.band_source == Prediction.BAND_PRIOR for p in preds), "prior prediction")
     prior = [p for p in preds if p.band_source == Prediction.BAND_PRIOR][-1]
+
+    def get_param(name):
+        c = node.create_client(GetParameters, f"{NODE}/get_parameters")
+        c.wait_for_service(timeout_sec=30.0)
+        f = c.call_async(GetParameters.Request(names=[name]))
+        rclpy.spin_until_future_complete(node, f, timeout_sec=30.0)
+        return f.result().values[0].string_value if f.result() else None
+
+    commissioning = get_param("calibration.commissioning")
     print(json.dumps({
         "calibrated_id": calibrated.calibration_id,
         "unknowns": [u.name for u in calibrated.unknowns],
@@ -72,6 +83,7 @@ def main():
         "learning_samples_needed": seen[-1].samples_needed,
         "prior_alarm_armed": prior.alarm_armed,
         "prior_calibration_id": prior.calibration_id,
+        "commissioning_while_learning": commissioning,
     }))
     node.destroy_node()
     rclpy.shutdown()

@@ -87,3 +87,36 @@ fn campbell_writes_its_three_files() {
         assert!(out.join(f).exists(), "{f}");
     }
 }
+
+/// An error is the message and its causes, never a backtrace, even with RUST_BACKTRACE set in
+/// the environment (issue 23 item 11).
+#[test]
+fn an_error_prints_its_causes_and_no_backtrace() {
+    for bt in ["1", "full"] {
+        let o = bin()
+            .args([
+                "campbell",
+                "--out",
+                "/tmp/unused",
+                "--config",
+                "/nonexistent/plant.yaml",
+            ])
+            .env("RUST_BACKTRACE", bt)
+            .output()
+            .unwrap();
+        assert!(!o.status.success());
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            err.contains("Error: ") && err.contains("/nonexistent/plant.yaml"),
+            "{err}"
+        );
+        assert!(
+            err.contains("Caused by:") && err.contains("No such file"),
+            "{err}"
+        );
+        assert!(
+            !err.to_lowercase().contains("backtrace") && !err.contains("at src/"),
+            "{err}"
+        );
+    }
+}

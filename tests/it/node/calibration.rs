@@ -370,5 +370,9 @@ fn rclpy_reads_the_calibration_and_starts_a_new_one() {
     assert_eq!(v["learning_samples_needed"].as_u64(), Some(300));
     assert_eq!(v["prior_alarm_armed"], false);
     assert_eq!(v["prior_calibration_id"].as_u64(), Some(0));
+    assert_eq!(
+        v["commissioning_while_learning"], "learn",
+        "ros2 param get after calibration/start"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }

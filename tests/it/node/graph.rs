@@ -53,3 +53,66 @@ fn removed_endpoints_leave_dds_and_the_node_entity_list() {
         b.subscription_count("/graph_x")
     );
 }
+
+/// A writer whose QoS cannot match the node's reader (a volatile writer on a transient-local
+/// topic) is warned about on /rosout in rclcpp's words, naming the topic and the policy; before,
+/// the two simply never matched and nothing said why (issue 23 item 11).
+#[test]
+#[ignore = "starts DDS: run tests/interop/node.sh (inside unshare --net)"]
+fn an_incompatible_writer_is_warned_about_as_rclcpp_does() {
+    let domain = 89;
+    let _node = NodeUnderTest::start(domain, fast_settings(), builder(0));
+    let peer = Peer::new(domain);
+    peer.wait_for_prediction(600.0, T);
+    let env = RosEnv {
+        domain_id: domain,
+        discovery_range: gearbox_monitor::ros_args::DiscoveryRange::Localhost,
+    };
+    let ctx = ros::context_for(&env, &gearbox_monitor::security::Resolved::Off).unwrap();
+    let mut watcher = ctx
+        .new_node(
+            NodeName::new("/", "qos_watcher").unwrap(),
+            NodeOptions::new().enable_rosout(false).read_rosout(true),
+        )
+        .unwrap();
+    // The node reads uncertain/* reliable and transient-local; this writer is volatile.
+    let volatile = ros::reliable_qos(10);
+    let t = watcher
+        .create_topic(
+            &Name::parse("/uncertain/mesh_stiffness").unwrap(),
+            types::ours("UncertainParameter"),
+            &volatile,
+        )
+        .unwrap();
+    let _w: Publisher<UncertainParameter> = watcher.create_publisher(&t, Some(volatile)).unwrap();
+    let rosout = watcher.rosout_subscription().expect("reading /rosout");
+    let t0 = Instant::now();
+    let mut seen = Vec::new();
+    while t0.elapsed() < T {
+        while let Ok(Some((log, _))) = rosout.take() {
+            seen.push(log);
+        }
+        if seen.iter().any(|l| l.msg.contains("incompatible QoS")) {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let warn = seen
+        .iter()
+        .find(|l| l.msg.contains("incompatible QoS"))
+        .unwrap_or_else(|| {
+            panic!(
+                "no warning on /rosout; saw {:?}",
+                seen.iter().map(|l| &l.msg).collect::<Vec<_>>()
+            )
+        });
+    assert_eq!(warn.level, 30, "WARN");
+    assert_eq!(warn.name, "gearbox_monitor");
+    assert!(
+        warn.msg
+            .contains("New publisher discovered on topic '/uncertain/mesh_stiffness'")
+            && warn.msg.contains("DURABILITY_QOS_POLICY"),
+        "{}",
+        warn.msg
+    );
+}
