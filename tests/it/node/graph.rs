@@ -116,3 +116,22 @@ fn an_incompatible_writer_is_warned_about_as_rclcpp_does() {
         warn.msg
     );
 }
+
+/// Single messages from short-lived publishers arrive, as `ros2 topic pub --once` sends them: a
+/// fresh rclpy publisher waits for the match, publishes once and goes 0.1 s later; every update
+/// must be applied (issue 23 item 6: one-shots on `uncertain/*` applied 11 of 18 times).
+#[test]
+#[ignore = "needs the ros-jazzy wheels and DDS: run tests/interop/node.sh"]
+fn one_shots_from_short_lived_publishers_arrive() {
+    let domain = 90;
+    let _node = NodeUnderTest::start(domain, fast_settings(), builder(0));
+    let peer = Peer::new(domain);
+    peer.wait_for_prediction(600.0, T);
+    let script = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/interop/rclpy_oneshot.py"
+    );
+    let line = rclpy_json(script, domain, &[("GM_SHOTS", "12".into())]);
+    let v: serde_json::Value = serde_json::from_str(&line).unwrap();
+    assert_eq!(v["applied"], v["sent"], "one-shot updates applied: {line}");
+}
