@@ -1,7 +1,9 @@
 //! An enclave on disk: the six files a secure participant needs (the names rmw_dds_common uses),
-//! checked before DDS starts. What is missing is said by name; what is present but wrong (a
-//! certificate another CA signed, a tampered document) is RustDDS's to find when it validates the
-//! identity and permissions, and the node reports its words.
+//! checked before DDS starts. What is missing is said by name, and so is a key.pem that is not the
+//! private key of cert.pem (RustDDS would start with it and then never authenticate, silently);
+//! what is otherwise present but wrong (a certificate another CA signed, a tampered document) is
+//! RustDDS's to find when it validates the identity and permissions, and the node reports its
+//! words.
 
 use std::path::{Path, PathBuf};
 
@@ -83,6 +85,15 @@ fn check(req: &SecurityRequest, supported: bool) -> Result<Enclave, String> {
             req.enclave,
             dir.display(),
             missing.join(", ")
+        ));
+    }
+    // A key that is not the certificate's would start and then never authenticate, silently.
+    #[cfg(feature = "security")]
+    if let Some(why) = super::keystore::key_mismatch(&dir) {
+        return Err(format!(
+            "enclave `{}` ({}): {why}",
+            req.enclave,
+            dir.display()
         ));
     }
     Ok(Enclave {

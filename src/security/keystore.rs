@@ -250,6 +250,22 @@ pub fn create_enclave(
     Ok(dir)
 }
 
+/// Why the enclave in `dir` cannot authenticate with its key: `key.pem` is not the private key of
+/// `cert.pem` (their public keys differ). RustDDS loads such a pair and starts, but then signs every
+/// handshake with a key that the certificate it sends does not vouch for: no peer ever
+/// authenticates it, and nothing says why. `None` when they match, and when either file does not
+/// parse: RustDDS refuses those at start-up, in its own words.
+pub fn key_mismatch(dir: &Path) -> Option<String> {
+    let cert = X509::from_pem(&std::fs::read(dir.join("cert.pem")).ok()?).ok()?;
+    let key = PKey::private_key_from_pem(&std::fs::read(dir.join("key.pem")).ok()?).ok()?;
+    let cert_key = cert.public_key().ok()?;
+    (!key.public_eq(&cert_key)).then(|| {
+        "key.pem is not the private key of cert.pem (its public key is not the certificate's): \
+         key.pem from another enclave?"
+            .to_string()
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -308,6 +324,41 @@ mod tests {
         assert!(e.to_string().contains("/../x"), "{e}");
         let e = create_enclave(&root.join("nope"), "/x", &Rules::AllowAll, 5, now).unwrap_err();
         assert!(e.to_string().contains("is not a keystore"), "{e}");
+        std::fs::remove_dir_all(&root).unwrap();
+    }
+
+    #[test]
+    fn a_key_of_another_enclave_is_found_out() {
+        let root = std::env::temp_dir().join(format!("gm_keystore_key_{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&root);
+        let now = 1_790_000_000;
+        create_keystore(&root, 5, Protection::Encrypt, now).unwrap();
+        let a = create_enclave(&root, "/a", &Rules::AllowAll, 5, now).unwrap();
+        let b = create_enclave(&root, "/b", &Rules::AllowAll, 5, now).unwrap();
+        assert_eq!(key_mismatch(&a), None);
+        std::fs::copy(b.join("key.pem"), a.join("key.pem")).unwrap();
+        let why = key_mismatch(&a).expect("a key that is not the certificate's");
+        assert!(why.contains("key.pem") && why.contains("cert.pem"), "{why}");
+        // Enforce refuses the enclave, naming the file; Permissive runs without security.
+        use crate::security::{resolve, Resolved, SecurityRequest, Strategy};
+        let req = |strategy| SecurityRequest {
+            enabled: true,
+            strategy,
+            keystore: Some(root.clone()),
+            enclave: "/a".into(),
+        };
+        let e = resolve(&req(Strategy::Enforce), true).unwrap_err();
+        assert!(
+            e.why.contains("enclave `/a`") && e.why.contains("key.pem is not"),
+            "{e}"
+        );
+        match resolve(&req(Strategy::Permissive), true).unwrap() {
+            Resolved::Unsecured { why } => assert!(why.contains("key.pem is not"), "{why}"),
+            r => panic!("{r:?}"),
+        }
+        // What does not parse is left to RustDDS.
+        std::fs::write(a.join("key.pem"), "x").unwrap();
+        assert_eq!(key_mismatch(&a), None);
         std::fs::remove_dir_all(&root).unwrap();
     }
 }
