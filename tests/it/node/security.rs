@@ -199,7 +199,24 @@ fn enforce_without_a_usable_enclave_refuses_to_start_and_says_why() {
         !err.contains("built in"),
         "refused before the surrogate build: {err}"
     );
-    // 2. A file missing.
+    // 2. A key.pem from another enclave: RustDDS would start with it ("DDS Security on") and
+    //    then never complete a handshake, saying nothing; refused before DDS starts.
+    std::fs::copy(
+        ks.join("enclaves/limited/key.pem"),
+        ks.join("enclaves/peer/key.pem"),
+    )
+    .unwrap();
+    let out = run_to_end(domain, &ks, "Enforce", "/peer", quick);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{err}");
+    assert!(
+        err.contains("enclave `/peer`")
+            && err.contains("key.pem is not the private key of cert.pem")
+            && err.contains("refusing to start"),
+        "{err}"
+    );
+    assert!(!err.contains("DDS Security on"), "{err}");
+    // 3. A file missing.
     std::fs::remove_file(ks.join("enclaves/peer/key.pem")).unwrap();
     let out = run_to_end(domain, &ks, "Enforce", "/peer", quick);
     let err = String::from_utf8_lossy(&out.stderr);
@@ -207,7 +224,7 @@ fn enforce_without_a_usable_enclave_refuses_to_start_and_says_why() {
         !out.status.success() && err.contains("lacks key.pem"),
         "{err}"
     );
-    // 3. An identity another CA signed: RustDDS refuses to validate it.
+    // 4. An identity another CA signed: RustDDS refuses to validate it.
     let foreign = dir.join("foreign");
     make_keystore(&foreign, domain, "encrypt");
     for f in ["cert.pem", "key.pem"] {
@@ -224,7 +241,7 @@ fn enforce_without_a_usable_enclave_refuses_to_start_and_says_why() {
         err.contains("enclave `/gearbox_monitor`") && err.contains("refused"),
         "{err}"
     );
-    // 4. A permissions document changed after signing.
+    // 5. A permissions document changed after signing.
     let p = ks.join("enclaves/limited/permissions.p7s");
     let text = std::fs::read_to_string(&p).unwrap();
     std::fs::write(
@@ -238,7 +255,7 @@ fn enforce_without_a_usable_enclave_refuses_to_start_and_says_why() {
         !out.status.success() && err.contains("enclave `/limited`") && err.contains("refused"),
         "{err}"
     );
-    // 5. A value rcl would read as "off" is refused, naming it.
+    // 6. A value rcl would read as "off" is refused, naming it.
     let mut cmd = Command::new(BIN);
     cmd.args(["run"]);
     node_env(&mut cmd, domain, &ks, "Enforce");
@@ -248,7 +265,7 @@ fn enforce_without_a_usable_enclave_refuses_to_start_and_says_why() {
         !out.status.success() && err.contains("ROS_SECURITY_ENABLE=`True`"),
         "{err}"
     );
-    // 6. Permissive without an enclave: runs, unsecured, and says so.
+    // 7. Permissive without an enclave: runs, unsecured, and says so.
     let mut cmd = Command::new(BIN);
     cmd.args(["run", "--ros-args", "--enclave", "/absent"]);
     node_env(&mut cmd, domain, &ks, "Permissive");
@@ -469,5 +486,159 @@ fn exchange_matrix(domain: u16, protection: &str) {
         .expect("a subscription its permissions do not grant");
     assert!(why.to_lowercase().contains("security"), "{why}");
     assert!(enrolled.refused.is_none() && plain.refused.is_none());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// The Python of the venv with the `cyclonedds` 0.10.2 binding built against Debian's Cyclone DDS
+/// and its security plugins (tests/interop/setup.sh makes it): `GEARBOX_CYCLONE_SEC_PYTHON`, else
+/// `~/.cache/gearbox_monitor/cyclone-sec-venv/bin/python`. Without it the Cyclone test is skipped,
+/// saying so, except in CI (`CI=true`), where setup.sh must have made it.
+fn cyclone_security_python() -> Option<PathBuf> {
+    let python = std::env::var_os("GEARBOX_CYCLONE_SEC_PYTHON")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| {
+            PathBuf::from(std::env::var_os("HOME").unwrap_or_default())
+                .join(".cache/gearbox_monitor/cyclone-sec-venv/bin/python")
+        });
+    if python.is_file() {
+        return Some(python);
+    }
+    let why = format!(
+        "no Cyclone DDS security venv at {} (tests/interop/setup.sh makes it, after \
+         `apt-get install cyclonedds-dev`)",
+        python.display()
+    );
+    assert!(std::env::var("CI").as_deref() != Ok("true"), "{why}");
+    eprintln!("SKIPPED cyclone_dds_with_its_security_plugins: {why}");
+    None
+}
+
+/// What a Cyclone peer (tests/interop/cyclone_secure_peer.py) printed so far: the shaft speeds of
+/// the predictions it received, and whether its own access control refused its reader.
+fn cyclone_peer_output(out: &Path) -> (Vec<f64>, Option<String>) {
+    let text = std::fs::read_to_string(out).unwrap_or_default();
+    let (mut speeds, mut refused) = (Vec::new(), None);
+    // The last line may be partly written: only whole lines count.
+    for line in text.lines().filter(|l| l.ends_with('}')) {
+        let v: serde_json::Value = serde_json::from_str(line).unwrap_or_default();
+        match v["ev"].as_str() {
+            Some("pred") => speeds.extend(v["w"].as_f64()),
+            Some("refused") if v["what"] == "reader" => refused = Some(v["why"].to_string()),
+            _ => {}
+        }
+    }
+    (speeds, refused)
+}
+
+/// Interop with another DDS Security implementation: Cyclone DDS 0.10.2 with its own builtin
+/// plugins (Debian's libddsc0debian), configured from enclaves of a keystore made by
+/// `gearbox_monitor keystore`, under sros2's encrypting governance, as a plant on rmw_cyclonedds
+/// would be. An enrolled Cyclone peer's speed reaches the node and the node's predictions reach
+/// it; a Cyclone peer without security, one whose certificate another CA signed and one whose
+/// permissions do not grant the predictions get none, and the first two's speeds never reach the
+/// node (`/limited` may publish the speed: its samples are predicted). It failed with RustDDS
+/// 0.15.1 three times over (vendor/rustdds/PATCHES.md, patches 5-7): the handshake without DDS
+/// Security 1.1's optional fields ("dh1 not found"), algorithm names with a terminating NUL
+/// ("Unknown signature algorithm name"), and Cyclone refusing a key material of kind NONE in the
+/// tokens of the secure discovery writers ("Invalid Crypto token").
+#[test]
+#[ignore = "starts DDS: run tests/interop/node.sh (inside unshare --net)"]
+fn cyclone_dds_with_its_security_plugins_exchanges_only_as_permitted() {
+    let Some(python) = cyclone_security_python() else {
+        return;
+    };
+    let domain = 72;
+    let dir = temp("cyclone");
+    let ks = dir.join("keystore");
+    make_keystore(&ks, domain, "encrypt");
+    let foreign = dir.join("foreign");
+    make_keystore(&foreign, domain, "encrypt");
+    let log = dir.join("node.log");
+    let mut node = start_node(domain, &ks, &log);
+    wait_for_line(
+        &log,
+        "DDS Security on, enclave /gearbox_monitor",
+        &mut node,
+        Duration::from_secs(180),
+    );
+    let script = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/interop/cyclone_secure_peer.py"
+    );
+    let peers: Vec<(&str, f64, Option<PathBuf>)> = vec![
+        ("enrolled", 640.0, Some(ks.join("enclaves/peer"))),
+        ("plain", 650.0, None),
+        ("limited", 660.0, Some(ks.join("enclaves/limited"))),
+        ("impostor", 670.0, Some(foreign.join("enclaves/peer"))),
+    ];
+    let mut children = Vec::new();
+    for (who, w, enclave) in &peers {
+        let out = dir.join(format!("{who}.jsonl"));
+        let mut cmd = Command::new(&python);
+        cmd.arg(script)
+            .args(["--speed", &w.to_string(), "--duration", "90"])
+            .env("ROS_DOMAIN_ID", domain.to_string())
+            .stdout(Stdio::from(std::fs::File::create(&out).unwrap()))
+            .stderr(Stdio::from(
+                std::fs::File::create(dir.join(format!("{who}.err"))).unwrap(),
+            ));
+        if let Some(e) = enclave {
+            cmd.arg("--enclave").arg(e);
+        }
+        children.push((*who, out, cmd.spawn().unwrap()));
+    }
+    let output = |who: &str| {
+        let (_, out, _) = children.iter().find(|(w, ..)| *w == who).unwrap();
+        cyclone_peer_output(out)
+    };
+    let t0 = Instant::now();
+    let mut first = None;
+    while t0.elapsed() < Duration::from_secs(60) {
+        let (e, _) = output("enrolled");
+        if first.is_none() && e.contains(&640.0) && e.contains(&660.0) {
+            first = Some(t0.elapsed());
+        }
+        // After both allowed speeds came back, watch three more seconds for any leak.
+        if first.is_some_and(|f| t0.elapsed() > f + Duration::from_secs(3)) {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    let results: HashMap<&str, (Vec<f64>, Option<String>)> =
+        peers.iter().map(|(who, ..)| (*who, output(who))).collect();
+    for (_, _, child) in &mut children {
+        let _ = child.kill();
+        let _ = child.wait();
+    }
+    let _ = node.kill();
+    let _ = node.wait();
+    let stderr = std::fs::read_to_string(&log).unwrap();
+    let peer_err = |who: &str| std::fs::read_to_string(dir.join(format!("{who}.err"))).unwrap();
+    let (e, _) = &results["enrolled"];
+    assert!(
+        first.is_some(),
+        "the enrolled Cyclone peer got predictions of its own speed and the limited one's in 60 s: \
+         {results:?}\nnode: {stderr}\nenrolled: {}",
+        peer_err("enrolled")
+    );
+    eprintln!(
+        "cyclone: enrolled peer's first own prediction after {:.1} s",
+        first.unwrap().as_secs_f64()
+    );
+    // The unauthenticated and foreign-CA peers' speeds never reached the node, and nothing
+    // reached them.
+    assert!(!e.contains(&650.0) && !e.contains(&670.0), "{e:?}");
+    assert!(results["plain"].0.is_empty(), "{results:?}");
+    assert!(results["impostor"].0.is_empty(), "{results:?}");
+    // `/limited` may publish the speed (predicted above) but its own access control refused it a
+    // reader of the predictions.
+    let (l, why) = &results["limited"];
+    assert!(l.is_empty(), "{l:?}");
+    assert!(
+        why.is_some(),
+        "Cyclone refused /limited a reader: {}",
+        peer_err("limited")
+    );
+    assert!(results["enrolled"].1.is_none(), "{results:?}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
