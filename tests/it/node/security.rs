@@ -622,7 +622,7 @@ fn cyclone_dds_with_its_security_plugins_exchanges_only_as_permitted() {
         peer_err("enrolled")
     );
     eprintln!(
-        "cyclone: enrolled peer's first own prediction after {:.1} s",
+        "cyclone: predictions of the enrolled and the /limited peer's speeds at the enrolled peer after {:.1} s",
         first.unwrap().as_secs_f64()
     );
     // The unauthenticated and foreign-CA peers' speeds never reached the node, and nothing
