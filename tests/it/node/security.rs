@@ -536,11 +536,12 @@ fn cyclone_peer_output(out: &Path) -> (Vec<f64>, Option<String>) {
 /// would be. An enrolled Cyclone peer's speed reaches the node and the node's predictions reach
 /// it; a Cyclone peer without security, one whose certificate another CA signed and one whose
 /// permissions do not grant the predictions get none, and the first two's speeds never reach the
-/// node (`/limited` may publish the speed: its samples are predicted). It failed with RustDDS
-/// 0.15.1 three times over (vendor/rustdds/PATCHES.md, patches 5-7): the handshake without DDS
-/// Security 1.1's optional fields ("dh1 not found"), algorithm names with a terminating NUL
-/// ("Unknown signature algorithm name"), and Cyclone refusing a key material of kind NONE in the
-/// tokens of the secure discovery writers ("Invalid Crypto token").
+/// node (`/limited` may publish the speed: its samples are predicted). It fails without any of
+/// patches 5-7 of vendor/rustdds/PATCHES.md: the handshake without DDS Security 1.1's optional
+/// fields ("dh1 not found"), algorithm names with a terminating NUL ("Unknown signature algorithm
+/// name"), Cyclone refusing a key material of kind NONE in the tokens of the secure discovery
+/// writers ("Invalid Crypto token"); and now and then without patch 8 (crypto tokens that Cyclone
+/// missed during the handshake were never resent).
 #[test]
 #[ignore = "starts DDS: run tests/interop/node.sh (inside unshare --net)"]
 fn cyclone_dds_with_its_security_plugins_exchanges_only_as_permitted() {
