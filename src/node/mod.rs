@@ -36,6 +36,8 @@ pub mod ros_service;
 pub mod ros_setup;
 #[cfg(feature = "ros")]
 pub mod ros_tracking;
+#[cfg(feature = "ros")]
+pub mod ros_types;
 
 pub use crate::config::node::NodeSettings;
 pub use band::{

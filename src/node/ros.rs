@@ -17,14 +17,15 @@
 //! | `~/acknowledge` (in) | std_msgs/Empty | reliable |
 //! | `~/acknowledge` (service) | std_srvs/Trigger: acknowledges, and says what it did | reliable |
 //! | `~/prediction` (out) | gearbox_monitor_msgs/Prediction | reliable |
-//! | `~/alarm` (out) | gearbox_monitor_msgs/AlarmState, at every change; a late joiner gets the state in force only ([`super::latched`]) | reliable, transient-local, keep-last 1 |
+//! | `~/alarm` (out) | gearbox_monitor_msgs/AlarmState, at every change; a late joiner gets the state in force only (one writer) | reliable, transient-local, keep-last 1 |
 //! | `~/calibration` (out) | gearbox_monitor_msgs/Calibration | reliable, transient-local |
 //! | `~/<channel>/tracked`, `~/<channel>/prediction` (out) | gearbox_monitor_msgs/OrderTrack, Prediction | reliable |
 //! | `~/<channel>/alarm` (out) | gearbox_monitor_msgs/AlarmState | reliable, transient-local |
 //! | `uncertain/*` (out, after a calibration) | gearbox_monitor_msgs/UncertainParameter | reliable, transient-local |
 //! | `~/calibration/start`, `~/calibration/restore` (services) | std_srvs/Trigger | reliable |
 //! | `/diagnostics` (out) | diagnostic_msgs/DiagnosticArray, every `diagnostics_period` | reliable |
-//! | `/rosout` (out) | rcl_interfaces/Log at `--log-level` and above ([`super::logger`]) | ros2-client's |
+//! | `/rosout` (out) | rcl_interfaces/Log at `--log-level` and above ([`super::logger`]) | rcl's (keep-last 1000, lifespan 10 s) |
+//! | `~/get_type_description` (service) | type_description_interfaces/GetTypeDescription ([`super::ros_types`]) | reliable |
 
 use std::future::Future;
 use std::net::Ipv4Addr;
@@ -45,6 +46,7 @@ use crate::node::journal::{Journal, Recovered};
 use crate::node::launch::Launch;
 use crate::node::ros_loop::{Event, EventLoop};
 use crate::node::ros_setup::{build_core, make_node, wire};
+use crate::node::ros_types::TypesInUse;
 use crate::ros_args::{ParamValue, RosEnv};
 use crate::security::Resolved;
 
@@ -79,6 +81,16 @@ pub fn context(env: &RosEnv) -> Result<Context, NodeError> {
 /// so an enclave they reject (a certificate of another CA, a tampered document) stops the node
 /// before it joins the domain.
 pub fn context_for(env: &RosEnv, security: &Resolved) -> Result<Context, NodeError> {
+    context_with_types(env, security).map(|(ctx, _)| ctx)
+}
+
+/// [`context_for`], with the types its endpoints use: each endpoint carries its type's hash
+/// (`ros2 topic info -v`), and the node describes those types on `~/get_type_description`
+/// ([`super::ros_types`]).
+pub fn context_with_types(
+    env: &RosEnv,
+    security: &Resolved,
+) -> Result<(Context, TypesInUse), NodeError> {
     let mut b = DomainParticipantBuilder::new(env.domain_id);
     if env.localhost_only() {
         b = b.with_only_networks([Ipv4Addr::LOCALHOST]);
@@ -97,7 +109,10 @@ pub fn context_for(env: &RosEnv, security: &Resolved) -> Result<Context, NodeErr
         )),
         _ => dds("domain participant")(err),
     })?;
-    Context::from_domain_participant(dp).map_err(dds("context"))
+    let types = TypesInUse::default();
+    let ctx = Context::from_domain_participant_with_type_hashes(dp, Some(types.lookup()))
+        .map_err(dds("context"))?;
+    Ok((ctx, types))
 }
 
 /// QoS for telemetry subscriptions: best-effort matches reliable and best-effort publishers.
@@ -274,8 +289,8 @@ async fn run_local(
     let (tx, mut rx) = mpsc::unbounded_channel::<Event>();
     let l = &start.launch;
     let core = build_core(&start.builder, &l.settings, &l.calibration, &tx)?;
-    let ctx = context_for(&l.env, &start.security)?;
-    let (mut node, _shared) = make_node(&ctx, &l.names, &l.settings, l.log, &tx)?;
+    let (ctx, types) = context_with_types(&l.env, &start.security)?;
+    let (mut node, _shared) = make_node(&ctx, &types, &l.names, &l.settings, l.log, &tx)?;
     let now = start.clock.clone().now(start.t0.elapsed().as_secs_f64());
     let wiring = wire(
         &mut node,

@@ -659,7 +659,7 @@ impl EventLoop {
         if before == after {
             return;
         }
-        self.info(&format!("parameter {name} set to {v:?}"));
+        self.info(&format!("parameter {name} set to {v}"));
         if before.use_sim_time != after.use_sim_time {
             // Subscribe to /clock only while it is the time source, as rclcpp does.
             match (after.use_sim_time, self.clock_input.take()) {

@@ -20,7 +20,7 @@ use std::future::Future;
 
 use tokio::sync::mpsc;
 
-use super::ros::{context_for, stamp_now, NodeError, Start};
+use super::ros::{context_with_types, stamp_now, NodeError, Start};
 use crate::node::lifecycle::{Callback, Lifecycle};
 use crate::node::ros_lifecycle::{
     answer_query, serve_lifecycle, stamp_ns, ChangeRequest, LifecyclePublisher, LifecycleRequest,
@@ -37,8 +37,8 @@ pub(crate) async fn run_managed(
     let (tx, mut rx) = mpsc::unbounded_channel::<Event>();
     let (ltx, mut lrx) = mpsc::unbounded_channel::<LifecycleRequest>();
     let l = &start.launch;
-    let ctx = context_for(&l.env, &start.security)?;
-    let (mut node, shared) = make_node(&ctx, &l.names, &l.settings, l.log, &tx)?;
+    let (ctx, types) = context_with_types(&l.env, &start.security)?;
+    let (mut node, shared) = make_node(&ctx, &types, &l.names, &l.settings, l.log, &tx)?;
     let fqn = l.names.fqn();
     let events = serve_lifecycle(&mut node, &fqn, ltx, |r| r).map_err(NodeError::Dds)?;
     let qos_watch = crate::node::ros_setup::watch_qos(ctx.domain_participant(), tx.clone());
@@ -88,7 +88,9 @@ pub(crate) async fn run_managed(
                 }
             }
         };
-        // Configuring: the settings of now (parameters set meanwhile included).
+        // Configuring: the settings of now (parameters set meanwhile included). Its
+        // `ready in` counts from here.
+        let configuring = std::time::Instant::now();
         start.launch.settings = shared.lock().unwrap_or_else(|e| e.into_inner()).clone();
         let built = {
             let (b, s, c, txc) = (
@@ -143,7 +145,7 @@ pub(crate) async fn run_managed(
         let next = Start {
             launch: start.launch.clone(),
             builder: start.builder.clone(),
-            started: start.started,
+            started: configuring,
             t0: start.t0,
             clock,
             journal,

@@ -34,6 +34,7 @@ use crate::node::commissioning::Commissioner;
 use crate::node::ros_calibration::{read_store, serve_trigger, TriggerCommand};
 use crate::node::ros_loop::{Event, Publishers};
 use crate::node::ros_tracking::TrackingIo;
+use crate::node::ros_types::{serve_type_description, TypesInUse};
 use crate::node::worker::Rebuilder;
 use crate::ros_args::{LogSettings, NameResolver};
 use crate::surrogate::UncertainParameter;
@@ -118,6 +119,7 @@ pub(crate) fn build_core(
 /// are ours (`src/node/ros_params.rs`).
 pub(crate) fn make_node(
     ctx: &Context,
+    types: &TypesInUse,
     names: &NameResolver,
     settings: &NodeSettings,
     log: LogSettings,
@@ -156,6 +158,9 @@ pub(crate) fn make_node(
     let mut node = ctx.new_node(node_name, opts).map_err(dds("node"))?;
     crate::node::ros_params::serve_parameters(&mut node, &names.fqn(), tx.clone(), Event::Params)
         .map_err(NodeError::Dds)?;
+    // As rclcpp's node does from its construction, managed or not; the task lives with the
+    // runtime, as the parameter services' do.
+    serve_type_description(&mut node, &names.fqn(), types.clone()).map_err(NodeError::Dds)?;
     Ok((node, shared))
 }
 

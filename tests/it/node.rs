@@ -750,3 +750,4 @@ mod ros_run;
 pub(crate) mod security;
 mod signals;
 mod tracking;
+mod type_hashes;

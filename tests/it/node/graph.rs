@@ -135,3 +135,38 @@ fn one_shots_from_short_lived_publishers_arrive() {
     let v: serde_json::Value = serde_json::from_str(&line).unwrap();
     assert_eq!(v["applied"], v["sent"], "one-shot updates applied: {line}");
 }
+
+/// A transient-local writer's LIFESPAN holds for late joiners (issue 23 item 11: a late joiner
+/// of /rosout got lines 18 s old despite its 10 s lifespan): a sample older than the lifespan
+/// is not delivered, a younger one is. The vendored RustDDS answers a request for an expired
+/// sample with a GAP (vendor/rustdds/PATCHES.md, patch 12).
+#[test]
+#[ignore = "starts DDS: run tests/interop/node.sh (inside unshare --net)"]
+fn a_late_joiner_gets_only_samples_younger_than_the_writers_lifespan() {
+    let domain = 94;
+    let (_a_ctx, mut a) = peer_node(domain, "lifespan_writer");
+    let (_b_ctx, mut b) = peer_node(domain, "lifespan_late_joiner");
+    let qos = ros::latched_qos()
+        .history(ros2_client::qos::History::KeepLast { depth: 10 })
+        .lifespan(Some(Duration::from_millis(800)));
+    let t = a
+        .create_topic(&Name::parse("/lifespan_x").unwrap(), types::float64(), &qos)
+        .unwrap();
+    let p: Publisher<Float64> = a.create_publisher(&t, Some(qos.clone())).unwrap();
+    p.publish(Float64 { data: 1.0 }).unwrap(); // expires before the late joiner comes
+    std::thread::sleep(Duration::from_millis(1500));
+    p.publish(Float64 { data: 2.0 }).unwrap(); // still young when it does
+    let t = b
+        .create_topic(&Name::parse("/lifespan_x").unwrap(), types::float64(), &qos)
+        .unwrap();
+    let s: Subscription<Float64> = b.create_subscription(&t, Some(qos)).unwrap();
+    let mut got = Vec::new();
+    let t0 = Instant::now();
+    while t0.elapsed() < Duration::from_millis(600) {
+        while let Ok(Some((m, _))) = s.take() {
+            got.push(m.data);
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    assert_eq!(got, [2.0], "the late joiner's samples");
+}
