@@ -24,6 +24,8 @@ import os
 import sys
 import time
 
+import cyclone_types  # tests/interop/cyclone_types.py
+
 SECURITY_LIB = os.environ.get("GEARBOX_CYCLONE_SECURITY_LIB",
                               "/usr/lib/x86_64-linux-gnu/libddsc0debian")
 
@@ -71,52 +73,15 @@ def main():
     # Before the first participant: Cyclone reads its configuration once.
     os.environ["CYCLONEDDS_URI"] = config(args.enclave, args.trace)
 
-    from dataclasses import dataclass
-
     from cyclonedds.core import DDSException, Policy, Qos
     from cyclonedds.domain import DomainParticipant
-    from cyclonedds.idl import IdlStruct
-    from cyclonedds.idl.types import float64, int32, uint8, uint32, uint64
     from cyclonedds.pub import DataWriter
     from cyclonedds.sub import DataReader
     from cyclonedds.topic import Topic
     from cyclonedds.util import duration
 
-    # The types as rmw_cyclonedds names them (tests/net/peer.py has the same).
-    @dataclass
-    class Time(IdlStruct, typename="builtin_interfaces::msg::dds_::Time_"):
-        sec: int32
-        nanosec: uint32
-
-    @dataclass
-    class Header(IdlStruct, typename="std_msgs::msg::dds_::Header_"):
-        stamp: Time
-        frame_id: str
-
-    @dataclass
-    class Float64(IdlStruct, typename="std_msgs::msg::dds_::Float64_"):
-        data: float64
-
-    @dataclass
-    class Prediction(IdlStruct, typename="gearbox_monitor_msgs::msg::dds_::Prediction_"):
-        header: Header
-        shaft_speed: float64
-        monitored_node: uint32
-        direction: uint8
-        mean: float64
-        std: float64
-        lower: float64
-        upper: float64
-        alarm_threshold: float64
-        bounds_kind: uint8
-        in_range: bool
-        surrogate_id: uint64
-        band_source: uint8
-        calibration_id: uint64
-        alarm_armed: bool
-        channel: str
-        order: float64
-        quantity: uint8
+    t = cyclone_types.types()
+    Float64, Prediction = t.Float64, t.Prediction
 
     dp = DomainParticipant(int(os.environ.get("ROS_DOMAIN_ID", "0")))
     writer = reader = None

@@ -21,6 +21,9 @@ import sys
 import tempfile
 import time
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "interop"))
+import cyclone_types  # noqa: E402  (tests/interop/cyclone_types.py)
+
 BASE, STEP = 590.0, 0.001
 
 
@@ -35,69 +38,15 @@ def index_of(speed):
 
 
 def run_cyclone(args):
-    from dataclasses import dataclass
-
     from cyclonedds.core import Policy, Qos
     from cyclonedds.domain import DomainParticipant
-    from cyclonedds.idl import IdlStruct
-    from cyclonedds.idl.types import float64, int32, uint8, uint32, uint64
     from cyclonedds.pub import DataWriter
     from cyclonedds.sub import DataReader
     from cyclonedds.topic import Topic
     from cyclonedds.util import duration
 
-    @dataclass
-    class Time(IdlStruct, typename="builtin_interfaces::msg::dds_::Time_"):
-        sec: int32
-        nanosec: uint32
-
-    @dataclass
-    class Header(IdlStruct, typename="std_msgs::msg::dds_::Header_"):
-        stamp: Time
-        frame_id: str
-
-    @dataclass
-    class Float64(IdlStruct, typename="std_msgs::msg::dds_::Float64_"):
-        data: float64
-
-    @dataclass
-    class Prediction(IdlStruct, typename="gearbox_monitor_msgs::msg::dds_::Prediction_"):
-        header: Header
-        shaft_speed: float64
-        monitored_node: uint32
-        direction: uint8
-        mean: float64
-        std: float64
-        lower: float64
-        upper: float64
-        alarm_threshold: float64
-        bounds_kind: uint8
-        in_range: bool
-        surrogate_id: uint64
-        band_source: uint8
-        calibration_id: uint64
-        alarm_armed: bool
-        channel: str
-        order: float64
-        quantity: uint8
-
-    @dataclass
-    class AlarmState(IdlStruct, typename="gearbox_monitor_msgs::msg::dds_::AlarmState_"):
-        header: Header
-        state: uint8
-        asserted: bool
-        latched: bool
-        decision: uint8
-        measured: float64
-        lower: float64
-        upper: float64
-        threshold: float64
-        residual: float64
-        shaft_speed: float64
-        surrogate_id: uint64
-        calibration_id: uint64
-        channel: str
-        order: float64
+    t = cyclone_types.types()
+    Float64, Prediction, AlarmState = t.Float64, t.Prediction, t.AlarmState
 
     if args.lease:
         os.environ["CYCLONEDDS_URI"] = (

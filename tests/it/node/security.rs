@@ -416,23 +416,55 @@ fn wait_for_line(log: &Path, needle: &str, node: &mut Child, timeout: Duration) 
     }
 }
 
-/// The matrix under a keystore of `protection` on `domain`.
-fn exchange_matrix(domain: u16, protection: &str) {
-    let dir = temp(&format!("matrix_{protection}"));
+/// A secured node and the keystores of its peers.
+struct SecuredNode {
+    /// The test's folder.
+    dir: PathBuf,
+    /// The node's stderr.
+    log: PathBuf,
+    /// The keystore the node and the enrolled peers share.
+    ks: PathBuf,
+    /// A keystore with the same enclave names under another CA.
+    foreign: PathBuf,
+    node: Child,
+}
+
+/// A keystore of `protection` and a foreign one under `temp(name)`, and the node started with
+/// the first, once it says it is ready: the exchange windows count from its readiness line, not
+/// from its start, because a loaded machine can take most of a minute for the surrogate build
+/// (seen in CI).
+fn start_secured_node(name: &str, domain: u16, protection: &str) -> SecuredNode {
+    let dir = temp(name);
     let ks = dir.join("keystore");
     make_keystore(&ks, domain, protection);
     let foreign = dir.join("foreign");
-    make_keystore(&foreign, domain, protection); // the same enclave names, another CA
+    make_keystore(&foreign, domain, protection);
     let log = dir.join("node.log");
     let mut node = start_node(domain, &ks, &log);
-    // The window below counts from the node's readiness line, not from its start: a loaded
-    // machine can take most of a minute for the surrogate build (seen in CI).
     wait_for_line(
         &log,
         "DDS Security on, enclave /gearbox_monitor",
         &mut node,
         Duration::from_secs(180),
     );
+    SecuredNode {
+        dir,
+        log,
+        ks,
+        foreign,
+        node,
+    }
+}
+
+/// The matrix under a keystore of `protection` on `domain`.
+fn exchange_matrix(domain: u16, protection: &str) {
+    let SecuredNode {
+        dir,
+        log,
+        ks,
+        foreign,
+        mut node,
+    } = start_secured_node(&format!("matrix_{protection}"), domain, protection);
     let enrolled = peer(domain, "enrolled", Some((&ks, "/peer")));
     let plain = peer(domain, "plain", None);
     let impostor = peer(domain, "impostor", Some((&foreign, "/peer")));
@@ -549,19 +581,13 @@ fn cyclone_dds_with_its_security_plugins_exchanges_only_as_permitted() {
         return;
     };
     let domain = 72;
-    let dir = temp("cyclone");
-    let ks = dir.join("keystore");
-    make_keystore(&ks, domain, "encrypt");
-    let foreign = dir.join("foreign");
-    make_keystore(&foreign, domain, "encrypt");
-    let log = dir.join("node.log");
-    let mut node = start_node(domain, &ks, &log);
-    wait_for_line(
-        &log,
-        "DDS Security on, enclave /gearbox_monitor",
-        &mut node,
-        Duration::from_secs(180),
-    );
+    let SecuredNode {
+        dir,
+        log,
+        ks,
+        foreign,
+        mut node,
+    } = start_secured_node("cyclone", domain, "encrypt");
     let script = concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/tests/interop/cyclone_secure_peer.py"
