@@ -27,10 +27,44 @@ impl Time {
         }
     }
 
-    /// Seconds since the epoch [s].
+    /// Seconds since the epoch [s]. Near 1.7e9 s an f64 resolves only ≈ 240 ns: to take a
+    /// difference of two times, subtract [`Time::as_nanos`] first.
     pub fn as_secs_f64(&self) -> f64 {
         self.sec as f64 + self.nanosec as f64 * 1e-9
     }
+
+    /// Nanoseconds since the epoch, exact (a `nanosec` above 10⁹ − 1 counts as it is) [ns].
+    pub fn as_nanos(&self) -> i64 {
+        i64::from(self.sec) * 1_000_000_000 + i64::from(self.nanosec)
+    }
+
+    /// From nanoseconds since the epoch, exact; saturates at the ends of the `i32` seconds [ns].
+    pub fn from_nanos(ns: i64) -> Self {
+        let sec = ns.div_euclid(1_000_000_000);
+        let nanosec = ns.rem_euclid(1_000_000_000) as u32;
+        match i32::try_from(sec) {
+            Ok(sec) => Time { sec, nanosec },
+            Err(_) if sec < 0 => Time {
+                sec: i32::MIN,
+                nanosec: 0,
+            },
+            Err(_) => Time {
+                sec: i32::MAX,
+                nanosec: 999_999_999,
+            },
+        }
+    }
+
+    /// The time `self` − `origin` as f64 seconds, subtracted in integer nanoseconds first, so that
+    /// it is exact to 1 ns whatever the epoch (for |difference| < 2⁵³ ns ≈ 104 days) [s].
+    pub fn secs_since(&self, origin_ns: i64) -> f64 {
+        nanos_to_secs(self.as_nanos() - origin_ns)
+    }
+}
+
+/// A duration in integer nanoseconds as f64 seconds (exact to 1 ns up to 2⁵³ ns ≈ 104 days) [s].
+pub fn nanos_to_secs(ns: i64) -> f64 {
+    ns as f64 / 1e9
 }
 
 /// `std_msgs/msg/Header`.
@@ -337,6 +371,38 @@ pub struct TriggerResponse {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn time_differences_near_1_7e9_s_are_exact_to_1_ns() {
+        let origin = Time {
+            sec: 1_700_000_000,
+            nanosec: 987_654_321,
+        };
+        let mut worst_naive: f64 = 0.0;
+        for k in 0..1000_i64 {
+            // 5 s and k·1.37 ms + k ns later: every sub-microsecond digit matters.
+            let ns = 5_000_000_000 + k * 1_370_001 + 7;
+            let t = Time::from_nanos(origin.as_nanos() + ns);
+            assert_eq!(t.as_nanos() - origin.as_nanos(), ns);
+            let exact = ns as f64 / 1e9;
+            let rel = t.secs_since(origin.as_nanos());
+            assert!((rel - exact).abs() < 1e-12, "{rel} vs {exact}");
+            worst_naive = worst_naive.max((t.as_secs_f64() - origin.as_secs_f64() - exact).abs());
+        }
+        // What subtracting f64 seconds since the epoch would have given: off by tens of ns.
+        assert!(
+            worst_naive > 1e-8,
+            "naive difference off by {worst_naive} s only"
+        );
+        assert_eq!(
+            Time::from_nanos(-1),
+            Time {
+                sec: -1,
+                nanosec: 999_999_999
+            }
+        );
+        assert_eq!(Time::from_nanos(i64::MAX).sec, i32::MAX);
+    }
 
     #[test]
     fn time_round_trip() {

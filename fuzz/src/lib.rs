@@ -128,7 +128,7 @@ mod dds {
 
     use gearbox_monitor::config::node_params;
     use gearbox_monitor::msgs::{
-        Clock, Empty, Float64, Header, Keyphasor, Measurement, ShaftSpeed, TriggerRequest,
+        Clock, Empty, Float64, Header, Keyphasor, Measurement, ShaftSpeed, Time, TriggerRequest,
         UncertainParameter as UncertainMsg, Waveform,
     };
     use gearbox_monitor::node::band::{Band, BandModel, BoundKind, UncertainParameter};
@@ -392,7 +392,7 @@ mod dds {
                 let models: Vec<Arc<dyn BandModel>> = (0..tr.monitors().len())
                     .map(|_| Arc::new(Flat) as Arc<dyn BandModel>)
                     .collect();
-                tr.on_pulses(&[0.0, 0.01]);
+                tr.on_pulses(&[Time::from_nanos(0), Time::from_nanos(10_000_000)]);
                 let outs = tr
                     .on_waveform(1.0, &w, &models)
                     .map_err(|e| refused(e.to_string()))?;
@@ -400,7 +400,7 @@ mod dds {
             }
             CdrKind::Keyphasor => {
                 let k: Keyphasor = topic(payload)?;
-                let pulses: Vec<f64> = k.pulses.iter().map(|t| t.as_secs_f64()).collect();
+                let pulses = k.pulses;
                 let mut tr = tracking()?;
                 tr.on_pulses(&pulses);
                 match tr.last_rejection() {
@@ -455,7 +455,6 @@ mod dds {
     /// The CDR seeds (name, fuzz input): every subscribed message and service request,
     /// little-endian (and a few big-endian), each behind its selector byte.
     pub fn cdr_seeds() -> Vec<(&'static str, Vec<u8>)> {
-        use gearbox_monitor::msgs::Time;
         use gearbox_monitor::node::ros_lifecycle::Transition;
         use gearbox_monitor::telemetry::cdr::encode;
         use ros2_client::parameters::raw;

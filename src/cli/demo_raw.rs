@@ -102,15 +102,16 @@ impl<'a> RawFeed<'a> {
     /// `unix_start` [s], and takes what the node sent back.
     pub fn publish_until(&mut self, t: f64, unix_start: f64) {
         self.now = t;
+        let unix_ns = (unix_start * 1e9).round() as i64;
         while let Some((tm, m)) = self.rec.messages.get(self.next) {
-            if *tm > t {
+            if crate::msgs::nanos_to_secs(*tm as i64) > t {
                 break;
             }
             self.next += 1;
             match m {
                 RawMessage::Waveform(w) => {
                     let mut w = w.clone();
-                    w.header.stamp = Time::from_secs_f64(unix_start + w.header.stamp.as_secs_f64());
+                    w.header.stamp = Time::from_nanos(unix_ns + w.header.stamp.as_nanos());
                     let _ = self.wave.publish(w);
                 }
                 RawMessage::Pulses(p) => {
@@ -118,7 +119,7 @@ impl<'a> RawFeed<'a> {
                         header: Header::default(),
                         pulses: p
                             .iter()
-                            .map(|&s| Time::from_secs_f64(unix_start + s))
+                            .map(|s| Time::from_nanos(unix_ns + s.as_nanos()))
                             .collect(),
                     });
                 }

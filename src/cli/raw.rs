@@ -205,7 +205,8 @@ pub fn channel_bands(cfg: &Config) -> anyhow::Result<ChannelBands> {
 }
 
 /// Replays a raw-signal recording through the tracked channels of `cfg`; writes `tracked.csv`
-/// into `dir` and prints a summary per channel.
+/// into `dir` and prints a summary per channel, every kind of refusal and notice, and the
+/// keyphasor's jitter. An error (after writing) when every waveform message was refused.
 pub fn replay_raw(cfg: &Config, rec: &RawRecording, dir: &Path) -> anyhow::Result<WaveformReplay> {
     let (infos, models) = channel_bands(cfg)?;
     let names: Vec<(String, f64, &str)> = infos
@@ -214,43 +215,38 @@ pub fn replay_raw(cfg: &Config, rec: &RawRecording, dir: &Path) -> anyhow::Resul
         .collect();
     let r = waveforms::replay(rec, &cfg.tracking, infos, &models, &cfg.node)
         .context("the order tracker")?;
-    let mut csv = String::from(
-        "time_s,channel,order,quantity,shaft_speed_rpm,amplitude,phase_rad,mean,lower,upper,alarm_threshold\n",
-    );
-    for (t, o) in &r.outputs {
-        let p = &o.prediction;
-        let _ = writeln!(
-            csv,
-            "{t:.4},{},{},{},{:.3},{:.6e},{:.5},{:.6e},{:.6e},{:.6e},{:.6e}",
-            o.track.channel,
-            o.track.order,
-            crate::sample::Quantity::from_code(o.track.quantity).map_or("?", |q| q.name()),
-            units::to_rpm(o.track.shaft_speed),
-            o.track.amplitude,
-            o.track.phase,
-            p.mean,
-            p.lower,
-            p.upper,
-            p.alarm_threshold
-        );
-    }
-    let path = super::common::write_file(dir, "tracked.csv", &csv)?;
+    let path = super::common::write_file(dir, "tracked.csv", &tracked_csv(&r))?;
     let c = r.counters;
     say!(
-        "raw signals: {} waveform messages ({} refused), {} keyphasor pulses, {} notices",
+        "raw signals: {} waveform messages ({} refused), {} keyphasor pulses ({} refused), {} notices",
         c.waveforms,
         c.refused_waveforms,
         c.pulses,
+        c.refused_pulses,
         c.notices
     );
-    for e in &r.refusals {
-        say!("  refused: {e}");
+    for line in r.refusals.lines() {
+        say!("  refused: {line}");
+    }
+    for line in r.notices.lines() {
+        say!("  notice: {line}");
+    }
+    if let Some(s) = &r.scatter {
+        say!(
+            "keyphasor: pulse intervals scatter {:.4} % rms about their local mean over the last {} (pulse jitter ≈ {:.3} µs)",
+            100.0 * s.relative_rms,
+            s.intervals,
+            1e6 * s.jitter_rms
+        );
+    }
+    if let Some(j) = &r.jitter {
+        say!("warning: {j}");
     }
     for (i, (name, order, unit)) in names.iter().enumerate() {
-        let outs: Vec<_> = r.outputs.iter().filter(|(_, o)| o.channel == i).collect();
+        let outs: Vec<_> = r.outputs.iter().filter(|b| b.output.channel == i).collect();
         let over = outs
             .iter()
-            .filter(|(_, o)| o.track.amplitude > o.prediction.alarm_threshold)
+            .filter(|b| b.output.track.amplitude > b.output.prediction.alarm_threshold)
             .count();
         let raised = &r.raised[i];
         say!(
@@ -264,5 +260,49 @@ pub fn replay_raw(cfg: &Config, rec: &RawRecording, dir: &Path) -> anyhow::Resul
         );
     }
     say!("wrote {}", path.display());
+    if r.all_waveforms_refused() {
+        bail!(
+            "every one of the {} waveform messages was refused ({}): nothing was tracked",
+            c.waveforms,
+            r.refusals
+                .0
+                .iter()
+                .filter(|(k, _)| k.starts_with("waveform:"))
+                .map(|(k, v)| format!("{} × {k}", v.count))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
     Ok(r)
+}
+
+/// `tracked.csv`: one row per block and channel; times in seconds since the recording's first log
+/// time — the block's start, centre (what the estimate describes) and end in the waveform's
+/// clock, and the log time of the message after which the block came out.
+fn tracked_csv(r: &WaveformReplay) -> String {
+    let mut csv = String::from(
+        "block_start_s,block_centre_s,block_end_s,available_s,channel,order,quantity,shaft_speed_rpm,amplitude,phase_rad,mean,lower,upper,alarm_threshold\n",
+    );
+    for b in &r.outputs {
+        let (o, p) = (&b.output, &b.output.prediction);
+        let _ = writeln!(
+            csv,
+            "{:.6},{:.6},{:.6},{:.6},{},{},{},{:.3},{:.6e},{:.5},{:.6e},{:.6e},{:.6e},{:.6e}",
+            b.start,
+            b.centre,
+            b.end,
+            b.available,
+            o.track.channel,
+            o.track.order,
+            crate::sample::Quantity::from_code(o.track.quantity).map_or("?", |q| q.name()),
+            units::to_rpm(o.track.shaft_speed),
+            o.track.amplitude,
+            o.track.phase,
+            p.mean,
+            p.lower,
+            p.upper,
+            p.alarm_threshold
+        );
+    }
+    csv
 }

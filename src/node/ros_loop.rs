@@ -42,8 +42,8 @@ pub(crate) enum Event {
     Measured(f64, Option<Time>),
     /// A raw waveform block (tracked channels).
     Waveform(Box<crate::msgs::Waveform>),
-    /// Keyphasor pulse times [s].
-    Pulses(Vec<f64>),
+    /// Keyphasor pulse times.
+    Pulses(Vec<Time>),
     Uncertain(UncertainParameter, UncertainParameterMsg),
     /// A message on `~/acknowledge`.
     Acknowledge,
@@ -571,7 +571,7 @@ impl EventLoop {
             Ok((p, changed)) => {
                 self.commissioner.on_speed(t, p.shaft_speed);
                 if let Some(tr) = &mut self.tracking {
-                    tr.on_speed(unix_now(), p.shaft_speed);
+                    tr.on_speed(stamp_now(), p.shaft_speed);
                 }
                 let _ = self.pubs.prediction.async_publish(p).await;
                 ch.alarm |= changed;

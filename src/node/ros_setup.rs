@@ -26,7 +26,7 @@ use super::ros::{
 use crate::config::node::{MeasurementType, NodeSettings, SpeedType};
 use crate::config::{CalibrationConfig, TrackingConfig};
 use crate::msgs::{
-    Clock as ClockMsg, Empty, Float64, Measurement, ShaftSpeed, Time,
+    Clock as ClockMsg, Empty, Float64, Measurement, ShaftSpeed,
     UncertainParameter as UncertainParameterMsg,
 };
 use crate::node::band::{BandModelBuilder, SurrogateSlot};
@@ -444,7 +444,7 @@ pub(crate) fn wire(
             waveform_qos(),
         )?;
         tasks.push(forward(s, tx.clone(), "keyphasor", |m| {
-            Event::Pulses(m.pulses.iter().map(Time::as_secs_f64).collect())
+            Event::Pulses(m.pulses)
         }));
     }
     let s: Subscription<Empty> = sub(

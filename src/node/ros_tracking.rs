@@ -166,13 +166,13 @@ impl TrackingIo {
         }
     }
 
-    /// Keyphasor pulses [s].
-    pub fn on_pulses(&mut self, pulses: &[f64]) {
+    /// Keyphasor pulses.
+    pub fn on_pulses(&mut self, pulses: &[crate::msgs::Time]) {
         self.tracking.on_pulses(pulses);
     }
 
-    /// A shaft speed [rad/s] at Unix time `t` [s] (for the speed-referenced tracker).
-    pub fn on_speed(&mut self, t: f64, omega: f64) {
+    /// A shaft speed [rad/s] at time `t` (for the speed-referenced tracker).
+    pub fn on_speed(&mut self, t: crate::msgs::Time, omega: f64) {
         self.tracking.on_speed(t, omega);
     }
 

@@ -7,16 +7,33 @@
 //! Bad input never stops the node: a waveform from an unknown sensor, or whose location, direction
 //! or quantity is not the configured one, is refused and counted with the reason; the tracker's own
 //! refusals (sample rate, NaN, overlapping stamps) and notices (gaps, a keyphasor that stopped) are
-//! counted and the last one reported.
+//! counted by kind, with the first and the last text of each kind ([`Tally`]).
+//!
+//! Times: the ROS times of the inputs become seconds after the first input's whole second by
+//! subtracting integer nanoseconds ([`Time::secs_since`]), so the trackers see exact times (an f64
+//! Unix time resolves only ≈ 240 ns); a block's times go back out as integer nanoseconds.
+//!
+//! Keyphasor jitter: the pulse intervals' scatter about their local mean is measured
+//! ([`crate::signal::PulseScatter`]); when the bias it implies at a channel's order exceeds
+//! [`JITTER_WARN_BIAS`], [`Tracking::jitter_warning`] says so and `/diagnostics` warns.
+
+use std::collections::BTreeMap;
 
 use crate::config::node::{Direction, NodeSettings};
 use crate::config::tracking::{AngleReference, SensorDirection, TrackingConfig};
 use crate::msgs::{
-    AlarmState, DiagnosticStatus, Header, KeyValue, OrderTrack, Prediction, Waveform,
+    AlarmState, DiagnosticStatus, Header, KeyValue, OrderTrack, Prediction, Time, Waveform,
 };
 use crate::node::band::BandModel;
 use crate::node::monitor::{ChannelInfo, Monitor};
-use crate::signal::{OrderTracker, Reference, SignalError, TrackerConfig};
+use crate::signal::{OrderTracker, PulseScatter, Reference, SignalError, TrackerConfig};
+
+/// The expected amplitude bias from keyphasor jitter at a channel's order above which the
+/// tracking warns [-].
+pub const JITTER_WARN_BIAS: f64 = 0.01;
+
+/// Pulse intervals measured before the jitter is judged [-].
+pub const JITTER_MIN_INTERVALS: usize = 64;
 
 /// One configured sensor and the tracker of its waveform.
 struct Sensor {
@@ -60,12 +77,109 @@ pub enum TrackingRejected {
     Signal(#[from] SignalError),
 }
 
+impl TrackingRejected {
+    /// The kind of refusal, for counting by kind.
+    pub fn kind(&self) -> String {
+        match self {
+            TrackingRejected::UnknownSensor(_) => "unknown sensor".into(),
+            TrackingRejected::Mismatch { field, .. } => format!("mismatched {field}"),
+            TrackingRejected::Signal(e) => e.kind().into(),
+        }
+    }
+}
+
+/// One kind of refusal or notice: how many, and the first and last text.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Kind {
+    pub count: u64,
+    pub first: String,
+    pub last: String,
+}
+
+/// Refusals or notices counted by kind (a bounded set of kinds: the error variants).
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub struct Tally(pub BTreeMap<String, Kind>);
+
+impl Tally {
+    fn add(&mut self, kind: String, text: String) {
+        match self.0.get_mut(&kind) {
+            Some(k) => {
+                k.count += 1;
+                k.last = text;
+            }
+            None => {
+                let k = Kind {
+                    count: 1,
+                    first: text.clone(),
+                    last: text,
+                };
+                self.0.insert(kind, k);
+            }
+        }
+    }
+
+    /// The total count [-].
+    pub fn total(&self) -> u64 {
+        self.0.values().map(|k| k.count).sum()
+    }
+
+    /// One line per kind: `N × kind, e.g. first text`.
+    pub fn lines(&self) -> Vec<String> {
+        self.0
+            .iter()
+            .map(|(kind, k)| format!("{} × {kind}, e.g. {}", k.count, k.first))
+            .collect()
+    }
+}
+
+/// Keyphasor jitter that biases a tracked order (see [`JITTER_WARN_BIAS`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct JitterWarning {
+    pub scatter: PulseScatter,
+    /// The channel most affected (its order is the highest) and its order [-].
+    pub channel: String,
+    pub order: f64,
+    /// The expected fraction its amplitude reads low [-].
+    pub bias: f64,
+}
+
+impl std::fmt::Display for JitterWarning {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let s = &self.scatter;
+        write!(
+            f,
+            "keyphasor pulse intervals scatter {:.3} % rms about their local mean over the last {} \
+             (pulse jitter ≈ {:.1} µs at {:.2} ms per revolution): the {}X of channel {} reads \
+             ≈ {:.1} % low on average; fix the keyphasor or use the speed reference \
+             (tracking.tracker.reference: speed; docs/design.md §Order tracking)",
+            100.0 * s.relative_rms,
+            s.intervals,
+            1e6 * s.jitter_rms,
+            1e3 * s.mean_interval,
+            self.order,
+            self.channel,
+            100.0 * self.bias
+        )
+    }
+}
+
+/// A block's start, centre and end in integer nanoseconds since the epoch, in the waveform's clock
+/// [ns].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct BlockTimes {
+    pub start: i64,
+    pub centre: i64,
+    pub end: i64,
+}
+
 /// What one tracked block gives a channel.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrackedOutput {
     /// Index of the channel (in configuration order).
     pub channel: usize,
     pub track: OrderTrack,
+    /// The block's times, exact (`track` has them as f64 seconds since the epoch).
+    pub block: BlockTimes,
     pub prediction: Prediction,
     /// The channel's alarm state changed.
     pub alarm_changed: bool,
@@ -78,11 +192,13 @@ pub struct Tracking {
     counters: TrackingCounters,
     last_rejection: Option<String>,
     last_notice: Option<String>,
+    refusals: Tally,
+    notices: Tally,
     /// The trackers' angle comes from the speed (else from the keyphasor).
     by_speed: bool,
-    /// Whole seconds subtracted from every input time, so that the trackers work near zero (an
-    /// f64 Unix time resolves only 0.24 µs) [s].
-    epoch: Option<f64>,
+    /// The first input's whole second, subtracted from every input time in integer nanoseconds
+    /// so that the trackers work near zero (an f64 Unix time resolves only ≈ 240 ns) [ns].
+    epoch: Option<i64>,
 }
 
 impl Tracking {
@@ -138,6 +254,8 @@ impl Tracking {
             counters: TrackingCounters::default(),
             last_rejection: None,
             last_notice: None,
+            refusals: Tally::default(),
+            notices: Tally::default(),
             epoch: None,
             by_speed: cfg.tracker.reference == AngleReference::Speed,
         })
@@ -157,18 +275,69 @@ impl Tracking {
         self.last_rejection.as_deref()
     }
 
-    /// `t` [s] relative to the epoch (set by the first input).
-    fn rel(&mut self, t: f64) -> f64 {
+    /// The refusals so far, by kind (waveforms and keyphasor pulses).
+    pub fn refusals(&self) -> &Tally {
+        &self.refusals
+    }
+
+    /// The notices so far, by kind (gaps, restarts, dropped samples).
+    pub fn notices(&self) -> &Tally {
+        &self.notices
+    }
+
+    /// The origin of the trackers' times: the first input's whole second since the epoch, `None`
+    /// before any input [ns].
+    pub fn epoch_ns(&self) -> Option<i64> {
+        self.epoch
+    }
+
+    /// `t` relative to the epoch (set by the first input), subtracted in integer nanoseconds [s].
+    fn rel(&mut self, t: Time) -> f64 {
         let e = *self
             .epoch
-            .get_or_insert(if t.is_finite() { t.floor() } else { 0.0 });
-        t - e
+            .get_or_insert(t.as_nanos().div_euclid(1_000_000_000) * 1_000_000_000);
+        t.secs_since(e)
+    }
+
+    /// A tracker time `t` [s] as nanoseconds since the epoch [ns].
+    fn abs_ns(&self, t: f64) -> i64 {
+        self.epoch.unwrap_or(0) + (t * 1e9).round() as i64
     }
 
     fn refuse<T>(&mut self, r: TrackingRejected) -> Result<T, TrackingRejected> {
         self.counters.refused_waveforms += 1;
-        self.last_rejection = Some(r.to_string());
+        let text = r.to_string();
+        self.refusals
+            .add(format!("waveform: {}", r.kind()), text.clone());
+        self.last_rejection = Some(text);
         Err(r)
+    }
+
+    /// The scatter of the keyphasor pulse intervals (every tracker sees the same pulses); `None`
+    /// with the speed reference or before four pulses in a row.
+    pub fn pulse_scatter(&self) -> Option<PulseScatter> {
+        self.sensors.iter().find_map(|s| s.tracker.pulse_scatter())
+    }
+
+    /// A warning when the measured keyphasor jitter (over at least [`JITTER_MIN_INTERVALS`]
+    /// intervals) biases the highest tracked order by more than [`JITTER_WARN_BIAS`].
+    pub fn jitter_warning(&self) -> Option<JitterWarning> {
+        let scatter = self.pulse_scatter()?;
+        if scatter.intervals < JITTER_MIN_INTERVALS {
+            return None;
+        }
+        let m = self
+            .monitors
+            .iter()
+            .max_by(|a, b| a.channel().order.total_cmp(&b.channel().order))?;
+        let order = m.channel().order;
+        let bias = scatter.amplitude_bias(order);
+        (bias > JITTER_WARN_BIAS).then(|| JitterWarning {
+            scatter,
+            channel: m.channel().name.clone(),
+            order,
+            bias,
+        })
     }
 
     /// One waveform message at node time `now` [s]; `models[i]` is channel i's band in force.
@@ -210,8 +379,8 @@ impl Tracking {
                 want,
             });
         }
-        let t0 = self.rel(w.header.stamp.as_secs_f64());
-        let epoch = self.epoch.unwrap_or(0.0);
+        let t0 = self.rel(w.header.stamp);
+        let epoch = self.epoch.unwrap_or(0);
         if let Err(e) = self.sensors[k]
             .tracker
             .push_waveform(t0, w.sample_rate, &w.samples)
@@ -230,10 +399,16 @@ impl Tracking {
             let Some(model) = models.get(ch) else {
                 continue;
             };
+            let block = BlockTimes {
+                start: self.abs_ns(e.start),
+                centre: self.abs_ns(e.time),
+                end: self.abs_ns(e.end),
+            };
             let header = Header {
-                stamp: crate::msgs::Time::from_secs_f64(epoch + e.time),
+                stamp: Time::from_nanos(block.centre),
                 frame_id: String::new(),
             };
+            let secs = |t: f64| crate::msgs::nanos_to_secs(epoch) + t;
             let m = &mut self.monitors[ch];
             let Ok((prediction, a)) = m.on_speed_si(now, e.speed, &**model, header.clone()) else {
                 continue;
@@ -252,9 +427,10 @@ impl Tracking {
                     amplitude: e.amplitude,
                     has_phase: e.phase.is_some(),
                     phase: e.phase.unwrap_or(f64::NAN),
-                    block_start: epoch + e.start,
-                    block_end: epoch + e.end,
+                    block_start: secs(e.start),
+                    block_end: secs(e.end),
                 },
+                block,
                 prediction,
                 alarm_changed: a || b,
             });
@@ -265,12 +441,14 @@ impl Tracking {
     fn take_notices(&mut self, k: usize) {
         for n in self.sensors[k].tracker.take_notices() {
             self.counters.notices += 1;
-            self.last_notice = Some(format!("{}: {n}", self.sensors[k].name));
+            let text = format!("{}: {n}", self.sensors[k].name);
+            self.notices.add(n.kind().into(), text.clone());
+            self.last_notice = Some(text);
         }
     }
 
-    /// Keyphasor pulses at times `pulses` [s] (the waveforms' clock), to every tracker.
-    pub fn on_pulses(&mut self, pulses: &[f64]) {
+    /// Keyphasor pulses at times `pulses` (the waveforms' clock), to every tracker.
+    pub fn on_pulses(&mut self, pulses: &[Time]) {
         for &p in pulses {
             self.counters.pulses += 1;
             let p = self.rel(p);
@@ -282,7 +460,10 @@ impl Tracking {
             }
             if let Some(e) = refused {
                 self.counters.refused_pulses += 1;
-                self.last_rejection = Some(format!("keyphasor pulse: {e}"));
+                let text = format!("keyphasor pulse: {e}");
+                self.refusals
+                    .add(format!("keyphasor pulse: {}", e.kind()), text.clone());
+                self.last_rejection = Some(text);
             }
         }
         for k in 0..self.sensors.len() {
@@ -290,15 +471,24 @@ impl Tracking {
         }
     }
 
-    /// A shaft speed `omega` [rad/s] at time `t` [s] (the waveforms' clock), for trackers whose
+    /// A shaft speed `omega` [rad/s] at time `t` (the waveforms' clock), for trackers whose
     /// angle comes from the speed.
-    pub fn on_speed(&mut self, t: f64, omega: f64) {
+    pub fn on_speed(&mut self, t: Time, omega: f64) {
         if !self.by_speed {
             return;
         }
         let t = self.rel(t);
+        let mut refused = None;
         for s in &mut self.sensors {
-            let _ = s.tracker.push_speed(t, omega);
+            if let Err(e) = s.tracker.push_speed(t, omega) {
+                refused = Some(e);
+            }
+        }
+        if let Some(e) = refused {
+            self.refusals.add(
+                format!("speed sample: {}", e.kind()),
+                format!("speed sample: {e}"),
+            );
         }
     }
 
@@ -341,13 +531,27 @@ impl Tracking {
                 s.tracker.buffered_samples().to_string(),
             ));
         }
+        for (kind, k) in self.refusals.0.iter().chain(&self.notices.0) {
+            values.push(kv(&format!("count.{kind}"), k.count.to_string()));
+        }
         if let Some(r) = &self.last_rejection {
             values.push(kv("last_rejection", r.clone()));
         }
         if let Some(n) = &self.last_notice {
             values.push(kv("last_notice", n.clone()));
         }
-        let warn = c.refused_waveforms + c.refused_pulses + c.notices > 0;
+        if let Some(s) = self.pulse_scatter() {
+            values.push(kv(
+                "pulse_interval_scatter",
+                format!("{:.3e}", s.relative_rms),
+            ));
+            values.push(kv("pulse_jitter_s", format!("{:.3e}", s.jitter_rms)));
+        }
+        let jitter = self.jitter_warning();
+        if let Some(j) = &jitter {
+            values.push(kv("jitter_warning", j.to_string()));
+        }
+        let warn = c.refused_waveforms + c.refused_pulses + c.notices > 0 || jitter.is_some();
         DiagnosticStatus {
             level: if warn {
                 DiagnosticStatus::WARN
@@ -355,10 +559,11 @@ impl Tracking {
                 DiagnosticStatus::OK
             },
             name: format!("{fqn}: order tracking"),
-            message: match (&self.last_rejection, &self.last_notice) {
-                (Some(r), _) => r.clone(),
-                (None, Some(n)) => n.clone(),
-                (None, None) => format!("{} blocks tracked", c.estimates),
+            message: match (&self.last_rejection, &jitter, &self.last_notice) {
+                (Some(r), _, _) => r.clone(),
+                (None, Some(j), _) => j.to_string(),
+                (None, None, Some(n)) => n.clone(),
+                (None, None, None) => format!("{} blocks tracked", c.estimates),
             },
             hardware_id: hardware_id.into(),
             values,

@@ -50,6 +50,7 @@ impl AngleSource {
                 epoch: 0,
                 ratio_limit,
                 horizon,
+                scatter: ScatterMeter::default(),
             }),
             Reference::Tachometer => AngleSource::Speeds(Speeds {
                 samples: VecDeque::new(),
@@ -107,6 +108,15 @@ impl AngleSource {
         }
     }
 
+    /// The scatter of the recent keyphasor pulse intervals; `None` for a speed reference or
+    /// before four pulses in a row.
+    pub(crate) fn pulse_scatter(&self) -> Option<PulseScatter> {
+        match self {
+            AngleSource::Pulses(p) => p.scatter.get(),
+            AngleSource::Speeds(_) => None,
+        }
+    }
+
     /// Forgets the history that no angle at or after `t` [s] needs.
     pub(crate) fn forget_before(&mut self, t: f64) {
         match self {
@@ -128,6 +138,7 @@ pub(crate) struct Pulses {
     ratio_limit: f64,
     /// Longest accepted pulse interval [s].
     horizon: f64,
+    scatter: ScatterMeter,
 }
 
 impl Pulses {
@@ -164,6 +175,10 @@ impl Pulses {
             }));
         }
         self.times.push_back(t);
+        if let n @ 4.. = self.times.len() {
+            let [t0, t1, t2, t3] = [n - 4, n - 3, n - 2, n - 1].map(|i| self.times[i]);
+            self.scatter.push(t1 - t0, t2 - t1, t3 - t2);
+        }
         if self.times.len() > MAX_HISTORY {
             self.times.pop_front();
             self.first += 1;
@@ -218,6 +233,114 @@ impl Pulses {
         let drop = i.saturating_sub(2);
         self.times.drain(..drop);
         self.first += drop as u64;
+    }
+}
+
+/// Pulse intervals measured by [`PulseScatter`]: the most recent this many [-].
+pub const SCATTER_WINDOW: usize = 1024;
+
+/// The scatter of keyphasor pulse intervals about their local mean, and what it does to the
+/// tracked orders (docs/design.md §Order tracking, "Keyphasor jitter").
+///
+/// Each interval b between its neighbours a and c is compared with their mean m = (a + c)/2, which
+/// follows any smooth speed change (exact for a linear trend of the intervals); `relative_rms` is
+/// the rms of (b − m)/m over the last [`SCATTER_WINDOW`] intervals. Independent pulse-time errors of
+/// rms σ give b − m = 1.5(e₂ − e₁) − 0.5(e₃ − e₀), of variance 5σ², so σ = rms(b − m)/√5.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PulseScatter {
+    /// Intervals measured (at most [`SCATTER_WINDOW`]) [-].
+    pub intervals: usize,
+    /// rms of (b − m)/m [-].
+    pub relative_rms: f64,
+    /// The pulse-time jitter it implies, rms(b − m)/√5 [s].
+    pub jitter_rms: f64,
+    /// The mean pulse interval over those intervals: one revolution [s].
+    pub mean_interval: f64,
+}
+
+impl PulseScatter {
+    /// The rms over a revolution of the angle error at `order` the jitter leaves in the
+    /// interpolated angle: 2π·order·σ/T times the rms of the interpolation's weight norm
+    /// ([`jitter_gain`], 0.90 rms over a revolution) [rad].
+    pub fn phase_rms(&self, order: f64) -> f64 {
+        let phi = TAU * order * self.jitter_rms / self.mean_interval;
+        let mean_sq = quadrature(|u| jitter_gain(u).powi(2));
+        phi * mean_sq.sqrt()
+    }
+
+    /// The expected fraction the amplitude at `order` reads low: a Gaussian angle error of rms
+    /// φ(u) = 2π·order·σ/T·g(u) at fraction u of the revolution averages the order's phasor to
+    /// exp(−φ(u)²/2), so the bias is 1 − mean over u of exp(−φ(u)²/2) (g: [`jitter_gain`]) [-].
+    pub fn amplitude_bias(&self, order: f64) -> f64 {
+        let phi = TAU * order * self.jitter_rms / self.mean_interval;
+        1.0 - quadrature(|u| (-0.5 * (phi * jitter_gain(u)).powi(2)).exp())
+    }
+}
+
+/// The mean over u ∈ [0, 1] of `f(u)`, midpoint rule on 64 points.
+fn quadrature(f: impl Fn(f64) -> f64) -> f64 {
+    (0..64).map(|i| f((i as f64 + 0.5) / 64.0)).sum::<f64>() / 64.0
+}
+
+/// How independent pulse-time errors of rms 1 reach the interpolated time at fraction u ∈ [0, 1]
+/// of an interval, at constant speed and to first order: √Σ wᵢ(u)² over the four pulses k−1 … k+2,
+/// wᵢ the blend (1 − u)·(Lagrange on k−1, k, k+1) + u·(Lagrange on k, k+1, k+2) [-].
+pub fn jitter_gain(u: f64) -> f64 {
+    let w = [
+        (1.0 - u) * u * (u - 1.0) / 2.0,
+        (1.0 - u) * (1.0 - u * u) + u * (u - 1.0) * (u - 2.0) / 2.0,
+        (1.0 - u) * u * (u + 1.0) / 2.0 + u * u * (2.0 - u),
+        u * u * (u - 1.0) / 2.0,
+    ];
+    w.iter().map(|x| x * x).sum::<f64>().sqrt()
+}
+
+/// The last [`SCATTER_WINDOW`] interval deviations, with running sums.
+#[derive(Debug, Clone, Default)]
+struct ScatterMeter {
+    /// (((b − m)/m)², (b − m)² [s²], m [s]) per interval.
+    ring: VecDeque<(f64, f64, f64)>,
+    sum: (f64, f64, f64),
+    /// Pushes since the sums were last recomputed from the ring (bounds the rounding drift).
+    since_exact: usize,
+}
+
+impl ScatterMeter {
+    fn push(&mut self, a: f64, b: f64, c: f64) {
+        let m = 0.5 * (a + c);
+        let d = b - m;
+        let v = ((d / m).powi(2), d * d, m);
+        if !(v.0.is_finite() && v.1.is_finite() && m > 0.0) {
+            return;
+        }
+        self.ring.push_back(v);
+        self.sum = (self.sum.0 + v.0, self.sum.1 + v.1, self.sum.2 + v.2);
+        if self.ring.len() > SCATTER_WINDOW {
+            if let Some(o) = self.ring.pop_front() {
+                self.sum = (self.sum.0 - o.0, self.sum.1 - o.1, self.sum.2 - o.2);
+            }
+        }
+        self.since_exact += 1;
+        if self.since_exact >= SCATTER_WINDOW {
+            self.since_exact = 0;
+            self.sum = self
+                .ring
+                .iter()
+                .fold((0.0, 0.0, 0.0), |s, v| (s.0 + v.0, s.1 + v.1, s.2 + v.2));
+        }
+    }
+
+    fn get(&self) -> Option<PulseScatter> {
+        let n = self.ring.len();
+        (n > 0).then(|| {
+            let k = n as f64;
+            PulseScatter {
+                intervals: n,
+                relative_rms: (self.sum.0.max(0.0) / k).sqrt(),
+                jitter_rms: (self.sum.1.max(0.0) / k / 5.0).sqrt(),
+                mean_interval: self.sum.2 / k,
+            }
+        })
     }
 }
 

@@ -59,12 +59,26 @@
 //! arrived. Memory is bounded: samples the angle reference has not reached within the `horizon`
 //! (of waveform time) are dropped and reported, the waveform buffer is capped at
 //! `max_buffered_samples`, the reference's history and the pending estimates are capped too.
-//! A bad message is refused with a [`SignalError`] naming the field and the value; conditions that
+//! A waveform message longer than the horizon (or than the buffer cap) is refused
+//! ([`SignalError::LongBlock`]): it could not wait for its angle reference, and a recorder that
+//! writes minutes in one message is broken. A bad message is refused with a [`SignalError`] naming
+//! the field and the value; conditions that
 //! are not the message's fault (a gap, dropped samples, a restarted reference) are counted in
 //! [`TrackerStats`] and queued as notices ([`OrderTracker::take_notices`]). Nothing panics on any input.
 //!
 //! Times are seconds from any origin; keep it recent (e.g. the node's start): an f64 Unix time
-//! resolves only 0.24 µs, 1 % of a 25.6 kHz sample period.
+//! resolves only 0.24 µs, 1 % of a 25.6 kHz sample period and 0.1° of a 46X at 6000 r/min. The
+//! node subtracts its origin from the ROS times in integer nanoseconds
+//! ([`crate::msgs::Time::secs_since`]) before anything becomes an f64.
+//!
+//! **Keyphasor jitter**: an error of rms σ in the pulse times reaches the interpolated angle
+//! (weights [`angle::jitter_gain`], 0.90 rms over a revolution) and, at order k and pulse interval
+//! T, averages the order's phasor by exp(−φ²/2), φ ≈ 0.9·2πkσ/T: the amplitude reads low
+//! ([`PulseScatter::amplitude_bias`]: 12 % at 46X for 20 µs at 5700 r/min). Measured in
+//! `tests/it/signal/jitter.rs` (R = 16, no noise, 4 seeds): 46X 10.0 % low, 1X 0.005 % — the
+//! closed form ignores the block's finite number of pulses, whose scatter lifts the mean magnitude,
+//! so it errs on the high side. [`OrderTracker::pulse_scatter`] measures the scatter of the pulse
+//! intervals about their local mean and the jitter it implies.
 //!
 //! Limits: the resampled signal is not low-pass filtered to the order Nyquist N/2 (no tracking
 //! anti-alias filter), so content above N/2 orders folds back: broadband noise adds variance (up
@@ -80,7 +94,7 @@ pub mod order;
 pub mod resample;
 pub mod synth;
 
-pub use angle::Reference;
+pub use angle::{jitter_gain, PulseScatter, Reference, SCATTER_WINDOW};
 pub use config::{TrackerConfig, Window};
 pub use order::{OrderEstimate, OrderTracker, TrackerStats};
 pub use resample::Interpolation;
@@ -104,6 +118,17 @@ pub enum SignalError {
     StartTime { value: f64 },
     #[error("empty waveform block at t0 = {t0} s")]
     EmptyBlock { t0: f64 },
+    #[error(
+        "waveform block at t0 = {t0} s: samples has {count} values ({span} s at {sample_rate} Hz), more than the {max} a message may carry (the horizon of {horizon} s of samples, at most the buffer cap): send shorter messages"
+    )]
+    LongBlock {
+        t0: f64,
+        count: usize,
+        sample_rate: f64,
+        span: f64,
+        max: usize,
+        horizon: f64,
+    },
     #[error("waveform block at t0 = {t0} s: samples[{index}] = {value:?} is not finite")]
     NonFiniteSample { t0: f64, index: usize, value: f64 },
     #[error(
@@ -152,6 +177,30 @@ pub enum SignalError {
 }
 
 impl SignalError {
+    /// The kind of refusal or notice, for counting them by kind (the variant's name).
+    pub fn kind(&self) -> &'static str {
+        match self {
+            SignalError::Config { .. } => "configuration",
+            SignalError::SampleRate { .. } => "sample rate",
+            SignalError::StartTime { .. } => "start time",
+            SignalError::EmptyBlock { .. } => "empty waveform",
+            SignalError::LongBlock { .. } => "waveform too long",
+            SignalError::NonFiniteSample { .. } => "non-finite sample",
+            SignalError::Overlap { .. } => "overlapping waveform",
+            SignalError::Gap { .. } => "waveform gap",
+            SignalError::RateChange { .. } => "sample-rate change",
+            SignalError::PulseTime { .. } => "non-finite pulse",
+            SignalError::PulseOrder { .. } => "stale pulse (not after the previous one)",
+            SignalError::SpeedTime { .. } => "non-finite speed time",
+            SignalError::Speed { .. } => "bad speed",
+            SignalError::SpeedOrder { .. } => "stale speed sample",
+            SignalError::WrongReference { .. } => "wrong angle reference",
+            SignalError::ReferenceRestart { .. } => "angle reference restart",
+            SignalError::NoReference { .. } => "samples dropped without a reference",
+            SignalError::BufferFull { .. } => "samples dropped at the buffer cap",
+        }
+    }
+
     /// True when the input was refused (nothing of it used); false for the conditions reported as
     /// notices while the input was accepted (gap, rate change, dropped samples, restarted reference).
     pub fn is_refusal(&self) -> bool {

@@ -125,6 +125,19 @@ impl OrderTracker {
         self.stats
     }
 
+    /// The scatter of the recent keyphasor pulse intervals and the jitter it implies; `None` with
+    /// a speed reference or before four pulses in a row.
+    pub fn pulse_scatter(&self) -> Option<super::PulseScatter> {
+        self.reference.pulse_scatter()
+    }
+
+    /// The most samples one waveform message may carry at `sample_rate`: the horizon's worth, at
+    /// most `max_buffered_samples` (a longer message could not wait for its angle reference) [-].
+    pub fn max_message_samples(&self, sample_rate: f64) -> usize {
+        let by_horizon = (self.config.horizon * sample_rate).floor();
+        (by_horizon.max(1.0) as usize).min(self.config.max_buffered_samples)
+    }
+
     /// Waveform samples held now (bounded by the horizon and `max_buffered_samples`) [-].
     pub fn buffered_samples(&self) -> usize {
         self.wave.len()
@@ -171,6 +184,17 @@ impl OrderTracker {
         }
         if samples.is_empty() {
             return Err(SignalError::EmptyBlock { t0 });
+        }
+        let max = self.max_message_samples(fs);
+        if samples.len() > max {
+            return Err(SignalError::LongBlock {
+                t0,
+                count: samples.len(),
+                sample_rate: fs,
+                span: samples.len() as f64 / fs,
+                max,
+                horizon: self.config.horizon,
+            });
         }
         if let Some((index, &value)) = samples.iter().enumerate().find(|(_, x)| !x.is_finite()) {
             return Err(SignalError::NonFiniteSample { t0, index, value });

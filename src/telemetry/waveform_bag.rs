@@ -11,7 +11,7 @@ use std::ops::ControlFlow;
 use super::cdr::{decode, decode_float64, encode, encode_float64};
 use super::mcap_walk::McapFile;
 use super::{TelemetryError, Truncation};
-use crate::msgs::{Keyphasor, Waveform};
+use crate::msgs::{Keyphasor, Time, Waveform};
 
 /// Topics of a raw-signal recording.
 pub const WAVEFORM_TOPIC: &str = "/vibration/waveform";
@@ -39,17 +39,18 @@ const KEYPHASOR_FIELDS: &str = "std_msgs/Header header\nbuiltin_interfaces/Time[
 #[derive(Debug, Clone, PartialEq)]
 pub enum RawMessage {
     Waveform(Waveform),
-    /// Pulse times [s].
-    Pulses(Vec<f64>),
+    /// Pulse times, as recorded.
+    Pulses(Vec<Time>),
     /// Shaft speed [rad/s].
     Speed(f64),
 }
 
-/// A raw-signal recording: its messages in log-time order, with their log times [s since the
-/// epoch], and what was skipped.
+/// A raw-signal recording: its messages in log-time order, with their log times (integer
+/// nanoseconds since the epoch, as MCAP has them: subtract before converting to f64 seconds)
+/// [ns], and what was skipped.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct RawRecording {
-    pub messages: Vec<(f64, RawMessage)>,
+    pub messages: Vec<(u64, RawMessage)>,
     /// Messages on other topics, by topic.
     pub unknown_topics: BTreeMap<String, u64>,
     /// Set when the file ends early (no footer): the messages are every complete one before the
@@ -137,7 +138,7 @@ pub fn read(bytes: &[u8]) -> Result<RawRecording, TelemetryError> {
             KEYPHASOR_TOPIC => {
                 expect("gearbox_monitor_msgs/msg/Keyphasor")?;
                 let k: Keyphasor = decode(m.data).map_err(|e| bad(e.to_string()))?;
-                RawMessage::Pulses(k.pulses.iter().map(|t| t.as_secs_f64()).collect())
+                RawMessage::Pulses(k.pulses)
             }
             SPEED_TOPIC => {
                 expect(super::bag::FLOAT64)?;
@@ -153,16 +154,13 @@ pub fn read(bytes: &[u8]) -> Result<RawRecording, TelemetryError> {
     })?;
     rec.truncated = walk.truncated;
     stamped.sort_by_key(|(t, _)| *t);
-    rec.messages = stamped
-        .into_iter()
-        .map(|(t, m)| (t as f64 / 1e9, m))
-        .collect();
+    rec.messages = stamped;
     Ok(rec)
 }
 
-/// Writes `messages` (log times in s since the epoch, increasing) as a rosbag2 MCAP file with
-/// zstd-compressed chunks.
-pub fn write(messages: &[(f64, RawMessage)]) -> Result<Vec<u8>, TelemetryError> {
+/// Writes `messages` (log times in ns since the epoch, increasing) as a rosbag2 MCAP file with
+/// zstd-compressed chunks; a keyphasor message is stamped with its log time.
+pub fn write(messages: &[(u64, RawMessage)]) -> Result<Vec<u8>, TelemetryError> {
     let mut w = mcap::WriteOptions::new()
         .profile("ros2")
         .library("gearbox_monitor")
@@ -202,18 +200,15 @@ pub fn write(messages: &[(f64, RawMessage)]) -> Result<Vec<u8>, TelemetryError> 
                 key,
                 encode(&Keyphasor {
                     header: crate::msgs::Header {
-                        stamp: crate::msgs::Time::from_secs_f64(*t),
+                        stamp: Time::from_nanos(i64::try_from(*t).unwrap_or(i64::MAX)),
                         frame_id: String::new(),
                     },
-                    pulses: p
-                        .iter()
-                        .map(|&s| crate::msgs::Time::from_secs_f64(s))
-                        .collect(),
+                    pulses: p.clone(),
                 }),
             ),
             RawMessage::Speed(v) => (speed, encode_float64(*v)),
         };
-        let ns = (t * 1e9).round().max(0.0) as u64;
+        let ns = *t;
         let header = mcap::records::MessageHeader {
             channel_id: channel,
             sequence: i as u32,
@@ -244,26 +239,23 @@ mod tests {
             sample_rate: 25_600.0,
             samples: vec![0.5, -0.25, 1e-3],
         };
+        let s = 1_767_225_600_000_000_000_u64;
+        let pulses = vec![
+            Time::from_nanos(s as i64 + 100_000_001),
+            Time::from_nanos(s as i64 + 190_000_003),
+        ];
         let msgs = vec![
-            (
-                1_767_225_600.2,
-                RawMessage::Pulses(vec![1_767_225_600.1, 1_767_225_600.19]),
-            ),
-            (1_767_225_600.3, RawMessage::Waveform(wf.clone())),
-            (1_767_225_600.35, RawMessage::Speed(620.0)),
+            (s + 200_000_000, RawMessage::Pulses(pulses.clone())),
+            (s + 300_000_007, RawMessage::Waveform(wf.clone())),
+            (s + 350_000_000, RawMessage::Speed(620.0)),
         ];
         let bytes = write(&msgs).unwrap();
         assert!(has_waveforms(&bytes));
         let back = read(&bytes).unwrap();
         assert_eq!(back.counts(), (1, 1, 1));
         assert_eq!(back.messages[1].1, RawMessage::Waveform(wf));
-        match &back.messages[0].1 {
-            RawMessage::Pulses(p) => {
-                assert_eq!(p.len(), 2);
-                assert!((p[1] - 1_767_225_600.19).abs() < 1e-6);
-            }
-            other => panic!("{other:?}"),
-        }
+        // Log times and pulse times come back to the nanosecond.
+        assert_eq!(back.messages, msgs);
         let amplitude_only = super::super::bag::write(&[], &Default::default(), 0).unwrap();
         assert!(!has_waveforms(&amplitude_only));
     }

@@ -15,11 +15,11 @@ use super::plant::{interpolate, AmplitudeTable, SpeedProfile};
 use super::waveform_bag::{RawMessage, RawRecording};
 use crate::config::node::NodeSettings;
 use crate::config::TrackingConfig;
-use crate::msgs::{Header, Time, Waveform};
+use crate::msgs::{nanos_to_secs, Header, Time, Waveform};
 use crate::node::band::BandModel;
 use crate::node::monitor::ChannelInfo;
-use crate::node::tracked::{TrackedOutput, Tracking, TrackingCounters};
-use crate::signal::{synth, Amplitude, Component, Synth};
+use crate::node::tracked::{JitterWarning, Tally, TrackedOutput, Tracking, TrackingCounters};
+use crate::signal::{synth, Amplitude, Component, PulseScatter, Synth};
 
 /// One order of one sensor, as the plant really has it.
 pub struct PlantComponent {
@@ -128,7 +128,11 @@ pub fn simulate(
         };
         records.push((healthy.pulses.clone(), healthy.speeds.clone(), samples));
     }
-    let mut messages = Vec::new();
+    let mut messages: Vec<(u64, RawMessage)> = Vec::new();
+    // Integer nanoseconds since the epoch from here on.
+    let start = (run.start * 1e9).round() as i64;
+    let at = |t: f64| start + (t * 1e9).round() as i64;
+    let log = |t: f64| at(t).max(0) as u64;
     let per = (MESSAGE_LENGTH * run.sample_rate).round() as usize;
     let steps = (run.profile.duration / MESSAGE_LENGTH).floor() as usize;
     let (pulses, speeds) = records
@@ -140,14 +144,14 @@ pub fn simulate(
             step as f64 * MESSAGE_LENGTH,
             (step + 1) as f64 * MESSAGE_LENGTH,
         );
-        let p: Vec<f64> = pulses
+        let p: Vec<Time> = pulses
             .iter()
             .filter(|&&t| t >= a && t < b)
-            .map(|t| run.start + t)
+            .map(|&t| Time::from_nanos(at(t)))
             .collect();
-        messages.push((run.start + b, RawMessage::Pulses(p)));
+        messages.push((log(b), RawMessage::Pulses(p)));
         for &(t, w) in speeds.iter().filter(|&&(t, _)| t >= a && t < b) {
-            messages.push((run.start + t, RawMessage::Speed(w)));
+            messages.push((log(t), RawMessage::Speed(w)));
         }
         for (s, (_, _, samples)) in sensors.iter().zip(&records) {
             let n0 = step * per;
@@ -156,10 +160,10 @@ pub fn simulate(
                 continue;
             }
             messages.push((
-                run.start + b,
+                log(b),
                 RawMessage::Waveform(Waveform {
                     header: Header {
-                        stamp: Time::from_secs_f64(run.start + n0 as f64 / run.sample_rate),
+                        stamp: Time::from_nanos(at(n0 as f64 / run.sample_rate)),
                         frame_id: String::new(),
                     },
                     sensor: s.name.clone(),
@@ -175,28 +179,57 @@ pub fn simulate(
             ));
         }
     }
-    messages.sort_by(|a, b| a.0.total_cmp(&b.0));
+    messages.sort_by_key(|m| m.0);
     Ok(RawRecording {
         messages,
         ..Default::default()
     })
 }
 
+/// One tracked block of a replay, its times in seconds since the recording's start (its first
+/// log time), subtracted in integer nanoseconds.
+#[derive(Debug, Clone)]
+pub struct ReplayedBlock {
+    /// The block's first instant (a keyphasor pulse), in the waveform's clock [s].
+    pub start: f64,
+    /// Its angular centre, where the window peaks: the time the estimate describes
+    /// (`OrderTrack.header.stamp`) [s].
+    pub centre: f64,
+    /// Its last instant [s].
+    pub end: f64,
+    /// The log time of the waveform message after which it came out [s].
+    pub available: f64,
+    pub output: TrackedOutput,
+}
+
 /// A replay of a raw-signal recording through the tracked channels.
 #[derive(Debug, Clone)]
 pub struct WaveformReplay {
-    /// Every block of every channel: the time since the recording's start [s] and what the node
-    /// would publish.
-    pub outputs: Vec<(f64, TrackedOutput)>,
-    /// Per channel, when its alarm output rose, since the start [s].
+    /// Every block of every channel, in the order they came out.
+    pub outputs: Vec<ReplayedBlock>,
+    /// Per channel, when its alarm output rose (log time since the start) [s].
     pub raised: Vec<Vec<f64>>,
     pub counters: TrackingCounters,
-    /// Waveforms refused, with the reason (first 20).
-    pub refusals: Vec<String>,
+    /// Waveforms, keyphasor pulses and speed samples refused, by kind.
+    pub refusals: Tally,
+    /// Notices (gaps, restarts, dropped samples), by kind.
+    pub notices: Tally,
+    /// The scatter of the keyphasor pulse intervals at the end.
+    pub scatter: Option<PulseScatter>,
+    /// Set when that scatter biases the highest tracked order by more than 1 %.
+    pub jitter: Option<JitterWarning>,
+}
+
+impl WaveformReplay {
+    /// True when waveforms came and every one was refused.
+    pub fn all_waveforms_refused(&self) -> bool {
+        let c = self.counters;
+        c.waveforms > 0 && c.refused_waveforms == c.waveforms
+    }
 }
 
 /// Runs the tracked channels of `cfg` (`infos[i]`, `models[i]`) over `rec`, with the node's
-/// `settings` (alarm, staleness); times are the recording's log times.
+/// `settings` (alarm, staleness); the node's clock is the recording's log time since its start.
 pub fn replay(
     rec: &RawRecording,
     cfg: &TrackingConfig,
@@ -204,26 +237,38 @@ pub fn replay(
     models: &[Arc<dyn BandModel>],
     settings: &NodeSettings,
 ) -> Result<WaveformReplay, crate::signal::SignalError> {
-    let t0 = rec.messages.first().map_or(0.0, |(t, _)| *t);
+    let ns = |t: u64| i64::try_from(t).unwrap_or(i64::MAX);
+    let t0 = rec.messages.first().map_or(0, |(t, _)| ns(*t));
+    let since = |t: i64| nanos_to_secs(t - t0);
     let n = infos.len();
     let mut tracking = Tracking::new(cfg, infos, settings, 0.0)?;
     let mut out = WaveformReplay {
         outputs: Vec::new(),
         raised: vec![Vec::new(); n],
         counters: TrackingCounters::default(),
-        refusals: Vec::new(),
+        refusals: Tally::default(),
+        notices: Tally::default(),
+        scatter: None,
+        jitter: None,
     };
     let mut asserted = vec![false; n];
     for (t, m) in &rec.messages {
-        let now = t - t0;
+        let now = since(ns(*t));
         match m {
             RawMessage::Pulses(p) => tracking.on_pulses(p),
-            RawMessage::Speed(w) => tracking.on_speed(*t, *w),
-            RawMessage::Waveform(w) => match tracking.on_waveform(now, w, models) {
-                Ok(outs) => out.outputs.extend(outs.into_iter().map(|o| (now, o))),
-                Err(e) if out.refusals.len() < 20 => out.refusals.push(e.to_string()),
-                Err(_) => {}
-            },
+            RawMessage::Speed(w) => tracking.on_speed(Time::from_nanos(ns(*t)), *w),
+            RawMessage::Waveform(w) => {
+                // A refusal is counted and tallied by the tracking.
+                if let Ok(outs) = tracking.on_waveform(now, w, models) {
+                    out.outputs.extend(outs.into_iter().map(|o| ReplayedBlock {
+                        start: since(o.block.start),
+                        centre: since(o.block.centre),
+                        end: since(o.block.end),
+                        available: now,
+                        output: o,
+                    }));
+                }
+            }
         }
         for (i, m) in tracking.monitors().iter().enumerate() {
             let a = m.verdict().asserted;
@@ -234,5 +279,9 @@ pub fn replay(
         }
     }
     out.counters = tracking.counters();
+    out.refusals = tracking.refusals().clone();
+    out.notices = tracking.notices().clone();
+    out.scatter = tracking.pulse_scatter();
+    out.jitter = tracking.jitter_warning();
     Ok(out)
 }

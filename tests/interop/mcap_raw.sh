@@ -17,6 +17,6 @@ cat "$DIR/report.txt" >&2
 TRUTH=$(sed -n 's/^TRUTH=//p' "$DIR/report.txt")
 "$BIN" replay --input "$DIR/theirs/bag" --out "$DIR/replay"
 # Every 1X block after the first: within 1 % of the truth.
-awk -F, -v truth="$TRUTH" 'NR > 1 && $2 == "order1_x" { n++; if (n > 1) { e = ($6 - truth) / truth; if (e < 0) e = -e; if (e > worst) worst = e } }
+awk -F, -v truth="$TRUTH" 'NR > 1 && $5 == "order1_x" { n++; if (n > 1) { e = ($9 - truth) / truth; if (e < 0) e = -e; if (e > worst) worst = e } }
   END { printf "rosbags-written recording: %d 1X blocks, worst amplitude error %.4f %%\n", n, 100 * worst;
         if (n < 20 || worst > 0.01) exit 1 }' "$DIR/replay/tracked.csv"

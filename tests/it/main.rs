@@ -17,10 +17,10 @@ mod node;
 mod output;
 mod pce;
 mod plot;
+mod raw_replay;
 mod replay;
 mod report;
 mod response;
-#[cfg(feature = "security")]
 mod signal;
 mod study;
 mod surrogate;

@@ -238,18 +238,20 @@ fn unchunked(file: &[u8]) -> Vec<u8> {
     w.into_inner().into_inner()
 }
 
-pub(crate) fn raw_recording(messages: usize, samples: usize) -> Vec<(f64, RawMessage)> {
-    let t0 = 1_767_225_600.0;
+pub(crate) fn raw_recording(messages: usize, samples: usize) -> Vec<(u64, RawMessage)> {
+    let t0: u64 = 1_767_225_600_000_000_000;
+    let ms = 1_000_000;
+    let time = |t: u64| Time::from_nanos(t as i64);
     let mut v = Vec::new();
-    for k in 0..messages {
-        let t = t0 + 0.1 * k as f64;
-        v.push((t, RawMessage::Pulses(vec![t - 0.05, t])));
-        v.push((t + 0.01, RawMessage::Speed(600.0 + k as f64)));
+    for k in 0..messages as u64 {
+        let t = t0 + 100 * ms * k;
+        v.push((t, RawMessage::Pulses(vec![time(t - 50 * ms), time(t)])));
+        v.push((t + 10 * ms, RawMessage::Speed(600.0 + k as f64)));
         v.push((
-            t + 0.02,
+            t + 20 * ms,
             RawMessage::Waveform(Waveform {
                 header: Header {
-                    stamp: Time::from_secs_f64(t),
+                    stamp: time(t),
                     frame_id: String::new(),
                 },
                 sensor: "probe_x".into(),
@@ -258,7 +260,7 @@ pub(crate) fn raw_recording(messages: usize, samples: usize) -> Vec<(f64, RawMes
                 quantity: Waveform::QUANTITY_DISPLACEMENT,
                 sample_rate: 25_600.0,
                 samples: (0..samples)
-                    .map(|i| 1e-6 * ((i * 7 + k * 13) as f64 * 0.37).sin())
+                    .map(|i| 1e-6 * ((i as u64 * 7 + k * 13) as f64 * 0.37).sin())
                     .collect(),
             }),
         ));

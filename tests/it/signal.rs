@@ -21,6 +21,7 @@ use rand::rngs::StdRng;
 use rand::SeedableRng;
 
 mod inputs;
+mod jitter;
 
 const FS: f64 = 25_600.0;
 /// (order, amplitude, phase [rad]) of the three-order test signal.

@@ -125,10 +125,10 @@ fn feed(
     let mut asserted = Vec::new();
     for step in 0..200 {
         let (a, b) = (step as f64 * 0.1, (step + 1) as f64 * 0.1);
-        let p: Vec<f64> = pulses
+        let p: Vec<Time> = pulses
             .iter()
             .filter(|&&t| t >= a && t < b)
-            .map(|t| T0 + t)
+            .map(|t| Time::from_secs_f64(T0 + t))
             .collect();
         tracking.on_pulses(&p);
         for &(ch, sensor, r) in streams {
@@ -293,11 +293,11 @@ fn bad_waveforms_are_refused_with_the_reason_and_tracking_goes_on() {
     let mut n = 0;
     for k in 0..48 {
         let (a, b) = (k as f64 * 0.1, (k + 1) as f64 * 0.1);
-        let p: Vec<f64> = probe
+        let p: Vec<Time> = probe
             .pulses
             .iter()
             .filter(|&&t| t >= a && t < b)
-            .map(|t| T0 + t)
+            .map(|t| Time::from_secs_f64(T0 + t))
             .collect();
         tracking.on_pulses(&p);
         n += tracking

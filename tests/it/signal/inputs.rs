@@ -259,7 +259,24 @@ fn bad_inputs_are_refused_or_counted_with_the_reason_and_tracking_resumes() {
     for (t, w) in rec.speeds.iter().skip(1) {
         tr.push_speed(*t, *w).unwrap();
     }
-    tr.push_waveform(0.0, FS, &rec.samples).unwrap();
+    // The whole record in one message is longer than the horizon: refused, naming `samples`,
+    // even with its reference all there (a message is one short block).
+    let max = tr.max_message_samples(FS);
+    assert_eq!(max, (tr.config().horizon * FS).floor() as usize);
+    assert!(rec.samples.len() > max);
+    let e = tr.push_waveform(0.0, FS, &rec.samples).unwrap_err();
+    assert!(
+        matches!(e, SignalError::LongBlock { count, max: m, .. } if count == rec.samples.len() && m == max),
+        "{e:?}"
+    );
+    assert!(
+        e.is_refusal() && e.to_string().contains("samples has"),
+        "{e}"
+    );
+    assert!(tr.push_waveform(0.0, FS, &rec.samples[..max + 1]).is_err());
+    for (k, chunk) in rec.samples.chunks(max).enumerate() {
+        tr.push_waveform((k * max) as f64 / FS, FS, chunk).unwrap();
+    }
     resumes_after(&tr.take_estimates(), 0.0);
 }
 
