@@ -131,6 +131,9 @@ pub enum Decision {
     /// The alarm is not armed: the node serves the uncalibrated prior band and is configured
     /// (`calibration.uncalibrated_alarm: disarmed`) not to alarm on it.
     NotArmed = 3,
+    /// The speed input is stale (no message for longer than the stale timeout): the band is
+    /// not known, so neither is the threshold.
+    Stale = 4,
 }
 
 /// One evaluation's inputs from the band at the current speed.
@@ -256,6 +259,19 @@ impl Alarm {
         }
         let residual = measured.map_or(f64::NAN, |m| m - threshold);
         self.last = self.verdict_for(decision, threshold, residual);
+        self.last
+    }
+
+    /// No decision because the speed input is stale: as for any missing decision, an on-delay or
+    /// off-delay under way restarts (Pending is Normal again, Clearing Active again) and what is
+    /// raised stays raised, so a silent plant neither raises nor clears an alarm on a timer.
+    pub fn stale(&mut self) -> Verdict {
+        self.cond = match self.cond {
+            Cond::Pending { .. } => Cond::Normal,
+            Cond::Clearing { .. } => Cond::Active,
+            c => c,
+        };
+        self.last = self.verdict_for(Decision::Stale, f64::NAN, f64::NAN);
         self.last
     }
 
@@ -563,6 +579,35 @@ mod tests {
             assert!(e.to_string().contains(f));
         }
         assert!(cfg().validate().is_ok());
+    }
+
+    #[test]
+    fn a_stale_speed_restarts_the_delays_and_holds_what_is_raised() {
+        let cfg = AlarmConfig {
+            on_delay: 1.0,
+            off_delay: 1.0,
+            ..AlarmConfig::default()
+        };
+        let band = || BandInput {
+            upper: 1.0,
+            in_range: true,
+        };
+        let hi = 2.0 * cfg.threshold(1.0);
+        let mut a = Alarm::new(cfg);
+        assert_eq!(a.evaluate(0.0, Some(hi), band()).state, State::Pending);
+        let v = a.stale();
+        assert_eq!((v.state, v.decision), (State::Normal, Decision::Stale));
+        assert!(v.threshold.is_nan() && v.residual.is_nan() && !v.asserted);
+        // The on-delay counts again from the first sample after the silence.
+        assert_eq!(a.evaluate(5.0, Some(hi), band()).state, State::Pending);
+        assert_eq!(a.evaluate(5.5, Some(hi), band()).state, State::Pending);
+        assert_eq!(a.evaluate(6.0, Some(hi), band()).state, State::Active);
+        // Raised, then clearing, then silent: raised it stays.
+        assert_eq!(a.evaluate(6.1, Some(0.0), band()).state, State::Clearing);
+        let v = a.stale();
+        assert_eq!((v.state, v.asserted), (State::Active, true));
+        assert_eq!(a.evaluate(9.0, Some(0.0), band()).state, State::Clearing);
+        assert_eq!(a.evaluate(10.0, Some(0.0), band()).state, State::Normal);
     }
 
     #[test]

@@ -10,6 +10,7 @@ uint8 DECISION_EVALUATED = 0
 uint8 DECISION_OUT_OF_RANGE = 1   # speed outside the surrogate's range: no alarm decision
 uint8 DECISION_NO_MEASUREMENT = 2 # no usable measurement yet
 uint8 DECISION_NOT_ARMED = 3      # not armed: uncalibrated prior band, configured disarmed
+uint8 DECISION_STALE = 4          # the speed input is stale: delays restarted, a raised alarm held
 
 std_msgs/Header header
 uint8 state                 # one of STATE_*

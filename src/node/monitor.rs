@@ -266,13 +266,16 @@ impl Monitor {
             return false;
         };
         let before = self.alarm.verdict();
-        let measured = if self.fresh.at(t).measurement_stale {
+        let fresh = self.fresh.at(t);
+        let measured = if fresh.measurement_stale {
             None
         } else {
             self.measured
         };
         let after = if !self.armed() {
             self.alarm.disarm()
+        } else if fresh.speed_stale {
+            self.alarm.stale()
         } else {
             self.alarm.evaluate(
                 t,
@@ -289,6 +292,16 @@ impl Monitor {
             before.latched,
             before.decision,
         ) != (after.state, after.asserted, after.latched, after.decision)
+    }
+
+    /// The periodic check at `now` [s]: once the speed input is stale the alarm has no decision
+    /// ([`Decision::Stale`], said so in its state and `/diagnostics`), instead of a Pending or
+    /// Clearing timer frozen at the last sample. True if its state changed.
+    pub fn on_tick(&mut self, now: f64) -> bool {
+        if !self.fresh.at(now).speed_stale || self.alarm.verdict().decision == Decision::Stale {
+            return false;
+        }
+        self.evaluate(now)
     }
 
     /// Holds the alarm latched again after a restart (its journal ended latched); true if its
@@ -496,6 +509,10 @@ impl Monitor {
                     "not armed: uncalibrated (calibration.uncalibrated_alarm = disarmed)"
                 }
                 (State::Normal, Decision::NoMeasurement) => "no decision: no measurement",
+                (State::Normal, Decision::Stale) => "no decision: the speed input is stale",
+                (State::Active, Decision::Stale) => {
+                    "ALARM held: the speed input is stale, no decision since"
+                }
                 (State::Normal, _) => "normal",
                 (State::Pending, _) => "exceedance, waiting for the on-delay",
                 (State::Active, _) => "ALARM: vibration above threshold",
@@ -600,6 +617,39 @@ mod tests {
         let (p, _) = m.on_speed(0.0, 150.0, &Const, Header::default()).unwrap();
         assert!(!p.in_range && p.alarm_threshold.is_nan());
         assert_eq!(m.counters().out_of_range, 1);
+    }
+
+    #[test]
+    fn a_silent_speed_input_gives_a_stale_decision_not_a_frozen_timer() {
+        let mut s = settings();
+        s.alarm.on_delay = 5.0;
+        let mut m = Monitor::new(s, 0.0);
+        m.on_speed(0.0, 50.0, &Const, Header::default()).unwrap();
+        m.on_measurement(0.1, 5e-6).unwrap();
+        assert_eq!(m.verdict().state, State::Pending);
+        // Nothing arrives: within the timeout no change, after it (2 s) no decision, said so.
+        assert!(!m.on_tick(1.5));
+        assert!(
+            m.on_tick(2.5),
+            "the state changes when the speed goes stale"
+        );
+        assert_eq!(
+            (m.verdict().state, m.verdict().decision),
+            (State::Normal, Decision::Stale)
+        );
+        assert!(!m.on_tick(3.5), "once");
+        let d = m.diagnostics(3.5, "/n", &RebuildStatus::default(), 5, Header::default());
+        assert_eq!(d.status[2].message, "no decision: the speed input is stale");
+        // A measurement alone does not decide on a stale band either.
+        m.on_measurement(4.0, 5e-6).unwrap();
+        assert_eq!(m.verdict().decision, Decision::Stale);
+        // The speed is back: the on-delay starts again from there.
+        m.on_speed(10.0, 50.0, &Const, Header::default()).unwrap();
+        m.on_measurement(10.1, 5e-6).unwrap();
+        assert_eq!(
+            (m.verdict().state, m.verdict().decision),
+            (State::Pending, Decision::Evaluated)
+        );
     }
 
     #[test]

@@ -12,7 +12,7 @@ use std::time::{Duration, Instant};
 use ros2_client::{ParameterValue, Publisher};
 use tokio::sync::mpsc;
 
-use crate::alarm::Verdict;
+use crate::alarm::{Decision, Verdict};
 use crate::config::node::Effect;
 use crate::msgs::{
     AlarmState, Calibration as CalibrationMsg, DiagnosticArray, Header, KeyValue, Prediction, Time,
@@ -417,6 +417,12 @@ impl EventLoop {
             d.status.extend(tr.statuses(now, &self.fqn));
         }
         let _ = self.pubs.diagnostics.async_publish(d).await;
+        // A silent speed input: no decision, published as a change (docs/design.md §Surrogate
+        // and node), not a Pending or Clearing timer frozen at the last sample.
+        let alarm_before = self.monitor.verdict();
+        if self.active && self.monitor.on_tick(now) {
+            self.publish_alarm_change(alarm_before).await;
+        }
         if self.commissioner.phase() == Phase::Learning {
             self.publish_calibration().await;
         }
@@ -496,34 +502,49 @@ impl EventLoop {
             self.publish_calibration().await;
         }
         if ch.alarm {
-            let after = self.monitor.verdict();
-            if after.state != alarm_before.state || after.latched != alarm_before.latched {
-                let level = if after.asserted && !alarm_before.asserted {
-                    LogLevel::Warn
-                } else {
-                    LogLevel::Info
-                };
-                let m = self.monitor.alarm_msg(self.header());
-                self.log.log(
-                    level,
-                    self.stamp(),
-                    &format!(
-                        "alarm {:?} → {:?}{}: measured {:.3} µm, threshold {:.3} µm at {:.0} r/min",
-                        alarm_before.state,
-                        after.state,
-                        if after.latched { " (latched)" } else { "" },
-                        m.measured * 1e6,
-                        m.threshold * 1e6,
-                        crate::units::to_rpm(m.shaft_speed),
-                    ),
-                );
-            }
-            if after.state != alarm_before.state || after.latched != alarm_before.latched {
-                self.journal(EntryKind::Transition, alarm_before);
-            }
-            let msg = self.monitor.alarm_msg(self.header());
-            let _ = self.pubs.alarm.async_publish(msg).await;
+            self.publish_alarm_change(alarm_before).await;
         }
+    }
+
+    /// Logs, journals and publishes the main alarm after a change from `alarm_before`.
+    async fn publish_alarm_change(&mut self, alarm_before: Verdict) {
+        let after = self.monitor.verdict();
+        if after.state != alarm_before.state || after.latched != alarm_before.latched {
+            let level = if after.asserted && !alarm_before.asserted {
+                LogLevel::Warn
+            } else {
+                LogLevel::Info
+            };
+            let m = self.monitor.alarm_msg(self.header());
+            let why = if after.decision == Decision::Stale {
+                format!(
+                    "no decision: the speed input is stale (no message for > {} s)",
+                    self.monitor.settings().stale_timeout
+                )
+            } else {
+                format!(
+                    "measured {:.3} µm, threshold {:.3} µm at {:.0} r/min",
+                    m.measured * 1e6,
+                    m.threshold * 1e6,
+                    crate::units::to_rpm(m.shaft_speed),
+                )
+            };
+            self.log.log(
+                level,
+                self.stamp(),
+                &format!(
+                    "alarm {:?} → {:?}{}: {why}",
+                    alarm_before.state,
+                    after.state,
+                    if after.latched { " (latched)" } else { "" },
+                ),
+            );
+        }
+        if after.state != alarm_before.state || after.latched != alarm_before.latched {
+            self.journal(EntryKind::Transition, alarm_before);
+        }
+        let msg = self.monitor.alarm_msg(self.header());
+        let _ = self.pubs.alarm.async_publish(msg).await;
     }
 
     /// Appends an entry for the main alarm to the journal (before the state is published); a

@@ -460,6 +460,58 @@ fn alarm_raises_latches_and_is_acknowledged() {
     assert_eq!((a.state, a.asserted, a.latched), (0, false, false));
 }
 
+/// A plant that falls silent while the alarm waits for its on-delay (a partition, issue 24):
+/// the alarm goes to no decision, `DECISION_STALE`, within the stale timeout and a diagnostics
+/// period, instead of sitting in Pending on a frozen timer; when the plant is back the
+/// on-delay starts afresh.
+#[test]
+#[ignore = "starts DDS: run tests/interop/node.sh (inside unshare --net)"]
+fn a_silent_plant_gives_a_stale_alarm_decision_not_a_frozen_timer() {
+    let mut s = fast_settings();
+    s.alarm.on_delay = 60.0;
+    s.stale_timeout = 0.5;
+    let _node = NodeUnderTest::start(95, s, builder(0));
+    let peer = Peer::new(95);
+    let w = 600.0;
+    let threshold = peer.wait_for_prediction(w, T).alarm_threshold;
+    let feed = |ms: u64| {
+        let mut got = Vec::new();
+        let t0 = Instant::now();
+        while t0.elapsed() < Duration::from_millis(ms) {
+            peer.speed.publish(Float64 { data: w }).unwrap();
+            peer.measured
+                .publish(Float64 {
+                    data: 2.0 * threshold,
+                })
+                .unwrap();
+            std::thread::sleep(Duration::from_millis(10));
+            got.extend(drain(&peer.alarm));
+        }
+        got
+    };
+    let pending = feed(800);
+    assert_eq!(pending.last().map(|a| a.state), Some(1), "Pending");
+    // Silence: the next state says why there is no decision.
+    let t0 = Instant::now();
+    let mut stale = None;
+    while stale.is_none() && t0.elapsed() < T {
+        stale = drain(&peer.alarm).into_iter().find(|a| a.decision == 4);
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let stale = stale.expect("no stale decision within 10 s of silence");
+    assert_eq!((stale.state, stale.asserted), (0, false));
+    assert!(stale.threshold.is_nan());
+    assert!(
+        t0.elapsed() < Duration::from_secs(2),
+        "{:?} after the silence began",
+        t0.elapsed()
+    );
+    // The plant is back: Pending again, evaluated.
+    let back = feed(500);
+    let last = back.last().expect("alarm states after the silence");
+    assert_eq!((last.state, last.decision), (1, 0));
+}
+
 #[test]
 #[ignore = "starts DDS: run tests/interop/node.sh (inside unshare --net)"]
 fn stale_inputs_warn_and_bad_messages_are_counted() {
