@@ -216,14 +216,11 @@ impl Interfaces {
         self.by_name.iter().map(|(k, v)| (k.as_str(), v))
     }
 
-    /// The hash that an endpoint of DDS type `dds_type` carries, with the type it is of:
-    /// `pkg::msg::dds_::Name_` is `pkg/msg/Name`; a service's `pkg::srv::dds_::Name_Request_`
-    /// and `Name_Response_` are both the service `pkg/srv/Name`, as rmw has it.
-    pub fn for_dds_type(&self, dds_type: &str) -> Option<(&str, &Interface)> {
-        let type_name = ros_type_name(dds_type)?;
-        self.by_name
-            .get_key_value(&type_name)
-            .map(|(k, v)| (k.as_str(), v))
+    /// The type whose hash an endpoint of DDS type `dds_type` carries: `pkg::msg::dds_::Name_`
+    /// is `pkg/msg/Name`; a service's `pkg::srv::dds_::Name_Request_` and `Name_Response_` are
+    /// both the service `pkg/srv/Name`, as rmw has it.
+    pub fn for_dds_type(&self, dds_type: &str) -> Option<&Interface> {
+        self.by_name.get(&ros_type_name(dds_type)?)
     }
 }
 
@@ -290,14 +287,21 @@ mod tests {
             Some("std_msgs/msg/Empty")
         );
         let k = Interfaces::known();
-        let (req, _) = k
+        let name = |i: &Interface| i.description.type_description.type_name.clone();
+        let req = k
             .for_dds_type("rcl_interfaces::srv::dds_::GetParameters_Request_")
             .unwrap();
-        let (resp, i) = k
+        let resp = k
             .for_dds_type("rcl_interfaces::srv::dds_::GetParameters_Response_")
             .unwrap();
-        assert_eq!((req, resp), ("rcl_interfaces/srv/GetParameters", req));
-        assert_eq!(i.hash, k.get(req).unwrap().hash);
+        assert_eq!(
+            (name(req), name(resp)),
+            ("rcl_interfaces/srv/GetParameters".into(), name(req))
+        );
+        assert_eq!(
+            resp.hash,
+            k.get("rcl_interfaces/srv/GetParameters").unwrap().hash
+        );
         for bad in [
             "std_msgs/msg/Empty",
             "std_msgs::msg::Empty_",

@@ -13,6 +13,7 @@ use ros2_client::{Name, Node, ServiceMapping, ServiceTypeName};
 use serde::{Deserialize, Serialize};
 
 use crate::interfaces::{Interface, Interfaces, TypeDescription, TypeSource};
+use crate::msgs::KeyValue;
 
 /// The types the node's endpoints use, by hash: what `~/get_type_description` answers for
 /// (rcl's node type cache). Filled as the Context makes endpoints.
@@ -26,7 +27,7 @@ impl TypesInUse {
     pub fn lookup(&self) -> TypeHashes {
         let by_hash = self.by_hash.clone();
         Arc::new(move |dds_type: &str| {
-            let (_, i) = Interfaces::known().for_dds_type(dds_type)?;
+            let i = Interfaces::known().for_dds_type(dds_type)?;
             by_hash
                 .lock()
                 .unwrap_or_else(|e| e.into_inner())
@@ -88,13 +89,6 @@ pub struct GetTypeDescriptionRequest {
     pub include_type_sources: bool,
 }
 
-/// `type_description_interfaces/msg/KeyValue`.
-#[derive(Debug, Clone, Default, Serialize, Deserialize)]
-pub struct KeyValue {
-    pub key: String,
-    pub value: String,
-}
-
 /// `type_description_interfaces/srv/GetTypeDescription` response.
 #[derive(Debug, Clone, Default, Serialize, Deserialize)]
 pub struct GetTypeDescriptionResponse {
@@ -102,6 +96,8 @@ pub struct GetTypeDescriptionResponse {
     pub failure_reason: String,
     pub type_description: TypeDescription,
     pub type_sources: Vec<TypeSource>,
+    /// `type_description_interfaces/msg/KeyValue[]`: the same two strings as
+    /// diagnostic_msgs' KeyValue, so the same bytes.
     pub extra_information: Vec<KeyValue>,
 }
 
