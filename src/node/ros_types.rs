@@ -128,7 +128,7 @@ pub fn serve_type_description(
         let mut requests = std::pin::pin!(server.receive_request_stream());
         while let Some(r) = requests.next().await {
             let Ok((id, req)) = r else { continue };
-            let _ = server.async_send_response(id, types.answer(&req)).await;
+            super::ros_service::respond(&server, id, types.answer(&req)).await;
         }
     }))
 }

@@ -800,6 +800,7 @@ mod params;
 mod ros_run;
 #[cfg(feature = "security")]
 pub(crate) mod security;
+mod services;
 mod signals;
 mod tracking;
 mod type_hashes;
