@@ -193,6 +193,13 @@ node:
   stale_timeout: 2.0     # [s]
   diagnostics_period: 1.0  # [s]
   alarm: { margin: 0.1, on_delay: 0.5, off_delay: 2.0, hysteresis: 0.05, latching: false }
+  # The early warning (docs/design.md §Detection): a two-sided CUSUM on the residual of each
+  # measurement. false_alarm_interval [s] at sample_rate [Hz] sets its threshold (31557600 s: one
+  # year); design_shift [noise σ]; coverage of the published band of the measurement;
+  # nuisance_coverage of the band's own error it allows for; prior_noise: the noise on the
+  # uncalibrated band; learn_samples: measurements to learn the residuals' correlation on.
+  detection: { enabled: true, false_alarm_interval: 31557600.0, sample_rate: 25.0, design_shift: 1.0,
+               coverage: 0.95, nuisance_coverage: 0.999, prior_noise: 0.02, learn_samples: 250 }
   # off | learn; prior | disarmed (the alarm before a calibration); the calibration file.
   calibration: { commissioning: off, uncalibrated_alarm: prior, file: "" }
   # The uncertain parameters: interval [s(1 − ξ), s(1 + ξ)] × the configured nominal. They make

@@ -17,6 +17,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/Waveform.msg"
   "msg/Keyphasor.msg"
   "msg/OrderTrack.msg"
+  "msg/Alert.msg"
   DEPENDENCIES std_msgs builtin_interfaces
 )
 

@@ -8,6 +8,7 @@ pub mod alarm;
 pub mod calibration;
 pub mod cli;
 pub mod config;
+pub mod detection;
 pub mod interfaces;
 pub mod model;
 pub mod msgs;

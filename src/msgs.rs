@@ -154,6 +154,12 @@ pub struct Prediction {
     pub order: f64,
     /// [`Waveform::QUANTITY_DISPLACEMENT`], `VELOCITY` or `ACCELERATION`: the unit of the band.
     pub quantity: u8,
+    /// Lower bound of where the next measurement should fall, NaN without one [m].
+    pub measurement_lower: f64,
+    /// Upper bound of where the next measurement should fall, NaN without one [m].
+    pub measurement_upper: f64,
+    /// Coverage of that band [-].
+    pub measurement_coverage: f64,
 }
 
 impl Prediction {
@@ -163,6 +169,53 @@ impl Prediction {
     pub const BOUNDS_QUANTILE: u8 = 1;
     pub const BAND_PRIOR: u8 = 0;
     pub const BAND_CALIBRATED: u8 = 1;
+}
+
+/// `gearbox_monitor_msgs/msg/Alert`: the early warning of one channel.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct Alert {
+    pub header: Header,
+    /// [`Alert::STATE_NONE`], `STATE_UP` or `STATE_DOWN`.
+    pub state: u8,
+    /// [`Alert::DECISION_EVALUATED`], `LEARNING`, `NO_BAND` or `DISABLED`.
+    pub decision: u8,
+    pub raised_at: Time,
+    pub onset: Time,
+    /// Relative change of the amplitude since the onset [-].
+    pub change: f64,
+    /// The same in measurement-noise σ [-].
+    pub shift: f64,
+    /// Standardized residual of the last measurement [-].
+    pub residual: f64,
+    /// [m]
+    pub measured: f64,
+    /// [m]
+    pub measurement_lower: f64,
+    /// [m]
+    pub measurement_upper: f64,
+    /// [-]
+    pub statistic_up: f64,
+    /// [-]
+    pub statistic_down: f64,
+    /// [-]
+    pub threshold: f64,
+    /// [s]
+    pub false_alarm_interval: f64,
+    pub surrogate_id: u64,
+    pub calibration_id: u64,
+    pub channel: String,
+    /// [-]
+    pub order: f64,
+}
+
+impl Alert {
+    pub const STATE_NONE: u8 = 0;
+    pub const STATE_UP: u8 = 1;
+    pub const STATE_DOWN: u8 = 2;
+    pub const DECISION_EVALUATED: u8 = 0;
+    pub const DECISION_LEARNING: u8 = 1;
+    pub const DECISION_NO_BAND: u8 = 2;
+    pub const DECISION_DISABLED: u8 = 3;
 }
 
 /// `gearbox_monitor_msgs/msg/AlarmState`. `state` and `decision` use the numbering of

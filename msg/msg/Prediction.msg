@@ -31,3 +31,9 @@ bool alarm_armed            # false: no alarm decision on this band (uncalibrate
 string channel              # "measured" for the channel fed on vibration/measured, else tracking.channels[].name
 float64 order               # order of the pinion speed the band is for: 1 = 1X, 46 = gear mesh [-]
 uint8 quantity              # Waveform.QUANTITY_*: the mean/std/lower/upper above are then in [m | m/s | m/s^2]
+# Where the next *measurement* should fall: the band of the amplitude (its spread and the model's
+# error) and the measurement noise together, at measurement_coverage (docs/design.md, Detection).
+# On a calibrated band the noise is the calibration's estimate, on the prior band node.detection.prior_noise.
+float64 measurement_lower   # NaN without a band [m | m/s | m/s^2, see quantity]
+float64 measurement_upper   # NaN without a band [m | m/s | m/s^2, see quantity]
+float64 measurement_coverage # [-]

@@ -25,7 +25,7 @@ use super::raw::{simulate_raw, RawArgs};
 use super::recording::{write_recording, Format};
 use crate::alarm::State;
 use crate::config::node::{Commissioning, UncalibratedAlarm};
-use crate::msgs::{AlarmState, Calibration, Float64, Prediction};
+use crate::msgs::{AlarmState, Alert, Calibration, Float64, Prediction};
 use crate::node::launch::launch;
 use crate::node::ros::{self, types};
 use crate::plot::replay::{PlotPoint, ReplayPlot};
@@ -233,6 +233,7 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
     let t_pred = topic("~/prediction", types::ours("Prediction"), &rel)?;
     let t_alarm = topic("~/alarm", types::ours("AlarmState"), &latched)?;
     let t_cal = topic("~/calibration", types::ours("Calibration"), &latched)?;
+    let t_alert = topic("~/alert", types::ours("Alert"), &latched)?;
     fn e<E: std::fmt::Debug>(e: E) -> anyhow::Error {
         anyhow!("DDS: {e:?}")
     }
@@ -250,6 +251,9 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
         .map_err(e)?;
     let cal_sub: Subscription<Calibration> = peer
         .create_subscription(&t_cal, Some(latched.clone()))
+        .map_err(e)?;
+    let alert_sub: Subscription<Alert> = peer
+        .create_subscription(&t_alert, Some(latched.clone()))
         .map_err(e)?;
     let mut raw_feed = match &raw {
         Some(rec) => Some(RawFeed::new(
@@ -289,6 +293,10 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
     // (row index, asserted) at each change of the alarm output.
     let mut transitions: Vec<(usize, bool)> = Vec::new();
     let mut last_state = "normal";
+    // (row index, the alert) at each early warning raised.
+    let mut alerts: Vec<(usize, Alert)> = Vec::new();
+    let mut alert_cursor = 0usize;
+    let mut last_alert = Alert::STATE_NONE;
     let mut cal = CalView::default();
     let mut last_view = Instant::now() - Duration::from_secs(10);
     let start = Instant::now();
@@ -307,6 +315,19 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
                 seen[k].band = Some((p.lower, p.upper, p.alarm_threshold));
                 seen[k].surrogate_id = p.surrogate_id;
                 pred_cursor = k + 1;
+            }
+        }
+        for a in drain(&alert_sub) {
+            let raised_before = alerts.last().map(|x| x.1.raised_at);
+            let new = a.state != Alert::STATE_NONE && last_alert != a.state;
+            last_alert = a.state;
+            if new && raised_before != Some(a.raised_at) {
+                if let Some(k) =
+                    (alert_cursor..seen.len()).find(|&k| seen[k].row.measured == a.measured)
+                {
+                    alert_cursor = k;
+                    alerts.push((k, a));
+                }
             }
         }
         for a in drain(&alarm_sub) {
@@ -494,6 +515,23 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
             None => say!("fault not detected"),
         }
     }
+    let early: Vec<(f64, &Alert)> = alerts.iter().map(|(k, a)| (time_of(*k), a)).collect();
+    say!("early warnings raised: {}", early.len());
+    for (t, a) in &early {
+        let onset = t - 1e-9 * (a.raised_at.as_nanos() - a.onset.as_nanos()) as f64;
+        let dir = if a.state == Alert::STATE_UP {
+            "up"
+        } else {
+            "down"
+        };
+        let vs_fault = fault.map_or(String::new(), |f| {
+            format!(", {:.2} s after the fault", t - f.time)
+        });
+        say!(
+            "  early warning at {t:.2} s{vs_fault}: the measurements moved {dir} by {:+.1} % since {onset:.2} s",
+            100.0 * a.change
+        );
+    }
     if let Some(f) = &raw_feed {
         f.summary(fault.map(|f| f.time));
     }
@@ -514,6 +552,11 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
         facts.push((
             "fault detected at [s]".into(),
             found.map_or("not detected".into(), |t| format!("{t:.2}")),
+        ));
+        let warned = early.iter().find(|x| x.0 >= f.time);
+        facts.push((
+            "fault warned of at [s]".into(),
+            warned.map_or("not warned of".into(), |x| format!("{:.2}", x.0)),
         ));
     }
     let html = write_file(&dir, "report.html", &demo_report(&plot, facts).to_html())?;

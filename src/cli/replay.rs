@@ -16,6 +16,7 @@ use super::common::{calibration_path, load_config, output_dir, read_store, write
 use super::recording::{open_recording, Format, TopicArgs};
 use crate::calibration::StoredCalibration;
 use crate::config::node::{Commissioning, UncalibratedAlarm};
+use crate::config::tracking::MEASURED_CHANNEL;
 use crate::config::Config;
 use crate::node::band::{BandModel, BandModelBuilder};
 use crate::node::commissioning::Commissioner;
@@ -125,6 +126,7 @@ pub fn run(args: &ReplayArgs) -> anyhow::Result<()> {
     let dir = output_dir(&args.out)?;
     let p = write_file(&dir, "predictions.csv", &r.predictions_csv())?;
     let a = write_file(&dir, "alarms.csv", &r.alarms_csv())?;
+    let d = write_file(&dir, "detections.csv", &r.detections_csv(MEASURED_CHANNEL))?;
     let title = format!("Replay of {}", input.display());
     let plot = ReplayPlot::from_evaluations(&title, &r.evaluations, &r.raised(), &r.cleared());
     let svg = plot.to_svg(1000, 800).map_err(anyhow::Error::msg)?;
@@ -141,9 +143,10 @@ pub fn run(args: &ReplayArgs) -> anyhow::Result<()> {
     }
     print_summary(&r);
     say!(
-        "wrote {}, {}, {} and {}",
+        "wrote {}, {}, {}, {} and {}",
         p.display(),
         a.display(),
+        d.display(),
         s.display(),
         html.display()
     );
@@ -332,6 +335,22 @@ pub fn print_summary(r: &Replay) {
             a[1],
             a[2],
             a[3]
+        );
+    }
+    say!(
+        "early warnings (CUSUM on the residual, both ways): {}",
+        r.detections.len()
+    );
+    for d in &r.detections {
+        say!(
+            "  early warning at {:.2} s: {} by {:+.1} % ({:+.1} noise σ) since {:.2} s{}",
+            d.time,
+            d.direction.name(),
+            100.0 * d.size,
+            d.shift,
+            d.onset,
+            d.cleared
+                .map_or(String::new(), |t| format!(", over at {t:.2} s"))
         );
     }
 }

@@ -20,7 +20,8 @@ use crate::config::Config;
 use crate::telemetry::plant::{SpeedProfile, TrueParameters};
 use crate::units;
 use crate::validation::studies::{
-    coverage, detection, draw_truth, healthy_alarms, healthy_profiles, CoverageReport, FaultKind,
+    coverage, detection, draw_truth, healthy_alarms, healthy_counts, healthy_profiles,
+    CoverageReport, FaultKind,
 };
 use crate::validation::{Bench, Run};
 
@@ -39,6 +40,10 @@ pub struct ValidateArgs {
     /// Seed of the plants.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Length of the long healthy run of one calibrated plant, for the early warning's false
+    /// alerts [h] (0: none).
+    #[arg(long, default_value_t = 24.0)]
+    pub long_run_hours: f64,
     /// Output folder.
     #[arg(long, default_value = "out/validate")]
     pub out: PathBuf,
@@ -153,7 +158,7 @@ pub fn run(args: &ValidateArgs) -> anyhow::Result<()> {
         let samples = bench.simulate(&Run::healthy(truth, paper, case.seed ^ 0x5eed))?;
         let o = bench.calibrate(&samples, case.seed)?;
         let band = bench.calibrated(&o.stored)?;
-        let count = healthy_alarms(
+        let [count, early] = healthy_counts(
             &bench,
             truth,
             &*band,
@@ -172,11 +177,11 @@ pub fn run(args: &ValidateArgs) -> anyhow::Result<()> {
             case.seed,
         )?;
         say!(
-            "false alarms, plant {} (excitation {:.2}): calibrated {} alarms in {} healthy runs; prior band {} runs of {} in alarm",
-            case.seed, case.truth[0], count.alarms, count.runs, prior.alarmed_runs, prior.runs
+            "false alarms, plant {} (excitation {:.2}): calibrated {} alarms and {} early warnings in {} healthy runs; prior band {} runs of {} in alarm",
+            case.seed, case.truth[0], count.alarms, early.alarms, count.runs, prior.alarmed_runs, prior.runs
         );
         fa.push(
-            json!({"seed": case.seed, "truth": case.truth, "calibrated": count, "prior": prior}),
+            json!({"seed": case.seed, "truth": case.truth, "calibrated": count, "early_warning": early, "prior": prior}),
         );
     }
 
@@ -193,15 +198,15 @@ pub fn run(args: &ValidateArgs) -> anyhow::Result<()> {
         for (kind, levels) in [
             (
                 FaultKind::DampingLoss,
-                vec![0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.4, 0.5],
+                vec![0.01, 0.02, 0.03, 0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.4, 0.5],
             ),
             (
                 FaultKind::StiffnessLoss,
-                vec![0.05, 0.1, 0.15, 0.2, 0.3, 0.4],
+                vec![0.01, 0.02, 0.03, 0.05, 0.1, 0.15, 0.2, 0.3, 0.4],
             ),
             (
                 FaultKind::StiffnessGain,
-                vec![0.05, 0.1, 0.15, 0.2, 0.3, 0.4],
+                vec![0.01, 0.02, 0.03, 0.05, 0.1, 0.15, 0.2, 0.3, 0.4],
             ),
         ] {
             let r = detection(
@@ -219,7 +224,10 @@ pub fn run(args: &ValidateArgs) -> anyhow::Result<()> {
             )?;
             let show = |l: Option<f64>| l.map_or("none".into(), |v| format!("{:.0} %", 100.0 * v));
             say!(
-                "detection, {kind:?}, plant at excitation {excitation}: calibrated {} (false alarms {}/{} runs), prior band {} (false alarms {}/{} runs)",
+                "detection, {kind:?}, plant at excitation {excitation}: early warning {} (false alerts {}/{} runs), calibrated alarm {} (false alarms {}/{} runs), prior band {} (false alarms {}/{} runs)",
+                show(r.limit_early),
+                r.healthy_early.alarmed_runs,
+                r.healthy_early.runs,
                 show(r.limit_calibrated),
                 r.healthy_calibrated.alarmed_runs,
                 r.healthy_calibrated.runs,
@@ -227,17 +235,67 @@ pub fn run(args: &ValidateArgs) -> anyhow::Result<()> {
                 r.healthy_prior.alarmed_runs,
                 r.healthy_prior.runs,
             );
-            if kind == FaultKind::DampingLoss {
-                if let Some(row) = r.rows.iter().find(|x| (x.level - 0.4).abs() < 1e-9) {
-                    say!(
-                        "  40 % damping loss: detected {} after onset (calibrated)",
-                        row.delay_calibrated
-                            .map_or("never".into(), |d| format!("{d:.2} s"))
-                    );
-                }
+            let delay = |d: Option<f64>| d.map_or("never".into(), |d| format!("{d:.2} s"));
+            for row in r
+                .rows
+                .iter()
+                .filter(|x| [0.05, 0.1, 0.4].contains(&x.level))
+            {
+                say!(
+                    "  {:.0} %: early warning {} after onset (onset estimate off by {}), calibrated alarm {}",
+                    100.0 * row.level,
+                    delay(row.delay_early),
+                    row.onset_error_early
+                        .map_or("-".into(), |e| format!("{e:+.2} s")),
+                    delay(row.delay_calibrated)
+                );
             }
             det.push(serde_json::to_value(&r)?);
         }
+    }
+
+    // A long healthy run of one calibrated plant: the calibration's own error must not
+    // accumulate into an alert. At the configured interval (one year) none is due; at 1 h and
+    // 10 min the count says how the real rate compares with the configured one.
+    let mut long = serde_json::Value::Null;
+    if args.long_run_hours > 0.0 {
+        let mut rng = StdRng::seed_from_u64(args.seed + 1100);
+        let mut truth = draw_truth(&bench, (1.2, 1.2), &mut rng);
+        truth.excitation = 1.2;
+        let o = bench.calibrate(&bench.simulate(&Run::healthy(truth, paper, 51))?, 51)?;
+        let band = bench.calibrated(&o.stored)?;
+        let duration = args.long_run_hours * 3600.0;
+        let day = SpeedProfile {
+            duration,
+            cycles: (duration / paper.duration).ceil().max(1.0) as u32,
+            ..paper
+        };
+        let t = Instant::now();
+        let samples = bench.simulate(&Run::healthy(truth, day, 52))?;
+        let mut rows = Vec::new();
+        for interval in [crate::detection::YEAR, 3600.0, 600.0] {
+            let mut settings = bench.settings.clone();
+            settings.detection.false_alarm_interval = interval;
+            let r = crate::telemetry::replay::replay(&samples, &*band, &settings);
+            let expected_at_most = duration / interval;
+            say!(
+                "a {:.0} h healthy run of a calibrated plant ({} measurements), false-alarm interval {:.0} s: {} early warnings (the configured rate allows {:.2}), {} alarms",
+                args.long_run_hours,
+                r.counters.measurements,
+                interval,
+                r.detections.len(),
+                expected_at_most,
+                r.raised().len()
+            );
+            rows.push(json!({
+                "false_alarm_interval_s": interval,
+                "measurements": r.counters.measurements,
+                "early_warnings": r.detections.len(),
+                "configured_rate_allows": expected_at_most,
+                "alarms": r.raised().len(),
+            }));
+        }
+        long = json!({"hours": args.long_run_hours, "truth": [truth.excitation, truth.mesh_stiffness, truth.bearing_stiffness, truth.bearing_damping], "runs": rows, "seconds": t.elapsed().as_secs_f64()});
     }
 
     // Model-form errors: a bearing one segment away, and an unbalance added to the
@@ -278,6 +336,7 @@ pub fn run(args: &ValidateArgs) -> anyhow::Result<()> {
         "coverage_wide_run_up": cov_wide,
         "false_alarms": fa,
         "detection": det,
+        "long_healthy_run": long,
         "model_form": form,
         "seconds_per_coverage_plant": t_cov,
         "seconds_total": t0.elapsed().as_secs_f64(),

@@ -221,6 +221,8 @@ pub struct NodeSettings {
     /// Period of `/diagnostics` [s].
     pub diagnostics_period: f64,
     pub alarm: AlarmConfig,
+    /// The early warning on the calibrated residual (docs/design.md, "Detection").
+    pub detection: crate::detection::DetectionConfig,
     /// The alarm journal: every alarm transition and acknowledgement appended (synced to disk
     /// before it is published), read at start-up to hold a latch across a restart; empty for none.
     pub journal_file: String,
@@ -244,6 +246,7 @@ impl Default for NodeSettings {
             stale_timeout: 2.0,
             diagnostics_period: 1.0,
             alarm: AlarmConfig::default(),
+            detection: Default::default(),
             journal_file: String::new(),
             uncertain: UncertainSettings::default(),
             calibration: NodeCalibration::default(),
@@ -386,6 +389,13 @@ impl NodeSettings {
             value: super::budget::show(e.value),
             reason: e.reason.into(),
         })?;
+        self.detection
+            .validate()
+            .map_err(|e| SettingsError::Invalid {
+                name: format!("detection.{}", e.field),
+                value: super::budget::show(e.value),
+                reason: e.reason.into(),
+            })?;
         for (name, v) in [
             ("alarm.on_delay", self.alarm.on_delay),
             ("alarm.off_delay", self.alarm.off_delay),

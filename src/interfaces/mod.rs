@@ -64,6 +64,7 @@ macro_rules! ours {
 /// Every interface the node uses, and every one those refer to.
 pub const SOURCES: &[&[Source]] = &[
     ours!(
+        "Alert",
         "AlarmState",
         "Calibration",
         "Keyphasor",

@@ -37,6 +37,21 @@ pub trait BandModel: Send + Sync {
     fn calibration_id(&self) -> u64 {
         0
     }
+    /// What the calibration estimated of the measurement, if this is a calibrated band: its
+    /// noise and the model's own error. A prior band has none (the detector takes the configured
+    /// noise).
+    fn measurement_error(&self) -> Option<MeasurementError> {
+        None
+    }
+}
+
+/// The errors between a calibrated band and a measurement (docs/design.md, "Detection").
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MeasurementError {
+    /// Relative noise σ of ln(measurement), estimated without the model [-].
+    pub noise: f64,
+    /// Relative σ of the model's own error (the fit's discrepancy) [-].
+    pub model_error: f64,
 }
 
 /// Healthy data gathered by the node, to calibrate on.

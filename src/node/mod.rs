@@ -6,6 +6,7 @@
 pub mod band;
 pub mod clock;
 pub mod commissioning;
+pub mod early_warning;
 pub mod journal;
 pub mod launch;
 pub mod lifecycle;
@@ -20,6 +21,8 @@ pub mod dds_log;
 pub mod logger;
 #[cfg(feature = "ros")]
 pub mod ros;
+#[cfg(feature = "ros")]
+pub mod ros_alert;
 #[cfg(feature = "ros")]
 pub mod ros_calibration;
 #[cfg(feature = "ros")]

@@ -4,8 +4,11 @@
 use crate::alarm::{Alarm, BandInput, Decision, Freshness, State, Verdict};
 use crate::config::node::{Direction, Effect, NodeSettings, SettingsError, UncalibratedAlarm};
 use crate::config::tracking::MEASURED_CHANNEL;
-use crate::msgs::{AlarmState, DiagnosticArray, DiagnosticStatus, Header, KeyValue, Prediction};
+use crate::msgs::{
+    AlarmState, Alert, DiagnosticArray, DiagnosticStatus, Header, KeyValue, Prediction, Time,
+};
 use crate::node::band::{Band, BandModel, BoundKind, ParamSetting, UncertainParameter};
+use crate::node::early_warning::{EarlyWarning, Warning};
 use crate::node::worker::RebuildStatus;
 use crate::ros_args::ParamValue;
 use crate::sample::Quantity;
@@ -88,12 +91,18 @@ pub struct Monitor {
     /// Calibration of the band in force (0: the prior band).
     calibration_id: u64,
     last_rejection: Option<String>,
+    /// The early warning on the residuals (crate::detection).
+    warning: EarlyWarning,
+    /// What it raised and cleared since [`Monitor::take_warnings`] was last called.
+    warnings: Vec<Warning>,
 }
 
 impl Monitor {
     /// Starts monitoring at time `now` [s] (inputs become stale `stale_timeout` after it).
     pub fn new(settings: NodeSettings, now: f64) -> Self {
         Monitor {
+            warning: EarlyWarning::new(settings.detection),
+            warnings: Vec::new(),
             channel: ChannelInfo::measured(&settings, 1.0),
             alarm: Alarm::new(settings.alarm),
             fresh: Freshness::new(settings.stale_timeout, now),
@@ -200,12 +209,14 @@ impl Monitor {
         let id = model.id();
         self.last = Some((omega, band, id));
         self.calibration_id = model.calibration_id();
+        self.warnings.extend(self.warning.on_band(t, &band, model));
         self.counters.predictions += 1;
         if !band.in_range {
             self.counters.out_of_range += 1;
         }
         let changed = self.evaluate(t);
         let v = self.alarm.verdict();
+        let (measurement_lower, measurement_upper) = self.warning.measurement_band();
         let msg = Prediction {
             header,
             shaft_speed: omega,
@@ -239,6 +250,9 @@ impl Monitor {
             channel: self.channel.name.clone(),
             order: self.channel.order,
             quantity: self.channel.quantity.code(),
+            measurement_lower,
+            measurement_upper,
+            measurement_coverage: self.settings.detection.coverage,
         };
         Ok((msg, changed))
     }
@@ -257,7 +271,20 @@ impl Monitor {
         self.counters.measurements += 1;
         self.fresh.measurement(t);
         self.measured = Some(m);
+        if self.armed() && !self.fresh.at(t).speed_stale {
+            self.warnings.extend(self.warning.on_measurement(t, m));
+        }
         Ok(self.evaluate(t))
+    }
+
+    /// The early warning of this channel: its measurement band, residual and change in force.
+    pub fn early_warning(&self) -> &EarlyWarning {
+        &self.warning
+    }
+
+    /// What the early warning raised and cleared since the last call, in order.
+    pub fn take_warnings(&mut self) -> Vec<Warning> {
+        std::mem::take(&mut self.warnings)
     }
 
     /// Re-evaluates the alarm with the latest band and measurement; true if its state changed.
@@ -349,6 +376,7 @@ impl Monitor {
         match self.settings.apply_param(name, value) {
             Ok(e) => {
                 self.alarm.set_config(self.settings.alarm);
+                self.warning.set_config(self.settings.detection);
                 self.fresh.timeout = self.settings.stale_timeout;
                 Ok(e)
             }
@@ -387,6 +415,51 @@ impl Monitor {
             residual: v.residual,
             shaft_speed: speed,
             surrogate_id: id,
+            calibration_id: self.calibration_id,
+            channel: self.channel.name.clone(),
+            order: self.channel.order,
+        }
+    }
+
+    /// The early-warning message for the current state; `stamp_of` turns a monitor time [s] into
+    /// a ROS time.
+    pub fn alert_msg(&self, header: Header, stamp_of: impl Fn(f64) -> Time) -> Alert {
+        let w = &self.warning;
+        let st = w.statistic();
+        let (lower, upper) = w.measurement_band();
+        let change = w.change();
+        let d = &self.settings.detection;
+        let decision = if !d.enabled {
+            Alert::DECISION_DISABLED
+        } else if !self.armed() || lower.is_nan() {
+            Alert::DECISION_NO_BAND
+        } else if st.learning {
+            Alert::DECISION_LEARNING
+        } else {
+            Alert::DECISION_EVALUATED
+        };
+        let nan = f64::NAN;
+        Alert {
+            header,
+            state: match change.map(|c| c.direction) {
+                None => Alert::STATE_NONE,
+                Some(crate::detection::Direction::Up) => Alert::STATE_UP,
+                Some(crate::detection::Direction::Down) => Alert::STATE_DOWN,
+            },
+            decision,
+            raised_at: change.map_or(Time::default(), |c| stamp_of(c.raised_at)),
+            onset: change.map_or(Time::default(), |c| stamp_of(c.onset)),
+            change: change.map_or(nan, |c| c.relative),
+            shift: change.map_or(nan, |c| c.shift),
+            residual: w.last_residual(),
+            measured: self.measured.unwrap_or(nan),
+            measurement_lower: lower,
+            measurement_upper: upper,
+            statistic_up: st.up,
+            statistic_down: st.down,
+            threshold: st.threshold,
+            false_alarm_interval: d.false_alarm_interval,
+            surrogate_id: self.last.map_or(0, |l| l.2),
             calibration_id: self.calibration_id,
             channel: self.channel.name.clone(),
             order: self.channel.order,
@@ -531,9 +604,42 @@ impl Monitor {
                 kv("acknowledgements", c.acknowledgements.to_string()),
             ],
         };
+        let w = &self.warning;
+        let st = w.statistic();
+        let early = DiagnosticStatus {
+            level: if w.change().is_some() {
+                DiagnosticStatus::WARN
+            } else {
+                DiagnosticStatus::OK
+            },
+            name: format!("{node_fqn}: early warning"),
+            message: match w.change() {
+                Some(ch) => format!(
+                    "CHANGE {}: {:+.1} % since {:.1} s ago",
+                    ch.direction.name(),
+                    100.0 * ch.relative,
+                    now - ch.onset
+                ),
+                None if !self.settings.detection.enabled => "disabled".into(),
+                None if st.learning => "learning the residuals' correlation".into(),
+                None => "no change".into(),
+            },
+            hardware_id: self.settings.hardware_id.clone(),
+            values: vec![
+                kv("residual [sigma]", format!("{:.3}", w.last_residual())),
+                kv("statistic up", format!("{:.3}", st.up)),
+                kv("statistic down", format!("{:.3}", st.down)),
+                kv("threshold", format!("{:.3}", st.threshold)),
+                kv("lag-1 autocorrelation", format!("{:.3}", st.rho)),
+                kv(
+                    "false alarm interval [s]",
+                    format!("{:e}", self.settings.detection.false_alarm_interval),
+                ),
+            ],
+        };
         DiagnosticArray {
             header,
-            status: vec![inputs, surrogate, alarm],
+            status: vec![inputs, surrogate, alarm, early],
         }
     }
 }

@@ -18,6 +18,7 @@
 //! | `~/acknowledge` (service) | std_srvs/Trigger: acknowledges, and says what it did | reliable |
 //! | `~/prediction` (out) | gearbox_monitor_msgs/Prediction | reliable |
 //! | `~/alarm` (out) | gearbox_monitor_msgs/AlarmState, at every change; a late joiner gets the state in force only (one writer) | reliable, transient-local, keep-last 1 |
+//! | `~/alert` (out) | gearbox_monitor_msgs/Alert: the early warning ([`super::ros_alert`]), at every change and every diagnostics period | reliable, transient-local, keep-last 1 |
 //! | `~/calibration` (out) | gearbox_monitor_msgs/Calibration | reliable, transient-local |
 //! | `~/<channel>/tracked`, `~/<channel>/prediction` (out) | gearbox_monitor_msgs/OrderTrack, Prediction | reliable |
 //! | `~/<channel>/alarm` (out) | gearbox_monitor_msgs/AlarmState | reliable, transient-local |

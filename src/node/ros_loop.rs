@@ -67,6 +67,7 @@ pub(crate) enum Event {
 pub(crate) struct Publishers {
     pub prediction: Publisher<Prediction>,
     pub alarm: Publisher<AlarmState>,
+    pub alert: Publisher<crate::msgs::Alert>,
     pub calibration: Publisher<CalibrationMsg>,
     pub diagnostics: Publisher<DiagnosticArray>,
     pub uncertain: HashMap<UncertainParameter, Publisher<UncertainParameterMsg>>,
@@ -104,6 +105,9 @@ pub(crate) struct EventLoop {
     pub managed: bool,
     /// Samples that arrived while inactive (ignored).
     pub ignored_inactive: u64,
+    /// The ROS times of the early warning in force, fixed when it was first published:
+    /// (its monitor time of raising [s], raised_at, onset).
+    pub alert_stamps: Option<(f64, Time, Time)>,
     /// The subscription forwarders and service servers of this configuration (held: dropping
     /// the loop ends them).
     _tasks: TaskSet,
@@ -201,6 +205,7 @@ impl EventLoop {
             active: !managed,
             managed,
             ignored_inactive: 0,
+            alert_stamps: None,
             started,
             recovered,
             not_applied: launch.not_applied,
@@ -339,6 +344,7 @@ impl EventLoop {
     pub async fn publish_initial(&mut self) {
         let msg = self.monitor.alarm_msg(self.header());
         let _ = self.pubs.alarm.async_publish(msg).await;
+        self.publish_alert().await;
         if let Some(tr) = &mut self.tracking {
             tr.publish_initial().await;
         }
@@ -417,6 +423,7 @@ impl EventLoop {
             d.status.extend(tr.statuses(now, &self.fqn));
         }
         let _ = self.pubs.diagnostics.async_publish(d).await;
+        self.publish_alert().await;
         // A silent speed input: no decision, published as a change (docs/design.md §Surrogate
         // and node), not a Pending or Clearing timer frozen at the last sample.
         let alarm_before = self.monitor.verdict();
@@ -447,7 +454,9 @@ impl EventLoop {
             Event::Waveform(w) => {
                 let now = self.now();
                 if let Some(tr) = &mut self.tracking {
-                    tr.on_waveform(now, &w).await;
+                    for (channel, w) in tr.on_waveform(now, &w).await {
+                        self.log_warning(&channel, &w);
+                    }
                 }
             }
             Event::Pulses(p) => {
@@ -504,6 +513,7 @@ impl EventLoop {
         if ch.alarm {
             self.publish_alarm_change(alarm_before).await;
         }
+        self.publish_warnings().await;
     }
 
     /// Logs, journals and publishes the main alarm after a change from `alarm_before`.

@@ -348,6 +348,8 @@ pub(crate) fn wire(
     let prediction = node.create_publisher(&t, Some(q)).map_err(dds("pub"))?;
     let (t, q) = mk_topic(node, "~/alarm", types::ours("AlarmState"), latched_qos())?;
     let alarm = node.create_publisher(&t, Some(q)).map_err(dds("pub"))?;
+    let (t, q) = mk_topic(node, "~/alert", types::ours("Alert"), latched_qos())?;
+    let alert = node.create_publisher(&t, Some(q)).map_err(dds("pub"))?;
     let (t, q) = mk_topic(
         node,
         "~/calibration",
@@ -476,6 +478,7 @@ pub(crate) fn wire(
         pubs: Publishers {
             prediction,
             alarm,
+            alert,
             calibration: calibration_pub,
             diagnostics,
             uncertain,

@@ -22,6 +22,7 @@ use crate::msgs::{AlarmState, DiagnosticStatus, Header, OrderTrack, Prediction, 
 use crate::node::band::{
     Band, BandModel, BandModelBuilder, ParamSetting, UncertainParameter, UncertainParams,
 };
+use crate::node::early_warning::Warning;
 use crate::node::monitor::ChannelInfo;
 use crate::node::tracked::Tracking;
 use crate::node::worker::Rebuilder;
@@ -42,6 +43,9 @@ impl BandModel for Tagged {
     }
     fn calibration_id(&self) -> u64 {
         self.calibration_id
+    }
+    fn measurement_error(&self) -> Option<crate::node::band::MeasurementError> {
+        self.inner.measurement_error()
     }
 }
 
@@ -149,13 +153,17 @@ impl TrackingIo {
     }
 
     /// A waveform at node time `now` [s]: publishes every block it completed (a refusal is
-    /// counted and reported in the diagnostics).
-    pub async fn on_waveform(&mut self, now: f64, w: &Waveform) {
+    /// counted and reported in the diagnostics); returns what the channels' early warnings raised
+    /// and cleared, by channel name, for the log.
+    pub async fn on_waveform(&mut self, now: f64, w: &Waveform) -> Vec<(String, Warning)> {
         let models = self.models();
         let Ok(outs) = self.tracking.on_waveform(now, w, &models) else {
-            return;
+            return Vec::new();
         };
+        let mut warnings = Vec::new();
         for o in outs {
+            let name = &self.tracking.monitors()[o.channel].channel().name;
+            warnings.extend(o.warnings.iter().map(|w| (name.clone(), *w)));
             let c = &mut self.channels[o.channel];
             let _ = c.tracked.async_publish(o.track).await;
             let _ = c.prediction.async_publish(o.prediction).await;
@@ -164,6 +172,7 @@ impl TrackingIo {
                 let _ = c.alarm.async_publish(msg).await;
             }
         }
+        warnings
     }
 
     /// Keyphasor pulses.

@@ -9,7 +9,8 @@ use std::time::Instant;
 use crate::calibration::band::PredictiveTable;
 use crate::calibration::{CalibrationOptions, RotorCalibrator, StoredCalibration};
 use crate::node::band::{
-    Band, BandModel, BandModelBuilder, CalibrationJob, CalibrationReport, UncertainParams,
+    Band, BandModel, BandModelBuilder, CalibrationJob, CalibrationReport, MeasurementError,
+    UncertainParams,
 };
 use crate::node::monitor::ChannelInfo;
 use crate::node::tracked::channel_info;
@@ -53,6 +54,8 @@ pub struct CalibratedSurrogate {
     pub id: u64,
     pub calibration_id: u64,
     pub table: PredictiveTable,
+    /// The calibration's estimate of the noise and of the model's error.
+    pub error: MeasurementError,
 }
 
 impl BandModel for CalibratedSurrogate {
@@ -67,6 +70,10 @@ impl BandModel for CalibratedSurrogate {
 
     fn calibration_id(&self) -> u64 {
         self.calibration_id
+    }
+
+    fn measurement_error(&self) -> Option<MeasurementError> {
+        Some(self.error)
     }
 }
 
@@ -162,6 +169,10 @@ impl RotorNodeBuilder {
             id,
             calibration_id,
             table,
+            error: MeasurementError {
+                noise: stored.fit.noise_reference,
+                model_error: stored.model_error,
+            },
         })
     }
 

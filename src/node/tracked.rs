@@ -183,6 +183,8 @@ pub struct TrackedOutput {
     pub prediction: Prediction,
     /// The channel's alarm state changed.
     pub alarm_changed: bool,
+    /// What the channel's early warning raised and cleared on this block.
+    pub warnings: Vec<crate::node::early_warning::Warning>,
 }
 
 /// Every tracked channel's tracker input, monitor and counters.
@@ -433,6 +435,7 @@ impl Tracking {
                 block,
                 prediction,
                 alarm_changed: a || b,
+                warnings: m.take_warnings(),
             });
         }
         Ok(out)

@@ -162,6 +162,9 @@ mod tests {
             channel: "mesh".into(),
             order: 46.0,
             quantity: 2,
+            measurement_lower: 1.05e-6,
+            measurement_upper: 1.45e-6,
+            measurement_coverage: 0.95,
         }
     }
 
@@ -184,9 +187,11 @@ mod tests {
         assert_eq!(&le[..4], &[0, 1, 0, 0]);
         // Aligned from the payload's start: sec, nanosec, frame_id (4 + "gearbox\0") = 20 bytes,
         // padding to 24, shaft_speed at 24..32, …, alarm_armed the 113th byte; then channel
-        // (padding to 116, length 5, "mesh\0" to 125), order (padding to 128, 128..136) and
-        // quantity, the 137th and last byte.
-        assert_eq!(le.len(), 4 + 137);
+        // (padding to 116, length 5, "mesh\0" to 125), order (padding to 128, 128..136),
+        // quantity the 137th byte, then the measurement's band (padding to 144, 144..168).
+        assert_eq!(le.len(), 4 + 168);
+        assert_eq!(&le[4 + 144..4 + 152], &1.05e-6f64.to_le_bytes());
+        assert_eq!(&le[4 + 160..4 + 168], &0.95f64.to_le_bytes());
         assert_eq!(&le[4 + 24..4 + 32], &620.5f64.to_le_bytes());
         assert_eq!(le[4 + 112], 1);
         assert_eq!(&le[4 + 116..4 + 125], b"\x05\0\0\0mesh\0");

@@ -11,9 +11,11 @@ use std::sync::Arc;
 use super::{Sample, Signal};
 use crate::alarm::State;
 use crate::config::node::{NodeSettings, SpeedUnit};
+use crate::detection::Direction;
 use crate::msgs::{Header, Time};
 use crate::node::band::{BandModel, BandModelBuilder, SurrogateSlot};
 use crate::node::commissioning::Commissioner;
+use crate::node::early_warning::Warning;
 use crate::node::monitor::{Counters, Monitor};
 use crate::node::worker::{run_job, WorkerEvent};
 use crate::units;
@@ -44,6 +46,10 @@ pub struct PredictionRow {
     /// Alarm state after this sample.
     pub state: State,
     pub asserted: bool,
+    /// Where the next measurement should fall, NaN without a band [m].
+    pub measurement_lower: f64,
+    /// [m]
+    pub measurement_upper: f64,
 }
 
 /// One measurement as the alarm judged it, against the band at the latest speed.
@@ -64,6 +70,25 @@ pub struct Evaluation {
     pub asserted: bool,
     /// The surrogate of the band, 0 before the first speed.
     pub surrogate_id: u64,
+    /// Standardized residual of the measurement against where it should fall, NaN without a
+    /// band [-].
+    pub residual: f64,
+}
+
+/// A change the early warning found (crate::detection).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Detection {
+    /// When it was alerted [s].
+    pub time: f64,
+    pub direction: Direction,
+    /// Its estimated start [s].
+    pub onset: f64,
+    /// The relative change of the amplitude since the onset [-].
+    pub size: f64,
+    /// The same in measurement-noise σ [-].
+    pub shift: f64,
+    /// When it was over, if it was [s].
+    pub cleared: Option<f64>,
 }
 
 /// A change of the alarm state.
@@ -115,6 +140,8 @@ pub struct Replay {
     pub counters: Counters,
     /// Band changes and refused calibrations, in time order.
     pub band_changes: Vec<BandChange>,
+    /// What the early warning raised, in time order.
+    pub detections: Vec<Detection>,
 }
 
 /// The bands of a replay.
@@ -216,6 +243,7 @@ impl Replay {
             rejections: Vec::new(),
             counters: Counters::default(),
             band_changes: Vec::new(),
+            detections: Vec::new(),
         }
     }
 }
@@ -253,6 +281,7 @@ fn run_inner(
     let mut measured = f64::NAN;
     let mut band = (f64::NAN, f64::NAN, f64::NAN);
     let mut surrogate_id = 0;
+    let mut measurement_band = (f64::NAN, f64::NAN);
     let mut current: Option<Arc<dyn BandModel>> = None;
     for (i, s) in samples.iter().enumerate() {
         if i == 0 {
@@ -275,6 +304,7 @@ fn run_inner(
             Signal::Speed => monitor
                 .on_speed(s.time, s.value, model, header)
                 .map(|(p, _)| {
+                    measurement_band = (p.measurement_lower, p.measurement_upper);
                     speed = p.shaft_speed;
                     band = (p.lower, p.upper, p.alarm_threshold);
                     surrogate_id = p.surrogate_id;
@@ -293,6 +323,8 @@ fn run_inner(
                         armed: p.alarm_armed,
                         state: v.state,
                         asserted: v.asserted,
+                        measurement_lower: p.measurement_lower,
+                        measurement_upper: p.measurement_upper,
                     });
                 }),
             Signal::Measured => monitor.on_measurement(s.time, s.value).map(|_| {
@@ -306,6 +338,7 @@ fn run_inner(
                     threshold: band.2,
                     asserted: monitor.verdict().asserted,
                     surrogate_id,
+                    residual: monitor.early_warning().last_residual(),
                 });
             }),
         };
@@ -316,6 +349,28 @@ fn run_inner(
                 time: s.time,
                 reason: r.to_string(),
             });
+        }
+        for w in monitor.take_warnings() {
+            match w {
+                Warning::Raised(c) => out.detections.push(Detection {
+                    time: c.raised_at,
+                    direction: c.direction,
+                    onset: c.onset,
+                    size: c.relative,
+                    shift: c.shift,
+                    cleared: None,
+                }),
+                Warning::Cleared(d, t) => {
+                    let open = out
+                        .detections
+                        .iter_mut()
+                        .rev()
+                        .find(|x| x.direction == d && x.cleared.is_none());
+                    if let Some(x) = open {
+                        x.cleared = Some(t);
+                    }
+                }
+            }
         }
         let after = monitor.verdict();
         if (before.state, before.asserted) != (after.state, after.asserted) {
@@ -340,12 +395,12 @@ impl Replay {
     /// `predictions.csv`: one row per speed sample.
     pub fn predictions_csv(&self) -> String {
         let mut s = String::from(
-            "time_s,speed_rad_s,speed_rpm,measured_m,mean_m,lower_m,upper_m,threshold_m,in_range,surrogate_id,calibration_id,armed,state,asserted\n",
+            "time_s,speed_rad_s,speed_rpm,measured_m,mean_m,lower_m,upper_m,threshold_m,in_range,surrogate_id,calibration_id,armed,state,asserted,measurement_lower_m,measurement_upper_m\n",
         );
         for p in &self.predictions {
             writeln!(
                 s,
-                "{},{},{:.3},{:e},{:e},{:e},{:e},{:e},{},{},{},{},{:?},{}",
+                "{},{},{:.3},{:e},{:e},{:e},{:e},{:e},{},{},{},{},{:?},{},{:e},{:e}",
                 p.time,
                 p.speed,
                 units::to_rpm(p.speed),
@@ -359,7 +414,9 @@ impl Replay {
                 p.calibration_id,
                 p.armed,
                 p.state,
-                p.asserted
+                p.asserted,
+                p.measurement_lower,
+                p.measurement_upper
             )
             .unwrap();
         }
@@ -382,6 +439,28 @@ impl Replay {
                 units::to_rpm(a.speed),
                 a.measured,
                 a.threshold
+            )
+            .unwrap();
+        }
+        s
+    }
+
+    /// `detections.csv`: one row per change the early warning raised (`detector` is `cusum`,
+    /// `size` the relative change of the amplitude, `cleared_s` empty while it lasts).
+    pub fn detections_csv(&self, channel: &str) -> String {
+        let mut s =
+            String::from("time_s,channel,detector,direction,onset_s,size,shift_sigma,cleared_s\n");
+        for d in &self.detections {
+            writeln!(
+                s,
+                "{},{},cusum,{},{},{:.5},{:.3},{}",
+                d.time,
+                channel,
+                d.direction.name(),
+                d.onset,
+                d.size,
+                d.shift,
+                d.cleared.map_or(String::new(), |t| t.to_string())
             )
             .unwrap();
         }

@@ -194,7 +194,8 @@ pub fn healthy_profiles(base: SpeedProfile, count: usize) -> Vec<SpeedProfile> {
         .collect()
 }
 
-/// Healthy runs of `truth` (other seeds, `profiles`) through the monitor on `band`.
+/// Healthy runs of `truth` (other seeds, `profiles`) through the monitor on `band`: the
+/// threshold alarm's count.
 pub fn healthy_alarms(
     bench: &Bench,
     truth: TrueParameters,
@@ -204,7 +205,21 @@ pub fn healthy_alarms(
     noise: f64,
     seed: u64,
 ) -> Result<AlarmCount, ValidationError> {
-    let mut c = AlarmCount::default();
+    Ok(healthy_counts(bench, truth, band, profiles, rate, noise, seed)?[0])
+}
+
+/// Healthy runs as [`healthy_alarms`]: the threshold alarm's count, and the early warning's
+/// (alerts of the detector on the residual).
+pub fn healthy_counts(
+    bench: &Bench,
+    truth: TrueParameters,
+    band: &dyn BandModel,
+    profiles: &[SpeedProfile],
+    rate: f64,
+    noise: f64,
+    seed: u64,
+) -> Result<[AlarmCount; 2], ValidationError> {
+    let mut c = [AlarmCount::default(); 2];
     for (k, p) in profiles.iter().enumerate() {
         let samples = bench.simulate(&Run {
             truth,
@@ -214,10 +229,12 @@ pub fn healthy_alarms(
             fault: None,
             seed: seed.wrapping_add(1000 + k as u64),
         })?;
-        let raised = bench.monitor(&samples, band).raised().len();
-        c.runs += 1;
-        c.alarmed_runs += usize::from(raised > 0);
-        c.alarms += raised;
+        let r = bench.monitor(&samples, band);
+        for (c, n) in c.iter_mut().zip([r.raised().len(), r.detections.len()]) {
+            c.runs += 1;
+            c.alarmed_runs += usize::from(n > 0);
+            c.alarms += n;
+        }
     }
     Ok(c)
 }
@@ -257,6 +274,10 @@ pub struct DetectionRow {
     pub delay_calibrated: Option<f64>,
     /// The same on the prior band [s].
     pub delay_prior: Option<f64>,
+    /// Time from onset to the first early warning on the calibrated band, if any [s].
+    pub delay_early: Option<f64>,
+    /// Its estimated onset minus the true onset [s].
+    pub onset_error_early: Option<f64>,
 }
 
 /// The smallest faults of one kind detected, on both bands.
@@ -268,9 +289,14 @@ pub struct DetectionReport {
     /// Healthy replays and their alarms on each band.
     pub healthy_calibrated: AlarmCount,
     pub healthy_prior: AlarmCount,
+    /// The early warnings of the healthy replays on the calibrated band.
+    pub healthy_early: AlarmCount,
     /// Smallest level detected, provided the band raised no false alarm on the healthy replays.
     pub limit_calibrated: Option<f64>,
     pub limit_prior: Option<f64>,
+    /// Smallest level the early warning detected, provided it raised nothing on the healthy
+    /// replays.
+    pub limit_early: Option<f64>,
 }
 
 /// Fault levels of `kind` injected at `fault_at` × the run into runs of `truth`, watched by the
@@ -291,7 +317,8 @@ pub fn detection(
 ) -> Result<DetectionReport, ValidationError> {
     let profiles = healthy_profiles(profile, healthy);
     let prior = &*bench.prior_band;
-    let healthy_calibrated = healthy_alarms(bench, truth, band, &profiles, rate, noise, seed)?;
+    let [healthy_calibrated, healthy_early] =
+        healthy_counts(bench, truth, band, &profiles, rate, noise, seed)?;
     let healthy_prior = healthy_alarms(bench, truth, prior, &profiles, rate, noise, seed)?;
     let onset = fault_at * profile.duration;
     let mut rows = Vec::new();
@@ -312,10 +339,17 @@ pub fn detection(
                 .find(|&t| t >= onset)
                 .map(|t| t - onset)
         };
+        let early = bench
+            .monitor(&samples, band)
+            .detections
+            .into_iter()
+            .find(|d| d.time >= onset);
         rows.push(DetectionRow {
             level,
             delay_calibrated: delay(band),
             delay_prior: delay(prior),
+            delay_early: early.map(|d| d.time - onset),
+            onset_error_early: early.map(|d| d.onset - onset),
         });
     }
     let limit = |clean: bool, f: fn(&DetectionRow) -> Option<f64>| {
@@ -333,8 +367,10 @@ pub fn detection(
         ],
         limit_calibrated: limit(healthy_calibrated.alarmed_runs == 0, |r| r.delay_calibrated),
         limit_prior: limit(healthy_prior.alarmed_runs == 0, |r| r.delay_prior),
+        limit_early: limit(healthy_early.alarmed_runs == 0, |r| r.delay_early),
         rows,
         healthy_calibrated,
         healthy_prior,
+        healthy_early,
     })
 }

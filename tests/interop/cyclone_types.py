@@ -47,6 +47,9 @@ def types():
         channel: str
         order: float64
         quantity: uint8
+        measurement_lower: float64
+        measurement_upper: float64
+        measurement_coverage: float64
 
     @dataclass
     class AlarmState(IdlStruct, typename="gearbox_monitor_msgs::msg::dds_::AlarmState_"):

@@ -607,3 +607,49 @@ fn replay_commissions_like_the_node() {
         "calibration 2, armed at the end"
     );
 }
+
+/// The early warning (issue 22): on a calibrated plant, bearing-damping losses and bearing-stiffness
+/// changes of 5 % either way — which the threshold alarm never sees — are alerted within a few
+/// seconds of their onset, in the direction the amplitude moved, while 20 healthy runs of the same
+/// plant (other seeds and speed profiles) raise no alert.
+#[test]
+fn the_early_warning_sees_five_percent_faults_either_way_and_nothing_on_healthy_runs() {
+    let b = bench();
+    let t = truth(1.2, 1.02, 0.93);
+    let samples = b.simulate(&Run::healthy(t, paper(), 31)).unwrap();
+    let o = b.calibrate(&samples, 3).unwrap();
+    assert!(o.accepted(), "{:?}", o.refusals);
+    let band = b.calibrated(&o.stored).unwrap();
+    for kind in [
+        FaultKind::DampingLoss,
+        FaultKind::StiffnessLoss,
+        FaultKind::StiffnessGain,
+    ] {
+        let r = detection(
+            b,
+            t,
+            &*band,
+            kind,
+            &[0.05],
+            paper(),
+            0.55,
+            20,
+            25.0,
+            0.02,
+            41,
+        )
+        .unwrap();
+        assert_eq!(r.healthy_early.alarms, 0, "{kind:?}: {r:?}");
+        let row = r.rows[0];
+        assert_eq!(
+            row.delay_calibrated, None,
+            "{kind:?}: the alarm saw it: {row:?}"
+        );
+        let delay = row
+            .delay_early
+            .unwrap_or_else(|| panic!("{kind:?}: not alerted"));
+        assert!(delay < 5.0, "{kind:?}: alerted {delay} s after onset");
+        let onset = row.onset_error_early.unwrap();
+        assert!(onset.abs() < 1.0, "{kind:?}: onset off by {onset} s");
+    }
+}

@@ -83,6 +83,9 @@ fn cases() -> Vec<Case> {
                 channel: "mesh_46x".into(),
                 order: 46.0,
                 quantity: Waveform::QUANTITY_ACCELERATION,
+                measurement_lower: 1.05e-6,
+                measurement_upper: 1.45e-6,
+                measurement_coverage: 0.95,
             },
         ),
         case(

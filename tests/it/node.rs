@@ -791,6 +791,7 @@ fn rclpy_receives_rotor_predictions() {
     );
 }
 
+mod alert;
 mod calibration;
 mod citizen;
 mod graph;

@@ -1,0 +1,72 @@
+//! The early warning over DDS: `~/alert` (gearbox_monitor_msgs/Alert, transient-local) at every
+//! change and every diagnostics period, and a line on /rosout at each change (WARN when raised).
+//! The decisions are the monitor's (crate::node::early_warning); this only moves them out.
+
+use super::ros_loop::EventLoop;
+use crate::msgs::{Alert, Time};
+use crate::node::early_warning::Warning;
+use crate::ros_args::LogLevel;
+
+impl EventLoop {
+    /// The alert message now, its monitor times turned into ROS times once, when the change is
+    /// first published (so that every later publication carries the same stamps).
+    fn alert_msg(&mut self) -> Alert {
+        let (now, stamp) = (self.now(), self.stamp());
+        let header = self.header();
+        let to_ros = |t: f64| Time::from_nanos(stamp.as_nanos() - ((now - t) * 1e9).round() as i64);
+        let change = self.monitor.early_warning().change();
+        self.alert_stamps = match (change, self.alert_stamps) {
+            (Some(c), Some(s)) if s.0 == c.raised_at => Some(s),
+            (Some(c), _) => Some((c.raised_at, to_ros(c.raised_at), to_ros(c.onset))),
+            (None, _) => None,
+        };
+        let mut msg = self.monitor.alert_msg(header, to_ros);
+        if let Some((_, raised_at, onset)) = self.alert_stamps {
+            (msg.raised_at, msg.onset) = (raised_at, onset);
+        }
+        msg
+    }
+
+    /// Publishes the alert state as it is now.
+    pub(crate) async fn publish_alert(&mut self) {
+        let msg = self.alert_msg();
+        let _ = self.pubs.alert.async_publish(msg).await;
+    }
+
+    /// Logs what the early warning raised and cleared since the last call, and publishes the
+    /// state when anything changed.
+    pub(crate) async fn publish_warnings(&mut self) {
+        let warnings = self.monitor.take_warnings();
+        if warnings.is_empty() {
+            return;
+        }
+        let channel = self.monitor.channel().name.clone();
+        for w in &warnings {
+            self.log_warning(&channel, w);
+        }
+        self.publish_alert().await;
+    }
+
+    /// One line on /rosout for what the early warning of `channel` did (WARN when raised).
+    pub(crate) fn log_warning(&mut self, channel: &str, w: &Warning) {
+        let now = self.now();
+        let (level, text) = match w {
+            Warning::Raised(c) => (
+                LogLevel::Warn,
+                format!(
+                    "early warning, channel {channel}: the measurements moved {} by {:+.1} % ({:+.1} noise σ) since {:.1} s ago; the alarm is the protection level",
+                    c.direction.name(),
+                    100.0 * c.relative,
+                    c.shift,
+                    now - c.onset
+                ),
+            ),
+            Warning::Cleared(d, _) => (
+                LogLevel::Info,
+                format!("early warning, channel {channel}: the change {} is over", d.name()),
+            ),
+        };
+        let stamp = self.stamp();
+        self.log.log(level, stamp, &text);
+    }
+}

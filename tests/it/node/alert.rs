@@ -1,0 +1,81 @@
+//! The early warning over DDS (issue 22): `~/alert` (gearbox_monitor_msgs/Alert, transient-local)
+//! raises on a fall of the measurements that the threshold alarm, which watches the upper bound,
+//! never sees, says when it began and by how much, and a late joiner gets the alert in force; the
+//! predictions carry the band of the measurement beside the band of the amplitude.
+//! `#[ignore]`d: it starts DDS (tests/interop/node.sh).
+
+use super::*;
+
+/// A late subscriber of `~/alert` on its own Context, and what it receives within `wait`.
+fn alerts_of_a_late_joiner(domain: u16, wait: Duration) -> Vec<Alert> {
+    let (_ctx, mut node) = peer_node(domain, &format!("alert_late_{domain}"));
+    let qos = ros::latched_qos();
+    let t = node
+        .create_topic(
+            &Name::parse("/gearbox_monitor/alert").unwrap(),
+            types::ours("Alert"),
+            &qos,
+        )
+        .unwrap();
+    let s: Subscription<Alert> = node.create_subscription(&t, Some(qos)).unwrap();
+    let t0 = Instant::now();
+    let mut got = Vec::new();
+    while t0.elapsed() < wait {
+        got.extend(drain(&s));
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    got
+}
+
+#[test]
+#[ignore = "starts DDS: run tests/interop/node.sh (inside unshare --net)"]
+fn a_fall_below_the_band_is_alerted_down_where_the_alarm_never_rises() {
+    let domain = 97;
+    let mut s = fast_settings();
+    s.detection.learn_samples = 0;
+    s.uncertain.mesh_stiffness.deviation = 0.01;
+    s.uncertain.bearing_damping.deviation = 0.01;
+    let _node = NodeUnderTest::start(domain, s, builder(0));
+    let peer = Peer::new(domain);
+    let w = 600.0;
+    let p = peer.wait_for_prediction(w, T);
+    assert!(
+        p.measurement_lower < p.lower && p.measurement_upper > p.upper,
+        "the measurement's band holds the amplitude's and the noise: {p:?}"
+    );
+    assert_eq!(p.measurement_coverage, 0.95);
+    // 20 % below the band's lower bound, for 2 s at 50 Hz.
+    let low = 0.8 * p.lower;
+    let t0 = Instant::now();
+    while t0.elapsed() < Duration::from_secs(2) {
+        peer.speed.publish(Float64 { data: w }).unwrap();
+        peer.measured.publish(Float64 { data: low }).unwrap();
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let alarms = drain(&peer.alarm);
+    assert!(
+        alarms.iter().all(|a| !a.asserted),
+        "the threshold alarm rose on a fall"
+    );
+    let got = alerts_of_a_late_joiner(domain, Duration::from_millis(800));
+    let a = got.last().expect("no alert state for a late joiner");
+    assert_eq!(
+        (a.state, a.decision),
+        (Alert::STATE_DOWN, Alert::DECISION_EVALUATED),
+        "{a:?}"
+    );
+    let want = (low / p.mean).ln();
+    assert!(
+        ((1.0 + a.change).ln() - want).abs() < 0.05,
+        "change {} for a fall to {:.3} of the mean",
+        a.change,
+        low / p.mean
+    );
+    assert!(a.statistic_down > a.threshold && a.residual < -3.0, "{a:?}");
+    assert!(a.onset.as_nanos() > 0 && a.onset.as_nanos() <= a.raised_at.as_nanos());
+    assert!(
+        a.raised_at.as_nanos() - a.onset.as_nanos() < 1_000_000_000,
+        "{a:?}"
+    );
+    assert_eq!(a.channel, "measured");
+}
