@@ -146,7 +146,7 @@ calibration:
   sampler: { walkers: 32, steps: 3000, burn_in: 1000, draws: 1000, seed: 20261216, forward: pce }
   # Applied only if the residual is within 1.5 × the model-free noise (else the plant shows what
   # the model cannot describe, or a fault), and the chains converged.
-  acceptance: { max_misfit: 1.5, max_rhat: 1.05, min_ess: 200 }
+  acceptance: { max_misfit: 1.5, bin_test_level: 0.999, max_rhat: 1.05, min_ess: 200 }
   # The calibrated band: these quantiles of the posterior predictive true amplitude, widened by
   # the model's own error.
   band: { lo: 0.005, hi: 0.995 }

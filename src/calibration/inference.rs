@@ -44,6 +44,25 @@ pub struct Fit {
     /// Bin by bin: mean speed [rad/s], samples, mean residual at the posterior median (relative),
     /// and that residual in units of its noise standard error σ/√n [-].
     pub bins: Vec<BinFit>,
+    /// Σ of the squared standardized bin residuals: χ² with `bin_dof` degrees of freedom when
+    /// the model describes the plant and the noise is white [-] (NaN in files written before it).
+    #[serde(default = "nan")]
+    pub bin_chi2: f64,
+    /// Its degrees of freedom: the bins less the parameters the data identified [-].
+    #[serde(default = "nan")]
+    pub bin_dof: f64,
+}
+
+fn nan() -> f64 {
+    f64::NAN
+}
+
+/// The `level` quantile of χ² with `dof` degrees of freedom, by Wilson and Hilferty's cube-root
+/// approximation (relative error below 1 % for dof ≥ 3 at the 0.999 level) [-].
+pub fn chi2_quantile(dof: f64, level: f64) -> f64 {
+    let z = crate::uq::law::inverse_normal_cdf(level);
+    let a = 2.0 / (9.0 * dof);
+    dof * (1.0 - a + z * a.sqrt()).powi(3)
 }
 
 /// The fit at one analysis bin.
@@ -259,6 +278,21 @@ pub fn infer<F: Forward + ?Sized>(
     } else {
         noise_posterior
     };
+    let bin_fits: Vec<BinFit> = bins
+        .iter()
+        .zip(&d)
+        .map(|(b, d)| BinFit {
+            speed: b.speed,
+            samples: b.n,
+            residual: d - level,
+            standardized: (d - level) / (reference / b.n.sqrt()),
+        })
+        .collect();
+    // The level is fitted; each scale the data identified takes one more degree of freedom.
+    let fitted = 1 + summary[1..4]
+        .iter()
+        .filter(|s| s.identification == Identification::Identified)
+        .count();
     let fit = Fit {
         noise_reference: reference,
         noise_posterior,
@@ -268,16 +302,9 @@ pub fn infer<F: Forward + ?Sized>(
             .sqrt(),
         forward: ForwardKind::Exact,
         surrogate_error: 0.0,
-        bins: bins
-            .iter()
-            .zip(&d)
-            .map(|(b, d)| BinFit {
-                speed: b.speed,
-                samples: b.n,
-                residual: d - level,
-                standardized: (d - level) / (reference / b.n.sqrt()),
-            })
-            .collect(),
+        bin_chi2: bin_fits.iter().map(|b| b.standardized.powi(2)).sum(),
+        bin_dof: bin_fits.len() as f64 - fitted as f64,
+        bins: bin_fits,
     };
     let scales_identified = summary[1..4]
         .iter()
@@ -330,6 +357,8 @@ pub struct Acceptance {
     pub max_rhat: f64,
     /// Smallest accepted effective sample size.
     pub min_ess: f64,
+    /// Level of the per-bin χ² test [-].
+    pub bin_test_level: f64,
 }
 
 /// Why a calibration is not applied.
@@ -341,6 +370,13 @@ pub enum Refusal {
         limit: f64,
         posterior: f64,
         reference: f64,
+    },
+    #[error("the binned residuals are not noise: χ² {chi2:.1} over {dof:.0} bins' degrees of freedom > {limit:.1} (the {level} quantile) — the plant's response has a shape the model cannot produce (a model-form error: a bearing elsewhere, other cross-coupling), or a fault is already present")]
+    BinMisfit {
+        chi2: f64,
+        dof: f64,
+        limit: f64,
+        level: f64,
     },
     #[error("not converged: split R̂ of {unknown} = {rhat:.3} > {limit} (run longer: more steps)")]
     NotConverged {
@@ -387,6 +423,18 @@ impl Inference {
                 posterior: 100.0 * self.fit.noise_posterior,
                 reference: 100.0 * self.fit.noise_reference,
             });
+        }
+        let (chi2, dof) = (self.fit.bin_chi2, self.fit.bin_dof);
+        if dof >= 1.0 {
+            let limit = chi2_quantile(dof, a.bin_test_level);
+            if chi2.is_nan() || chi2 > limit {
+                out.push(Refusal::BinMisfit {
+                    chi2,
+                    dof,
+                    limit,
+                    level: a.bin_test_level,
+                });
+            }
         }
         for s in &self.summary {
             if s.rhat.is_finite() && s.rhat > a.max_rhat {

@@ -80,6 +80,7 @@ impl CalibrationOptions {
                 max_misfit: c.acceptance.max_misfit,
                 max_rhat: c.acceptance.max_rhat,
                 min_ess: c.acceptance.min_ess,
+                bin_test_level: c.acceptance.bin_test_level,
             },
             band: (c.band.lo, c.band.hi),
         }

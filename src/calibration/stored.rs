@@ -199,6 +199,8 @@ pub mod tests_support {
                 forward: ForwardKindOf::Exact,
                 surrogate_error: 0.0,
                 bins: vec![],
+                bin_chi2: 0.0,
+                bin_dof: 0.0,
             },
             regime: Regime::LevelOnly,
             sampler: SamplerReport {

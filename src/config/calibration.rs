@@ -91,6 +91,14 @@ pub struct AcceptanceConfig {
     pub max_rhat: f64,
     /// Smallest effective sample size.
     pub min_ess: f64,
+    /// Level of the per-bin χ² test of the fit: refused when noise explains the binned residuals
+    /// with a probability below 1 − this [-] (docs/calibration.md, "Acceptance").
+    #[serde(default = "default_bin_test_level")]
+    pub bin_test_level: f64,
+}
+
+fn default_bin_test_level() -> f64 {
+    0.999
 }
 
 /// Quantile levels of the calibrated band's bounds.
@@ -201,6 +209,13 @@ impl CalibrationConfig {
                 "calibration.acceptance.max_rhat",
                 a.max_rhat,
                 "must be finite and > 1",
+            ));
+        }
+        if !(a.bin_test_level > 0.5 && a.bin_test_level < 1.0) {
+            return Err(ConfigError::invalid(
+                "calibration.acceptance.bin_test_level",
+                a.bin_test_level,
+                "must be in (0.5, 1)",
             ));
         }
         if !(a.min_ess.is_finite() && a.min_ess >= 0.0) {

@@ -653,3 +653,58 @@ fn the_early_warning_sees_five_percent_faults_either_way_and_nothing_on_healthy_
         assert!(onset.abs() < 1.0, "{kind:?}: onset off by {onset} s");
     }
 }
+
+/// Model-form errors over the paper's narrow range (issue 22 item 6): pinion bearing 2 at z 1370 mm
+/// instead of 1220 mm fits with a misfit the misfit test accepts (the level absorbs it), but its
+/// binned residuals are far from noise and the per-bin χ² test refuses it, with nothing applied and
+/// the reason said; 20 of the model's own plants (other seeds and factors) pass the same test.
+#[test]
+fn a_bearing_elsewhere_is_refused_by_the_binned_residuals_over_the_paper_range() {
+    let cfg = Config::default_builtin();
+    let mut moved = cfg.clone();
+    moved.model.bearings[1].z_mm = 1370.0;
+    moved.validate().unwrap();
+    let (lo, hi) = (units::rpm(5400.0), units::rpm(6300.0));
+    let b = Bench::new(&cfg, &moved, None, lo, hi).unwrap();
+    let t = truth(1.0, 1.0, 1.0);
+    let o = b
+        .calibrate(&b.simulate(&Run::healthy(t, paper(), 1)).unwrap(), 1)
+        .unwrap();
+    assert!(
+        o.inference.fit.misfit < 1.5,
+        "the misfit alone refuses it: {}",
+        o.inference.fit.misfit
+    );
+    assert!(
+        !o.accepted(),
+        "accepted: χ² {} over {}",
+        o.inference.fit.bin_chi2,
+        o.inference.fit.bin_dof
+    );
+    assert!(
+        o.refusals
+            .iter()
+            .any(|r| r.to_string().contains("binned residuals are not noise")),
+        "{:?}",
+        o.refusals
+    );
+    let own = bench();
+    let mut refused = 0;
+    for seed in 0..20u64 {
+        let f = |k: u64| 0.92 + 0.16 * (((seed * 7 + k * 3) % 11) as f64 / 10.0);
+        let t = truth(1.0 + 0.02 * seed as f64, f(1), f(2));
+        let o = own
+            .calibrate(
+                &own.simulate(&Run::healthy(t, paper(), 100 + seed)).unwrap(),
+                seed,
+            )
+            .unwrap();
+        let fit = &o.inference.fit;
+        assert!(fit.bin_dof >= 18.0, "{fit:?}");
+        refused += usize::from(o.refusals.iter().any(|r| r.to_string().contains("binned")));
+    }
+    assert!(
+        refused <= 1,
+        "{refused} of 20 of the model's own plants refused by the bin test"
+    );
+}
