@@ -257,28 +257,6 @@ impl Peer {
     }
 }
 
-/// Everything available now.
-pub fn drain<M: serde::de::DeserializeOwned + 'static>(s: &Subscription<M>) -> Vec<M> {
-    let mut v = Vec::new();
-    while let Ok(Some((m, _))) = s.take() {
-        v.push(m);
-    }
-    v
-}
-
-pub fn value<'a>(d: &'a DiagnosticArray, status: &str, key: &str) -> &'a str {
-    let s = d
-        .status
-        .iter()
-        .find(|s| s.name.ends_with(status))
-        .unwrap_or_else(|| panic!("no status {status}"));
-    &s.values
-        .iter()
-        .find(|kv| kv.key == key)
-        .unwrap_or_else(|| panic!("no key {key} in {status}"))
-        .value
-}
-
 fn builder(delay_ms: u64) -> Arc<OscBuilder> {
     Arc::new(OscBuilder {
         delay: Duration::from_millis(delay_ms),
@@ -792,6 +770,8 @@ fn rclpy_receives_rotor_predictions() {
 }
 
 mod alert;
+mod peers;
+pub use peers::{drain, late_joiner_of, value};
 mod calibration;
 mod citizen;
 mod graph;

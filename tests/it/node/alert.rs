@@ -6,27 +6,6 @@
 
 use super::*;
 
-/// A late subscriber of `~/alert` on its own Context, and what it receives within `wait`.
-fn alerts_of_a_late_joiner(domain: u16, wait: Duration) -> Vec<Alert> {
-    let (_ctx, mut node) = peer_node(domain, &format!("alert_late_{domain}"));
-    let qos = ros::latched_qos();
-    let t = node
-        .create_topic(
-            &Name::parse("/gearbox_monitor/alert").unwrap(),
-            types::ours("Alert"),
-            &qos,
-        )
-        .unwrap();
-    let s: Subscription<Alert> = node.create_subscription(&t, Some(qos)).unwrap();
-    let t0 = Instant::now();
-    let mut got = Vec::new();
-    while t0.elapsed() < wait {
-        got.extend(drain(&s));
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    got
-}
-
 #[test]
 #[ignore = "starts DDS: run tests/interop/node.sh (inside unshare --net)"]
 fn a_fall_below_the_band_is_alerted_down_where_the_alarm_never_rises() {
@@ -57,7 +36,12 @@ fn a_fall_below_the_band_is_alerted_down_where_the_alarm_never_rises() {
         alarms.iter().all(|a| !a.asserted),
         "the threshold alarm rose on a fall"
     );
-    let got = alerts_of_a_late_joiner(domain, Duration::from_millis(800));
+    let got: Vec<Alert> = late_joiner_of(
+        domain,
+        "/gearbox_monitor/alert",
+        "Alert",
+        Duration::from_millis(800),
+    );
     let a = got.last().expect("no alert state for a late joiner");
     assert_eq!(
         (a.state, a.decision),

@@ -89,27 +89,9 @@ fn sim_settings() -> NodeSettings {
     }
 }
 
-/// A transient-local subscription of `~/alarm` made now, on its own Context (a late joiner),
-/// and everything it receives within `wait`.
+/// The `~/alarm` states a late joiner receives within `wait`.
 fn late_joiner(domain: u16, wait: Duration) -> Vec<AlarmState> {
-    let (_ctx, mut node) = peer_node(domain, &format!("late_{domain}"));
-    // A deep reader history: whatever the writer holds arrives.
-    let qos = ros::latched_qos().history(ros2_client::qos::History::KeepLast { depth: 100 });
-    let t = node
-        .create_topic(
-            &Name::parse("/gearbox_monitor/alarm").unwrap(),
-            types::ours("AlarmState"),
-            &qos,
-        )
-        .unwrap();
-    let s: Subscription<AlarmState> = node.create_subscription(&t, Some(qos)).unwrap();
-    let t0 = Instant::now();
-    let mut got = Vec::new();
-    while t0.elapsed() < wait {
-        got.extend(drain(&s));
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    got
+    late_joiner_of(domain, "/gearbox_monitor/alarm", "AlarmState", wait)
 }
 
 #[test]
