@@ -296,7 +296,6 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
     // (row index, the alert) at each early warning raised.
     let mut alerts: Vec<(usize, Alert)> = Vec::new();
     let mut alert_cursor = 0usize;
-    let mut last_alert = Alert::STATE_NONE;
     let mut cal = CalView::default();
     let mut last_view = Instant::now() - Duration::from_secs(10);
     let start = Instant::now();
@@ -318,10 +317,9 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
             }
         }
         for a in drain(&alert_sub) {
+            // Each change keeps its stamps in every publication: a new one has a new raised_at.
             let raised_before = alerts.last().map(|x| x.1.raised_at);
-            let new = a.state != Alert::STATE_NONE && last_alert != a.state;
-            last_alert = a.state;
-            if new && raised_before != Some(a.raised_at) {
+            if a.state != Alert::STATE_NONE && raised_before != Some(a.raised_at) {
                 if let Some(k) =
                     (alert_cursor..seen.len()).find(|&k| seen[k].row.measured == a.measured)
                 {

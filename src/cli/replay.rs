@@ -1,6 +1,6 @@
 //! `gearbox_monitor replay --input FILE --out DIR`: the node's monitor over recorded telemetry
 //! (CSV or rosbag2 MCAP), offline and deterministic; writes `predictions.csv`, `alarms.csv`,
-//! `replay.svg` and the interactive `report.html`.
+//! `detections.csv` (the early warnings), `replay.svg` and the interactive `report.html`.
 
 use super::out::say;
 use std::path::PathBuf;

@@ -213,14 +213,11 @@ impl Cusum {
             shift: s.sum / s.n.max(1) as f64,
             samples: s.n,
         };
-        if up {
-            Event::Raised(side(&self.up, Direction::Up))
-        } else if down {
-            Event::Raised(side(&self.down, Direction::Down))
-        } else if was.is_some() && self.raised().is_none() {
-            Event::Cleared(was.unwrap_or(Direction::Up))
-        } else {
-            Event::None
+        match (up, down, was, self.raised()) {
+            (true, _, _, _) => Event::Raised(side(&self.up, Direction::Up)),
+            (_, true, _, _) => Event::Raised(side(&self.down, Direction::Down)),
+            (_, _, Some(d), None) => Event::Cleared(d),
+            _ => Event::None,
         }
     }
 }

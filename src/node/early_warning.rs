@@ -31,6 +31,9 @@ pub enum Warning {
 #[derive(Debug, Clone)]
 pub struct EarlyWarning {
     config: DetectionConfig,
+    /// `config.coverage_z()` and `config.nuisance_z()`, computed once [-].
+    coverage_z: f64,
+    nuisance_z: f64,
     /// The band the detector is on: (surrogate id, calibration id).
     key: (u64, u64),
     cusum: Cusum,
@@ -44,6 +47,8 @@ impl EarlyWarning {
     pub fn new(config: DetectionConfig) -> Self {
         EarlyWarning {
             cusum: Self::cusum(&config),
+            coverage_z: config.coverage_z(),
+            nuisance_z: config.nuisance_z(),
             config,
             key: (0, 0),
             predictive: None,
@@ -93,7 +98,7 @@ impl EarlyWarning {
     /// upper) [m]; NaN without a law.
     pub fn measurement_band(&self) -> (f64, f64) {
         self.predictive
-            .map_or((f64::NAN, f64::NAN), |p| p.band(self.config.coverage_z()))
+            .map_or((f64::NAN, f64::NAN), |p| p.band(self.coverage_z))
     }
 
     /// A measurement `m` [m] at `t` [s], on the current band, when the node decides on it
@@ -104,7 +109,7 @@ impl EarlyWarning {
         if !self.config.enabled {
             return None;
         }
-        let allowance = p.allowance(self.config.nuisance_z());
+        let allowance = p.allowance(self.nuisance_z);
         match self.cusum.update(t, p.in_noise_units(m), allowance) {
             Event::None => None,
             Event::Raised(a) => {

@@ -549,8 +549,6 @@ impl EventLoop {
                     if after.latched { " (latched)" } else { "" },
                 ),
             );
-        }
-        if after.state != alarm_before.state || after.latched != alarm_before.latched {
             self.journal(EntryKind::Transition, alarm_before);
         }
         let msg = self.monitor.alarm_msg(self.header());

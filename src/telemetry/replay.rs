@@ -281,7 +281,6 @@ fn run_inner(
     let mut measured = f64::NAN;
     let mut band = (f64::NAN, f64::NAN, f64::NAN);
     let mut surrogate_id = 0;
-    let mut measurement_band = (f64::NAN, f64::NAN);
     let mut current: Option<Arc<dyn BandModel>> = None;
     for (i, s) in samples.iter().enumerate() {
         if i == 0 {
@@ -304,7 +303,6 @@ fn run_inner(
             Signal::Speed => monitor
                 .on_speed(s.time, s.value, model, header)
                 .map(|(p, _)| {
-                    measurement_band = (p.measurement_lower, p.measurement_upper);
                     speed = p.shaft_speed;
                     band = (p.lower, p.upper, p.alarm_threshold);
                     surrogate_id = p.surrogate_id;

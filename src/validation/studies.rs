@@ -331,23 +331,18 @@ pub fn detection(
             fault: Some(kind.fault(level, onset)),
             seed: seed.wrapping_add(k as u64),
         })?;
-        let delay = |b: &dyn BandModel| {
-            bench
-                .monitor(&samples, b)
-                .raised()
+        let delay = |r: &crate::telemetry::replay::Replay| {
+            r.raised()
                 .into_iter()
                 .find(|&t| t >= onset)
                 .map(|t| t - onset)
         };
-        let early = bench
-            .monitor(&samples, band)
-            .detections
-            .into_iter()
-            .find(|d| d.time >= onset);
+        let calibrated = bench.monitor(&samples, band);
+        let early = calibrated.detections.iter().find(|d| d.time >= onset);
         rows.push(DetectionRow {
             level,
-            delay_calibrated: delay(band),
-            delay_prior: delay(prior),
+            delay_calibrated: delay(&calibrated),
+            delay_prior: delay(&bench.monitor(&samples, prior)),
             delay_early: early.map(|d| d.time - onset),
             onset_error_early: early.map(|d| d.onset - onset),
         });
