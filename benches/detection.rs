@@ -1,7 +1,8 @@
 //! The early warning's cost per measurement: the law of the measurement from the band, the
 //! standardized residual, the whitened two-sided CUSUM step (`EarlyWarning::on_band` +
 //! `on_measurement`), against the threshold alarm's own step (`Alarm::evaluate`) in the same run.
-//! Goal: ≤ 1 µs per measurement. `cargo bench --no-default-features --bench detection`
+//! Goal: ≤ 1 µs per measurement. And one diagnosis (crate::diagnosis) on the rotor, off the hot
+//! path. `cargo bench --no-default-features --bench detection`
 
 use std::hint::black_box;
 
@@ -72,5 +73,43 @@ fn benches(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(detection, benches);
+/// One diagnosis on the rotor of the built-in configuration (the node's worker does this at the
+/// raise and every 5 s while a change lasts): 250 healthy measurements and 400 after the onset
+/// over the paper's 5600–6100 r/min with a +6 % shift. Goal: well under a second.
+fn diagnosis(c: &mut Criterion) {
+    use gearbox_monitor::diagnosis::{DiagnosisConfig, Observation, Window};
+    use gearbox_monitor::node::band::BandModelBuilder;
+    let cfg = gearbox_monitor::config::Config::default_builtin();
+    let rotor = gearbox_monitor::surrogate::RotorBandBuilder::from_config(&cfg).unwrap();
+    let observations = (0..650)
+        .map(|i| {
+            let t = i as f64 / 25.0;
+            let rpm = 5600.0 + 500.0 * (0.5 - 0.5 * (t / 26.0 * std::f64::consts::TAU).cos());
+            let e = 0.02 * (((i * 7919) % 13) as f64 / 6.0 - 1.0);
+            Observation {
+                t,
+                speed: gearbox_monitor::units::rpm(rpm),
+                ln_value: -13.0 + e + if t >= 10.0 { 0.06 } else { 0.0 },
+                ln_mean: -13.0,
+            }
+        })
+        .collect();
+    let window = Window {
+        observations,
+        onset: 10.0,
+        noise: 0.02,
+        bias: 0.005,
+        rho: 0.1,
+        scales: [1.0; 3],
+    };
+    let config = DiagnosisConfig::default();
+    let mut g = c.benchmark_group("diagnosis");
+    g.sample_size(10);
+    g.bench_function("rotor_650_measurements", |b| {
+        b.iter(|| black_box(rotor.diagnose(black_box(&window), &config).unwrap()))
+    });
+    g.finish();
+}
+
+criterion_group!(detection, benches, diagnosis);
 criterion_main!(detection);

@@ -200,6 +200,16 @@ node:
   # uncalibrated band; learn_samples: measurements to learn the residuals' correlation on.
   detection: { enabled: true, false_alarm_interval: 31557600.0, sample_rate: 25.0, design_shift: 1.0,
                coverage: 0.95, nuisance_coverage: 0.999, prior_noise: 0.02, learn_samples: 250 }
+  # The diagnosis of what the early warning raises (docs/design.md §Diagnosis): reference_window
+  # [s] of healthy data before the onset, at most max_samples measurements, the first once
+  # min_samples followed the onset, a new one every update_interval [s]; each cause a factor within 1 + max_change either way; the size's interval;
+  # set_level of the test that says which causes the data cannot tell apart; fit_level of the test
+  # that says none explains the change; profile_speeds where the rotor is solved; flat_noise: the
+  # noise of a stuck sensor, as a fraction of the measurement noise.
+  diagnosis: { enabled: true, reference_window: 30.0, max_samples: 3000, min_samples: 25,
+               update_interval: 5.0,
+               max_change: 1.0, interval: 0.9, set_level: 0.99, fit_level: 0.999,
+               profile_speeds: 16, flat_noise: 0.01 }
   # off | learn; prior | disarmed (the alarm before a calibration); the calibration file.
   calibration: { commissioning: off, uncalibrated_alarm: prior, file: "" }
   # The uncertain parameters: interval [s(1 − ξ), s(1 + ξ)] × the configured nominal. They make

@@ -18,6 +18,8 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/Keyphasor.msg"
   "msg/OrderTrack.msg"
   "msg/Alert.msg"
+  "msg/Diagnosis.msg"
+  "msg/DiagnosisHypothesis.msg"
   DEPENDENCIES std_msgs builtin_interfaces
 )
 

@@ -9,6 +9,7 @@ pub mod calibration;
 pub mod cli;
 pub mod config;
 pub mod detection;
+pub mod diagnosis;
 pub mod interfaces;
 pub mod model;
 pub mod msgs;

@@ -208,6 +208,50 @@ pub struct Alert {
     pub order: f64,
 }
 
+/// `gearbox_monitor_msgs/msg/DiagnosisHypothesis`: one cause of a change, weighed.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct DiagnosisHypothesis {
+    pub name: String,
+    pub label: String,
+    /// [-]
+    pub probability: f64,
+    /// Relative change of its parameter [-].
+    pub size: f64,
+    /// [-]
+    pub size_lower: f64,
+    /// [-]
+    pub size_upper: f64,
+    pub in_set: bool,
+}
+
+/// `gearbox_monitor_msgs/msg/Diagnosis`: what a change the early warning raised is.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct Diagnosis {
+    pub header: Header,
+    pub channel: String,
+    pub onset: Time,
+    pub last_sample: Time,
+    pub samples: u32,
+    pub reference_samples: u32,
+    /// [rad/s]
+    pub speed_min: f64,
+    /// [rad/s]
+    pub speed_max: f64,
+    pub hypotheses: Vec<DiagnosisHypothesis>,
+    pub explained: bool,
+    /// [-]
+    pub chi2: f64,
+    /// [-]
+    pub chi2_dof: f64,
+    /// [-]
+    pub chi2_limit: f64,
+    /// [-]
+    pub interval: f64,
+    pub summary: String,
+    pub surrogate_id: u64,
+    pub calibration_id: u64,
+}
+
 impl Alert {
     pub const STATE_NONE: u8 = 0;
     pub const STATE_UP: u8 = 1;

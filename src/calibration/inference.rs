@@ -57,13 +57,7 @@ fn nan() -> f64 {
     f64::NAN
 }
 
-/// The `level` quantile of χ² with `dof` degrees of freedom, by Wilson and Hilferty's cube-root
-/// approximation (relative error below 1 % for dof ≥ 3 at the 0.999 level) [-].
-pub fn chi2_quantile(dof: f64, level: f64) -> f64 {
-    let z = crate::uq::law::inverse_normal_cdf(level);
-    let a = 2.0 / (9.0 * dof);
-    dof * (1.0 - a + z * a.sqrt()).powi(3)
-}
+pub use crate::uq::law::chi2_quantile;
 
 /// The fit at one analysis bin.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

@@ -25,7 +25,7 @@ use super::raw::{simulate_raw, RawArgs};
 use super::recording::{write_recording, Format};
 use crate::alarm::State;
 use crate::config::node::{Commissioning, UncalibratedAlarm};
-use crate::msgs::{AlarmState, Alert, Calibration, Float64, Prediction};
+use crate::msgs::{AlarmState, Alert, Calibration, Diagnosis, Float64, Prediction};
 use crate::node::launch::launch;
 use crate::node::ros::{self, types};
 use crate::plot::replay::{PlotPoint, ReplayPlot};
@@ -234,6 +234,7 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
     let t_alarm = topic("~/alarm", types::ours("AlarmState"), &latched)?;
     let t_cal = topic("~/calibration", types::ours("Calibration"), &latched)?;
     let t_alert = topic("~/alert", types::ours("Alert"), &latched)?;
+    let t_diag = topic("~/diagnosis", types::ours("Diagnosis"), &latched)?;
     fn e<E: std::fmt::Debug>(e: E) -> anyhow::Error {
         anyhow!("DDS: {e:?}")
     }
@@ -254,6 +255,9 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
         .map_err(e)?;
     let alert_sub: Subscription<Alert> = peer
         .create_subscription(&t_alert, Some(latched.clone()))
+        .map_err(e)?;
+    let diag_sub: Subscription<Diagnosis> = peer
+        .create_subscription(&t_diag, Some(latched.clone()))
         .map_err(e)?;
     let mut raw_feed = match &raw {
         Some(rec) => Some(RawFeed::new(
@@ -296,6 +300,8 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
     // (row index, the alert) at each early warning raised.
     let mut alerts: Vec<(usize, Alert)> = Vec::new();
     let mut alert_cursor = 0usize;
+    // (demo time [s] when received, the diagnosis) of every diagnosis.
+    let mut diagnoses: Vec<(f64, Diagnosis)> = Vec::new();
     let mut cal = CalView::default();
     let mut last_view = Instant::now() - Duration::from_secs(10);
     let start = Instant::now();
@@ -315,6 +321,9 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
                 seen[k].surrogate_id = p.surrogate_id;
                 pred_cursor = k + 1;
             }
+        }
+        for d in drain(&diag_sub) {
+            diagnoses.push((seen.last().map_or(0.0, |s| s.row.time), d));
         }
         for a in drain(&alert_sub) {
             // Each change keeps its stamps in every publication: a new one has a new raised_at.
@@ -528,6 +537,19 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
         say!(
             "  early warning at {t:.2} s{vs_fault}: the measurements moved {dir} by {:+.1} % since {onset:.2} s",
             100.0 * a.change
+        );
+    }
+    say!("diagnoses received: {}", diagnoses.len());
+    if let Some((t, d)) = diagnoses.last() {
+        let vs_fault = fault.map_or(String::new(), |f| {
+            format!(", {:.2} s after the fault", t - f.time)
+        });
+        say!(
+            "  last diagnosis at {t:.2} s{vs_fault}, on {} measurements since the onset at {:.0}–{:.0} r/min: {}",
+            d.samples,
+            units::to_rpm(d.speed_min),
+            units::to_rpm(d.speed_max),
+            d.summary
         );
     }
     if let Some(f) = &raw_feed {

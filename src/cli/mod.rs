@@ -11,6 +11,7 @@ pub mod common;
 pub mod demo;
 #[cfg(feature = "ros")]
 pub mod demo_raw;
+pub mod diagnose;
 #[cfg(feature = "ros")]
 pub mod install;
 #[cfg(feature = "security")]
@@ -53,6 +54,8 @@ pub enum Command {
     Keystore(keystore::KeystoreArgs),
     /// The monitor over recorded telemetry (CSV or rosbag2 MCAP), offline: CSV and a plot.
     Replay(replay::ReplayArgs),
+    /// What the changes in a recording are: the replay, with every diagnosis in full.
+    Diagnose(replay::ReplayArgs),
     /// Bayesian calibration of the model to the machine, from a healthy recording.
     Calibrate(calibrate::CalibrateArgs),
     /// A simulated plant run (speed ramp through the critical, a fault part-way) to CSV or MCAP.
@@ -120,6 +123,7 @@ fn dispatch() -> anyhow::Result<()> {
         Command::Campbell(a) => campbell::run(&a),
         Command::Simulate(a) => simulate::run(&a),
         Command::Replay(a) => replay::run(&a),
+        Command::Diagnose(a) => replay::run_with(&a, diagnose::Detail::Full),
         Command::Calibrate(a) => calibrate::run(&a),
         #[cfg(feature = "ros")]
         Command::Demo(a) => demo::run(&a),

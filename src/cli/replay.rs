@@ -1,6 +1,7 @@
 //! `gearbox_monitor replay --input FILE --out DIR`: the node's monitor over recorded telemetry
 //! (CSV or rosbag2 MCAP), offline and deterministic; writes `predictions.csv`, `alarms.csv`,
-//! `detections.csv` (the early warnings), `replay.svg` and the interactive `report.html`.
+//! `detections.csv` (the early warnings), `diagnosis.json` (what each change is, by
+//! crate::diagnosis), `replay.svg` and the interactive `report.html`.
 
 use super::out::say;
 use std::path::PathBuf;
@@ -13,6 +14,7 @@ use std::sync::Arc;
 use super::bands::{band_builder, node_builder, BandChoice};
 use super::calibration::{calibrate_samples, findings};
 use super::common::{calibration_path, load_config, output_dir, read_store, write_file};
+use super::diagnose::{diagnosis_json, print_diagnoses, Detail};
 use super::recording::{open_recording, Format, TopicArgs};
 use crate::calibration::StoredCalibration;
 use crate::config::node::{Commissioning, UncalibratedAlarm};
@@ -20,10 +22,11 @@ use crate::config::tracking::MEASURED_CHANNEL;
 use crate::config::Config;
 use crate::node::band::{BandModel, BandModelBuilder};
 use crate::node::commissioning::Commissioner;
+use crate::node::diagnosis::Diagnosed;
 use crate::plot::replay::ReplayPlot;
 use crate::report::replay::replay_figures;
 use crate::report::{Report, Section, Table};
-use crate::telemetry::replay::{replay, replay_with, Replay, ReplayBands};
+use crate::telemetry::replay::{diagnose_all, replay, replay_with, Replay, ReplayBands};
 use crate::telemetry::{Recording, Sample, Signal};
 use crate::units;
 
@@ -83,6 +86,11 @@ fn speed_span(rec: &Recording) -> anyhow::Result<(f64, f64)> {
 
 /// Runs `replay`.
 pub fn run(args: &ReplayArgs) -> anyhow::Result<()> {
+    run_with(args, Detail::Summary)
+}
+
+/// Runs `replay` (`diagnose`: with every diagnosis in full).
+pub fn run_with(args: &ReplayArgs, detail: Detail) -> anyhow::Result<()> {
     let input = super::recording::resolve_input(&args.input)?;
     if args.format != Some(Format::Csv) && Format::from_path(&input).ok() == Some(Format::Mcap) {
         let bytes =
@@ -119,11 +127,15 @@ pub fn run(args: &ReplayArgs) -> anyhow::Result<()> {
                 .build(&settings.uncertain_params(), 1)
                 .map_err(anyhow::Error::msg)
                 .context("building the band model")?;
-            replay(&rec.samples, &*model, &settings)
+            let r = replay(&rec.samples, &*model, &settings);
+            let d = diagnose_all(&*builder, &r.diagnosis_requests);
+            (r, d)
         }
         BandChoice::Pce => replay_calibrated(args, &cfg, &rec)?,
     };
+    let (r, diagnosed) = r;
     let dir = output_dir(&args.out)?;
+    let j = write_file(&dir, "diagnosis.json", &diagnosis_json(&diagnosed)?)?;
     let p = write_file(&dir, "predictions.csv", &r.predictions_csv())?;
     let a = write_file(&dir, "alarms.csv", &r.alarms_csv())?;
     let d = write_file(&dir, "detections.csv", &r.detections_csv(MEASURED_CHANNEL))?;
@@ -142,11 +154,13 @@ pub fn run(args: &ReplayArgs) -> anyhow::Result<()> {
         );
     }
     print_summary(&r);
+    print_diagnoses(&diagnosed, cfg.node.diagnosis.interval, detail);
     say!(
-        "wrote {}, {}, {}, {} and {}",
+        "wrote {}, {}, {}, {}, {} and {}",
         p.display(),
         a.display(),
         d.display(),
+        j.display(),
         s.display(),
         html.display()
     );
@@ -236,7 +250,11 @@ fn replay_report(plot: &ReplayPlot, r: &Replay) -> Report {
 
 /// The PCE band, calibrated as asked: a stored calibration, one made on another recording or on
 /// the first part of this one, or commissioning.
-fn replay_calibrated(args: &ReplayArgs, cfg: &Config, rec: &Recording) -> anyhow::Result<Replay> {
+fn replay_calibrated(
+    args: &ReplayArgs,
+    cfg: &Config,
+    rec: &Recording,
+) -> anyhow::Result<(Replay, Vec<Diagnosed>)> {
     let (builder, mut settings) = node_builder(cfg)?;
     let prior = builder
         .build(&settings.uncertain_params(), 1)
@@ -311,7 +329,9 @@ fn replay_calibrated(args: &ReplayArgs, cfg: &Config, rec: &Recording) -> anyhow
     } else {
         ReplayBands::fixed(prior)
     };
-    Ok(replay_with(&rec.samples, bands, &settings))
+    let r = replay_with(&rec.samples, bands, &settings);
+    let d = diagnose_all(&builder, &r.diagnosis_requests);
+    Ok((r, d))
 }
 
 /// Alarms and refusals, for the terminal.

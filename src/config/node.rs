@@ -223,6 +223,8 @@ pub struct NodeSettings {
     pub alarm: AlarmConfig,
     /// The early warning on the calibrated residual (docs/design.md, "Detection").
     pub detection: crate::detection::DetectionConfig,
+    /// The diagnosis of what the early warning raises (docs/design.md, "Diagnosis").
+    pub diagnosis: crate::diagnosis::DiagnosisConfig,
     /// The alarm journal: every alarm transition and acknowledgement appended (synced to disk
     /// before it is published), read at start-up to hold a latch across a restart; empty for none.
     pub journal_file: String,
@@ -247,6 +249,7 @@ impl Default for NodeSettings {
             diagnostics_period: 1.0,
             alarm: AlarmConfig::default(),
             detection: Default::default(),
+            diagnosis: Default::default(),
             journal_file: String::new(),
             uncertain: UncertainSettings::default(),
             calibration: NodeCalibration::default(),
@@ -393,6 +396,13 @@ impl NodeSettings {
             .validate()
             .map_err(|e| SettingsError::Invalid {
                 name: format!("detection.{}", e.field),
+                value: super::budget::show(e.value),
+                reason: e.reason.into(),
+            })?;
+        self.diagnosis
+            .validate()
+            .map_err(|e| SettingsError::Invalid {
+                name: format!("diagnosis.{}", e.field),
                 value: super::budget::show(e.value),
                 reason: e.reason.into(),
             })?;

@@ -67,6 +67,8 @@ pub const SOURCES: &[&[Source]] = &[
         "Alert",
         "AlarmState",
         "Calibration",
+        "Diagnosis",
+        "DiagnosisHypothesis",
         "Keyphasor",
         "Measurement",
         "OrderTrack",

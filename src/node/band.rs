@@ -43,6 +43,12 @@ pub trait BandModel: Send + Sync {
     fn measurement_error(&self) -> Option<MeasurementError> {
         None
     }
+    /// The factors on (mesh stiffness, bearing stiffness, bearing damping) the band is centred
+    /// on: the posterior mean of a calibration, the nominal of a prior band [-]. The diagnosis
+    /// takes the model's sensitivity there.
+    fn operating_point(&self) -> [f64; 3] {
+        [1.0; 3]
+    }
 }
 
 /// The errors between a calibrated band and a measurement (docs/design.md, "Detection").
@@ -106,6 +112,17 @@ pub trait BandModelBuilder: Send + Sync {
     ) -> Result<Arc<dyn BandModel>, String> {
         let _ = (stored, id, calibration_id);
         Err("this band model cannot serve a calibration".into())
+    }
+
+    /// Diagnoses the change of `window` with this channel's rotor model (crate::diagnosis).
+    /// Builders without a rotor model cannot.
+    fn diagnose(
+        &self,
+        window: &crate::diagnosis::Window,
+        config: &crate::diagnosis::DiagnosisConfig,
+    ) -> Result<crate::diagnosis::Diagnosis, String> {
+        let _ = (window, config);
+        Err("this band model cannot diagnose".into())
     }
 
     /// The tracked channels' band builders, each with what its predictions say it is for, in

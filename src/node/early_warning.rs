@@ -130,6 +130,11 @@ impl EarlyWarning {
         }
     }
 
+    /// The law of the next measurement at the current speed, if there is one.
+    pub fn predictive(&self) -> Option<Predictive> {
+        self.predictive
+    }
+
     /// The change in force, if any.
     pub fn change(&self) -> Option<Change> {
         self.change

@@ -6,6 +6,7 @@
 pub mod band;
 pub mod clock;
 pub mod commissioning;
+pub mod diagnosis;
 pub mod early_warning;
 pub mod journal;
 pub mod launch;

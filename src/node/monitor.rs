@@ -8,6 +8,7 @@ use crate::msgs::{
     AlarmState, Alert, DiagnosticArray, DiagnosticStatus, Header, KeyValue, Prediction, Time,
 };
 use crate::node::band::{Band, BandModel, BoundKind, ParamSetting, UncertainParameter};
+use crate::node::diagnosis::{Diagnoser, DiagnosisRequest};
 use crate::node::early_warning::{EarlyWarning, Warning};
 use crate::node::worker::RebuildStatus;
 use crate::ros_args::ParamValue;
@@ -95,6 +96,10 @@ pub struct Monitor {
     warning: EarlyWarning,
     /// What it raised and cleared since [`Monitor::take_warnings`] was last called.
     warnings: Vec<Warning>,
+    /// The diagnosis of what it raises (crate::diagnosis).
+    diagnoser: Diagnoser,
+    /// Diagnoses due since [`Monitor::take_diagnosis_requests`] was last called.
+    diagnosis_requests: Vec<DiagnosisRequest>,
 }
 
 impl Monitor {
@@ -103,6 +108,8 @@ impl Monitor {
         Monitor {
             warning: EarlyWarning::new(settings.detection),
             warnings: Vec::new(),
+            diagnoser: Diagnoser::new(settings.diagnosis),
+            diagnosis_requests: Vec::new(),
             channel: ChannelInfo::measured(&settings, 1.0),
             alarm: Alarm::new(settings.alarm),
             fresh: Freshness::new(settings.stale_timeout, now),
@@ -210,6 +217,7 @@ impl Monitor {
         self.last = Some((omega, band, id));
         self.calibration_id = model.calibration_id();
         self.warnings.extend(self.warning.on_band(t, &band, model));
+        self.diagnoser.on_band(model);
         self.counters.predictions += 1;
         if !band.in_range {
             self.counters.out_of_range += 1;
@@ -272,7 +280,19 @@ impl Monitor {
         self.fresh.measurement(t);
         self.measured = Some(m);
         if self.armed() && !self.fresh.at(t).speed_stale {
-            self.warnings.extend(self.warning.on_measurement(t, m));
+            let w = self.warning.on_measurement(t, m);
+            if let (Some(p), Some((speed, ..))) = (self.warning.predictive(), self.last) {
+                let rho = self.warning.statistic().rho;
+                let due = self
+                    .diagnoser
+                    .on_measurement(t, speed, m, &p, rho, w.as_ref());
+                self.diagnosis_requests
+                    .extend(due.map(|r| DiagnosisRequest {
+                        channel: self.channel.name.clone(),
+                        ..r
+                    }));
+            }
+            self.warnings.extend(w);
         }
         Ok(self.evaluate(t))
     }
@@ -285,6 +305,11 @@ impl Monitor {
     /// What the early warning raised and cleared since the last call, in order.
     pub fn take_warnings(&mut self) -> Vec<Warning> {
         std::mem::take(&mut self.warnings)
+    }
+
+    /// The diagnoses due since the last call, in order (crate::node::diagnosis).
+    pub fn take_diagnosis_requests(&mut self) -> Vec<DiagnosisRequest> {
+        std::mem::take(&mut self.diagnosis_requests)
     }
 
     /// Re-evaluates the alarm with the latest band and measurement; true if its state changed.
@@ -377,6 +402,7 @@ impl Monitor {
             Ok(e) => {
                 self.alarm.set_config(self.settings.alarm);
                 self.warning.set_config(self.settings.detection);
+                self.diagnoser.set_config(self.settings.diagnosis);
                 self.fresh.timeout = self.settings.stale_timeout;
                 Ok(e)
             }

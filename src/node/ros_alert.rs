@@ -1,9 +1,12 @@
 //! The early warning over DDS: `~/alert` (gearbox_monitor_msgs/Alert, transient-local) at every
-//! change and every diagnostics period, and a line on /rosout at each change (WARN when raised).
+//! change and every diagnostics period, and a line on /rosout at each change (WARN when raised);
+//! `~/diagnosis` (gearbox_monitor_msgs/Diagnosis, transient-local) with a WARN line for every
+//! diagnosis of a change.
 //! The decisions are the monitor's (crate::node::early_warning); this only moves them out.
 
 use super::ros_loop::EventLoop;
 use crate::msgs::{Alert, Time};
+use crate::node::diagnosis::{diagnosis_msg, Diagnosed};
 use crate::node::early_warning::Warning;
 use crate::ros_args::LogLevel;
 
@@ -68,5 +71,38 @@ impl EventLoop {
         };
         let stamp = self.stamp();
         self.log.log(level, stamp, &text);
+    }
+}
+
+impl EventLoop {
+    /// Publishes a diagnosis on `~/diagnosis` (transient-local: a late joiner gets the latest)
+    /// and logs it (WARN); one that could not run is logged only.
+    pub(crate) async fn publish_diagnosis(&mut self, d: Diagnosed) {
+        let (now, stamp) = (self.now(), self.stamp());
+        let to_ros = |t: f64| Time::from_nanos(stamp.as_nanos() - ((now - t) * 1e9).round() as i64);
+        let interval = self.monitor.settings().diagnosis.interval;
+        let header = self.header();
+        match diagnosis_msg(&d, header, interval, to_ros) {
+            Some(msg) => {
+                let text = format!(
+                    "diagnosis, channel {}, of the change since {:.1} s ago ({} measurements, {:.0} ms): {}",
+                    d.channel,
+                    now - d.result.as_ref().map_or(now, |x| x.onset),
+                    msg.samples,
+                    1e3 * d.seconds,
+                    msg.summary
+                );
+                self.log.log(LogLevel::Warn, stamp, &text);
+                self.last_diagnosis = Some(msg.summary.clone());
+                let _ = self.pubs.diagnosis.async_publish(msg).await;
+            }
+            None => {
+                let why = d.result.err().unwrap_or_default();
+                self.warn(&format!(
+                    "diagnosis, channel {}, could not run: {why}",
+                    d.channel
+                ));
+            }
+        }
     }
 }

@@ -54,6 +54,8 @@ pub(crate) enum Event {
     Params(crate::node::ros_params::ParamRequest),
     /// The rebuild worker finished a job.
     Worker(Box<WorkerEvent>),
+    /// The diagnosis thread finished a diagnosis.
+    Diagnosed(Box<crate::node::diagnosis::Diagnosed>),
     /// `/clock`.
     Clock(Time),
     /// A sample that did not deserialize, on this topic.
@@ -68,6 +70,7 @@ pub(crate) struct Publishers {
     pub prediction: Publisher<Prediction>,
     pub alarm: Publisher<AlarmState>,
     pub alert: Publisher<crate::msgs::Alert>,
+    pub diagnosis: Publisher<crate::msgs::Diagnosis>,
     pub calibration: Publisher<CalibrationMsg>,
     pub diagnostics: Publisher<DiagnosticArray>,
     pub uncertain: HashMap<UncertainParameter, Publisher<UncertainParameterMsg>>,
@@ -108,6 +111,11 @@ pub(crate) struct EventLoop {
     /// The ROS times of the early warning in force, fixed when it was first published:
     /// (its monitor time of raising [s], raised_at, onset).
     pub alert_stamps: Option<(f64, Time, Time)>,
+    /// The diagnosis thread and the builder its diagnoses run on.
+    pub diagnoser: crate::node::diagnosis::DiagnosisWorker,
+    pub builder: Arc<dyn crate::node::band::BandModelBuilder>,
+    /// The one-line summary of the latest diagnosis, for `/diagnostics`.
+    pub last_diagnosis: Option<String>,
     /// The subscription forwarders and service servers of this configuration (held: dropping
     /// the loop ends them).
     _tasks: TaskSet,
@@ -191,6 +199,9 @@ impl EventLoop {
             rebuilder: core.rebuilder,
             slot: core.slot,
             calibration_error: core.calibration_error,
+            diagnoser: core.diagnoser,
+            builder: core.builder,
+            last_diagnosis: None,
             tracking: wiring.tracking,
             pubs: wiring.pubs,
             _tasks: wiring.tasks,
@@ -419,6 +430,18 @@ impl EventLoop {
             &self.hardware_id,
             self.calibration_error.as_deref(),
         ));
+        if let Some(text) = &self.last_diagnosis {
+            let early = d
+                .status
+                .iter_mut()
+                .find(|s| s.name.ends_with("early warning"));
+            if let Some(s) = early {
+                s.values.push(KeyValue {
+                    key: "diagnosis".into(),
+                    value: text.clone(),
+                });
+            }
+        }
         if let Some(tr) = &self.tracking {
             d.status.extend(tr.statuses(now, &self.fqn));
         }
@@ -454,8 +477,12 @@ impl EventLoop {
             Event::Waveform(w) => {
                 let now = self.now();
                 if let Some(tr) = &mut self.tracking {
-                    for (channel, w) in tr.on_waveform(now, &w).await {
-                        self.log_warning(&channel, &w);
+                    let out = tr.on_waveform(now, &w).await;
+                    for (channel, w) in &out.warnings {
+                        self.log_warning(channel, w);
+                    }
+                    for (builder, r) in out.diagnoses {
+                        self.diagnoser.submit(builder, r);
                     }
                 }
             }
@@ -478,6 +505,7 @@ impl EventLoop {
                 }
             }
             Event::Worker(ev) => self.on_worker(*ev, &mut ch).await,
+            Event::Diagnosed(d) => self.publish_diagnosis(*d).await,
             Event::Clock(t) => {
                 let s = self.steady();
                 self.clock.on_clock(t.as_secs_f64(), s);
@@ -514,6 +542,9 @@ impl EventLoop {
             self.publish_alarm_change(alarm_before).await;
         }
         self.publish_warnings().await;
+        for r in self.monitor.take_diagnosis_requests() {
+            self.diagnoser.submit(self.builder.clone(), r);
+        }
     }
 
     /// Logs, journals and publishes the main alarm after a change from `alarm_before`.

@@ -31,6 +31,7 @@ use crate::msgs::{
 };
 use crate::node::band::{BandModelBuilder, SurrogateSlot};
 use crate::node::commissioning::Commissioner;
+use crate::node::diagnosis::DiagnosisWorker;
 use crate::node::ros_calibration::{read_store, serve_trigger, TriggerCommand};
 use crate::node::ros_loop::{Event, Publishers};
 use crate::node::ros_tracking::TrackingIo;
@@ -64,6 +65,10 @@ pub(crate) struct Core {
     pub commissioner: Commissioner,
     /// Why the calibration file could not be read, if it could not.
     pub calibration_error: Option<String>,
+    /// The diagnosis thread (crate::node::diagnosis), whose results come back as events.
+    pub diagnoser: DiagnosisWorker,
+    /// The measured channel's builder, which the diagnoses run on.
+    pub builder: Arc<dyn BandModelBuilder>,
 }
 
 /// Builds the first surrogate for `settings` (blocking: about a second for the rotor), starts
@@ -105,11 +110,18 @@ pub(crate) fn build_core(
             Err(e) => calibration_error = Some(e),
         }
     }
+    let txd = tx.clone();
+    let diagnoser = DiagnosisWorker::start(Box::new(move |d| {
+        let _ = txd.send(Event::Diagnosed(Box::new(d)));
+    }))
+    .map_err(NodeError::Surrogate)?;
     Ok(Core {
         rebuilder,
         slot,
         commissioner,
         calibration_error,
+        diagnoser,
+        builder: builder.clone(),
     })
 }
 
@@ -350,6 +362,8 @@ pub(crate) fn wire(
     let alarm = node.create_publisher(&t, Some(q)).map_err(dds("pub"))?;
     let (t, q) = mk_topic(node, "~/alert", types::ours("Alert"), latched_qos())?;
     let alert = node.create_publisher(&t, Some(q)).map_err(dds("pub"))?;
+    let (t, q) = mk_topic(node, "~/diagnosis", types::ours("Diagnosis"), latched_qos())?;
+    let diagnosis = node.create_publisher(&t, Some(q)).map_err(dds("pub"))?;
     let (t, q) = mk_topic(
         node,
         "~/calibration",
@@ -479,6 +493,7 @@ pub(crate) fn wire(
             prediction,
             alarm,
             alert,
+            diagnosis,
             calibration: calibration_pub,
             diagnostics,
             uncertain,

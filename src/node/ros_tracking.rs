@@ -9,6 +9,7 @@
 //! whose load the calibration did not see — and say which calibration they serve, which arms
 //! their alarms. Starting over or clearing the calibration returns them to the prior band.
 
+use crate::node::diagnosis::DiagnosisRequest;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 
@@ -76,6 +77,16 @@ struct ChannelIo {
     tracked: Publisher<OrderTrack>,
     prediction: Publisher<Prediction>,
     alarm: Publisher<AlarmState>,
+    /// The channel's own builder, which its diagnoses run on.
+    diagnose_with: Arc<dyn BandModelBuilder>,
+}
+
+/// What the tracked channels' early warnings did on a waveform: (channel, warning) to log, and
+/// the diagnoses due with the builder each runs on.
+#[derive(Default)]
+pub struct TrackedWarnings {
+    pub warnings: Vec<(String, Warning)>,
+    pub diagnoses: Vec<(Arc<dyn BandModelBuilder>, DiagnosisRequest)>,
 }
 
 /// The tracked channels of a running node.
@@ -104,6 +115,7 @@ impl TrackingIo {
         let mut channels = Vec::new();
         for ((info, b), c) in builders.into_iter().zip(&cfg.channels) {
             let calibration = Arc::new(AtomicU64::new(0));
+            let diagnose_with = b.clone();
             let b = Arc::new(TaggedBuilder {
                 inner: b,
                 calibration: calibration.clone(),
@@ -133,6 +145,7 @@ impl TrackingIo {
                 tracked,
                 prediction,
                 alarm,
+                diagnose_with,
             });
             infos.push(info);
         }
@@ -155,16 +168,22 @@ impl TrackingIo {
     /// A waveform at node time `now` [s]: publishes every block it completed (a refusal is
     /// counted and reported in the diagnostics); returns what the channels' early warnings raised
     /// and cleared, by channel name, for the log.
-    pub async fn on_waveform(&mut self, now: f64, w: &Waveform) -> Vec<(String, Warning)> {
+    pub async fn on_waveform(&mut self, now: f64, w: &Waveform) -> TrackedWarnings {
         let models = self.models();
         let Ok(outs) = self.tracking.on_waveform(now, w, &models) else {
-            return Vec::new();
+            return TrackedWarnings::default();
         };
-        let mut warnings = Vec::new();
+        let mut out = TrackedWarnings::default();
         for o in outs {
             let name = &self.tracking.monitors()[o.channel].channel().name;
-            warnings.extend(o.warnings.iter().map(|w| (name.clone(), *w)));
+            out.warnings
+                .extend(o.warnings.iter().map(|w| (name.clone(), *w)));
             let c = &mut self.channels[o.channel];
+            out.diagnoses.extend(
+                o.diagnoses
+                    .into_iter()
+                    .map(|r| (c.diagnose_with.clone(), r)),
+            );
             let _ = c.tracked.async_publish(o.track).await;
             let _ = c.prediction.async_publish(o.prediction).await;
             if o.alarm_changed {
@@ -172,7 +191,7 @@ impl TrackingIo {
                 let _ = c.alarm.async_publish(msg).await;
             }
         }
-        warnings
+        out
     }
 
     /// Keyphasor pulses.

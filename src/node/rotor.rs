@@ -8,6 +8,7 @@ use std::time::Instant;
 
 use crate::calibration::band::PredictiveTable;
 use crate::calibration::{CalibrationOptions, RotorCalibrator, StoredCalibration};
+use crate::diagnosis::{Diagnosis, DiagnosisConfig, Sensitivity, Window};
 use crate::node::band::{
     Band, BandModel, BandModelBuilder, CalibrationJob, CalibrationReport, MeasurementError,
     UncertainParams,
@@ -56,6 +57,8 @@ pub struct CalibratedSurrogate {
     pub table: PredictiveTable,
     /// The calibration's estimate of the noise and of the model's error.
     pub error: MeasurementError,
+    /// The posterior mean of (mesh stiffness, bearing stiffness, bearing damping) [-].
+    pub operating_point: [f64; 3],
 }
 
 impl BandModel for CalibratedSurrogate {
@@ -75,6 +78,10 @@ impl BandModel for CalibratedSurrogate {
     fn measurement_error(&self) -> Option<MeasurementError> {
         Some(self.error)
     }
+
+    fn operating_point(&self) -> [f64; 3] {
+        self.operating_point
+    }
 }
 
 impl BandModel for IdentifiedSurrogate {
@@ -86,6 +93,46 @@ impl BandModel for IdentifiedSurrogate {
     fn predict(&self, speed: f64) -> Band {
         band_of(&self.surrogate.table, speed)
     }
+
+    fn operating_point(&self) -> [f64; 3] {
+        self.surrogate.parameters.map(|p| p.nominal)
+    }
+}
+
+/// ln |X| of a channel at factorized speeds: the rotor's answer to the diagnosis.
+struct RotorSensitivity {
+    speeds: Vec<f64>,
+    points: Vec<Arc<crate::response::LowRankPoint>>,
+}
+
+impl Sensitivity for RotorSensitivity {
+    fn speeds(&self) -> &[f64] {
+        &self.speeds
+    }
+
+    fn log_amplitudes(&self, s: [f64; 3], out: &mut [f64]) {
+        for (o, p) in out.iter_mut().zip(&self.points) {
+            *o = p.solve_uniform(s[0], s[1], s[2], 0).norm().ln();
+        }
+    }
+}
+
+/// The diagnosis of `window` on `builder`'s rotor (its channel's load and output).
+fn diagnose_on(
+    builder: &RotorBandBuilder,
+    window: &Window,
+    config: &DiagnosisConfig,
+) -> Result<Diagnosis, String> {
+    let speeds = window.profile_speeds(config.profile_speeds as usize);
+    if speeds.is_empty() {
+        return Err("no measurement after the onset".into());
+    }
+    let points = builder.points_at(&speeds).map_err(|e| e.to_string())?;
+    Ok(crate::diagnosis::diagnose(
+        window,
+        &RotorSensitivity { speeds, points },
+        config,
+    ))
 }
 
 impl UncertainParams {
@@ -115,6 +162,10 @@ impl BandModelBuilder for RotorBandBuilder {
             .build_with_excitation(&params.intervals(), &params.excitation_interval())
             .map_err(|e| e.to_string())?;
         Ok(Arc::new(IdentifiedSurrogate { id, surrogate }))
+    }
+
+    fn diagnose(&self, window: &Window, config: &DiagnosisConfig) -> Result<Diagnosis, String> {
+        diagnose_on(self, window, config)
     }
 }
 
@@ -173,6 +224,7 @@ impl RotorNodeBuilder {
                 noise: stored.fit.noise_reference,
                 model_error: stored.model_error,
             },
+            operating_point: posterior_mean(stored),
         })
     }
 
@@ -198,6 +250,18 @@ impl RotorNodeBuilder {
     }
 }
 
+/// The posterior mean of (mesh stiffness, bearing stiffness, bearing damping) [-].
+fn posterior_mean(stored: &StoredCalibration) -> [f64; 3] {
+    let n = stored.draws.len().max(1) as f64;
+    let mut m = [0.0; 3];
+    for d in &stored.draws {
+        for k in 0..3 {
+            m[k] += d[k + 1] / n;
+        }
+    }
+    m
+}
+
 impl BandModelBuilder for RotorNodeBuilder {
     fn build(&self, params: &UncertainParams, id: u64) -> Result<Arc<dyn BandModel>, String> {
         BandModelBuilder::build(&self.builder, params, id)
@@ -218,6 +282,10 @@ impl BandModelBuilder for RotorNodeBuilder {
         calibration_id: u64,
     ) -> Result<Arc<dyn BandModel>, String> {
         Ok(Arc::new(self.calibrated(stored, id, calibration_id)?))
+    }
+
+    fn diagnose(&self, window: &Window, config: &DiagnosisConfig) -> Result<Diagnosis, String> {
+        diagnose_on(&self.builder, window, config)
     }
 
     fn channels(&self) -> Vec<(ChannelInfo, Arc<dyn BandModelBuilder>)> {

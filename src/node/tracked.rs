@@ -185,6 +185,8 @@ pub struct TrackedOutput {
     pub alarm_changed: bool,
     /// What the channel's early warning raised and cleared on this block.
     pub warnings: Vec<crate::node::early_warning::Warning>,
+    /// The diagnoses of its changes due on this block.
+    pub diagnoses: Vec<crate::node::diagnosis::DiagnosisRequest>,
 }
 
 /// Every tracked channel's tracker input, monitor and counters.
@@ -436,6 +438,7 @@ impl Tracking {
                 prediction,
                 alarm_changed: a || b,
                 warnings: m.take_warnings(),
+                diagnoses: m.take_diagnosis_requests(),
             });
         }
         Ok(out)

@@ -15,6 +15,7 @@ use crate::detection::Direction;
 use crate::msgs::{Header, Time};
 use crate::node::band::{BandModel, BandModelBuilder, SurrogateSlot};
 use crate::node::commissioning::Commissioner;
+use crate::node::diagnosis::{run_request, Diagnosed, DiagnosisRequest};
 use crate::node::early_warning::Warning;
 use crate::node::monitor::{Counters, Monitor};
 use crate::node::worker::{run_job, WorkerEvent};
@@ -142,6 +143,8 @@ pub struct Replay {
     pub band_changes: Vec<BandChange>,
     /// What the early warning raised, in time order.
     pub detections: Vec<Detection>,
+    /// The diagnoses due, in time order (run them with [`diagnose_all`]).
+    pub diagnosis_requests: Vec<DiagnosisRequest>,
 }
 
 /// The bands of a replay.
@@ -244,6 +247,7 @@ impl Replay {
             counters: Counters::default(),
             band_changes: Vec::new(),
             detections: Vec::new(),
+            diagnosis_requests: Vec::new(),
         }
     }
 }
@@ -370,6 +374,8 @@ fn run_inner(
                 }
             }
         }
+        out.diagnosis_requests
+            .extend(monitor.take_diagnosis_requests());
         let after = monitor.verdict();
         if (before.state, before.asserted) != (after.state, after.asserted) {
             out.alarms.push(AlarmEvent {
@@ -387,6 +393,18 @@ fn run_inner(
         }
     }
     out.counters = monitor.counters();
+}
+
+/// Runs the diagnoses `requests` with `builder`, in parallel, in their order.
+pub fn diagnose_all(
+    builder: &dyn BandModelBuilder,
+    requests: &[DiagnosisRequest],
+) -> Vec<Diagnosed> {
+    use rayon::prelude::*;
+    requests
+        .par_iter()
+        .map(|r| run_request(builder, r))
+        .collect()
 }
 
 impl Replay {

@@ -155,6 +155,14 @@ impl Input {
     }
 }
 
+/// The `level` quantile of χ² with `dof` degrees of freedom, by Wilson and Hilferty's cube-root
+/// approximation (relative error below 1 % for dof ≥ 3 at the 0.999 level) [-].
+pub fn chi2_quantile(dof: f64, level: f64) -> f64 {
+    let z = inverse_normal_cdf(level);
+    let a = 2.0 / (9.0 * dof);
+    dof * (1.0 - a + z * a.sqrt()).powi(3)
+}
+
 /// Inverse of the standard normal CDF, Φ⁻¹(u) for u ∈ (0, 1); ±∞ at the ends.
 ///
 /// P. J. Acklam's rational approximation (relative error below 1.2e-9), ample for sampling designs.

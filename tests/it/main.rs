@@ -5,6 +5,7 @@ mod calibration;
 mod channels;
 mod cli;
 mod config;
+mod diagnosis;
 mod fuzz_mutation;
 #[cfg(feature = "ros")]
 mod install;

@@ -100,6 +100,36 @@ impl BandModelBuilder for OscBuilder {
         }
         Ok(Arc::new(oscillator(p, id)))
     }
+
+    fn diagnose(
+        &self,
+        window: &gearbox_monitor::diagnosis::Window,
+        config: &gearbox_monitor::diagnosis::DiagnosisConfig,
+    ) -> Result<gearbox_monitor::diagnosis::Diagnosis, String> {
+        let speeds = window.profile_speeds(config.profile_speeds as usize);
+        Ok(gearbox_monitor::diagnosis::diagnose(
+            window,
+            &OscSensitivity { speeds },
+            config,
+        ))
+    }
+}
+
+/// The oscillator's ln |X| for the diagnosis: k scales with mesh stiffness, c with bearing
+/// damping (bearing stiffness does nothing here).
+struct OscSensitivity {
+    speeds: Vec<f64>,
+}
+
+impl gearbox_monitor::diagnosis::Sensitivity for OscSensitivity {
+    fn speeds(&self) -> &[f64] {
+        &self.speeds
+    }
+    fn log_amplitudes(&self, s: [f64; 3], out: &mut [f64]) {
+        for (o, &w) in out.iter_mut().zip(&self.speeds) {
+            *o = amplitude(K0 * s[0], C0 * s[2], w).ln();
+        }
+    }
 }
 
 /// The node under test, on its own thread and runtime (stopped on drop).

@@ -1,7 +1,8 @@
 //! The early warning over DDS (issue 22): `~/alert` (gearbox_monitor_msgs/Alert, transient-local)
 //! raises on a fall of the measurements that the threshold alarm, which watches the upper bound,
 //! never sees, says when it began and by how much, and a late joiner gets the alert in force; the
-//! predictions carry the band of the measurement beside the band of the amplitude.
+//! predictions carry the band of the measurement beside the band of the amplitude; `~/diagnosis`
+//! weighs what the change is.
 //! `#[ignore]`d: it starts DDS (tests/interop/node.sh).
 
 use super::*;
@@ -62,4 +63,34 @@ fn a_fall_below_the_band_is_alerted_down_where_the_alarm_never_rises() {
         "{a:?}"
     );
     assert_eq!(a.channel, "measured");
+
+    // The diagnosis of that change, for a late joiner: every cause weighed, probabilities that
+    // sum to one, the onset the alert gave, and a summary.
+    let t0 = Instant::now();
+    let d = loop {
+        let got: Vec<Diagnosis> = late_joiner_of(
+            domain,
+            "/gearbox_monitor/diagnosis",
+            "Diagnosis",
+            Duration::from_millis(800),
+        );
+        if let Some(d) = got.last() {
+            break d.clone();
+        }
+        assert!(t0.elapsed() < T, "no diagnosis on ~/diagnosis");
+    };
+    assert_eq!(d.channel, "measured");
+    assert_eq!(d.hypotheses.len(), 7, "{d:?}");
+    let total: f64 = d.hypotheses.iter().map(|h| h.probability).sum();
+    assert!((total - 1.0).abs() < 1e-9, "{d:?}");
+    assert!(d.samples > 0 && !d.summary.is_empty(), "{d:?}");
+    assert!(
+        (d.onset.as_nanos() - a.onset.as_nanos()).abs() < 50_000_000,
+        "diagnosis onset {:?}, alert onset {:?}",
+        d.onset,
+        a.onset
+    );
+    // the test sent one value over and over: noise-free, that is a sensor stuck at a constant
+    assert_eq!(d.hypotheses[0].name, "sensor_flat", "{d:?}");
+    assert!(d.summary.starts_with("sensor flat line"), "{}", d.summary);
 }

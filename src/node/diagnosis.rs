@@ -1,0 +1,271 @@
+//! The diagnosis of one channel's changes (crate::diagnosis), as the node runs it: [`Diagnoser`]
+//! keeps the window of recent measurements on the band in force and says when a diagnosis is due
+//! (once the early warning has raised a change and `min_samples` measurements followed its onset,
+//! then every `update_interval` while it lasts, on all the data since its onset); [`DiagnosisWorker`] runs them on a thread of their own, off the hot
+//! path, a newer request of a channel replacing one still waiting. The offline replay runs the
+//! same requests on its own thread ([`run_request`]), so that both give the same diagnoses.
+
+use std::collections::VecDeque;
+use std::sync::{Arc, Condvar, Mutex};
+
+use crate::detection::Predictive;
+use crate::diagnosis::{Diagnosis, DiagnosisConfig, Observation, Window};
+use crate::node::band::{BandModel, BandModelBuilder};
+use crate::node::early_warning::Warning;
+
+/// A diagnosis to run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DiagnosisRequest {
+    /// The channel it is of.
+    pub channel: String,
+    /// The band it was gathered on: (surrogate id, calibration id).
+    pub key: (u64, u64),
+    pub window: Window,
+    pub config: DiagnosisConfig,
+}
+
+/// A diagnosis that ran.
+#[derive(Debug, Clone)]
+pub struct Diagnosed {
+    pub channel: String,
+    pub key: (u64, u64),
+    /// What it found, or why it could not run.
+    pub result: Result<Diagnosis, String>,
+    /// How long it took [s].
+    pub seconds: f64,
+}
+
+/// The window of one channel and the schedule of its diagnoses.
+#[derive(Debug, Clone)]
+pub struct Diagnoser {
+    config: DiagnosisConfig,
+    key: (u64, u64),
+    /// Factors on (mesh stiffness, bearing stiffness, bearing damping) of the band in force [-].
+    scales: [f64; 3],
+    history: VecDeque<Observation>,
+    /// The change in force: its onset and when the next diagnosis is due [s].
+    change: Option<(f64, f64)>,
+    /// σ of the band's static error and of the noise on the last measurement, in ln [-].
+    errors: (f64, f64),
+}
+
+impl Diagnoser {
+    pub fn new(config: DiagnosisConfig) -> Self {
+        Diagnoser {
+            config,
+            key: (0, 0),
+            scales: [1.0; 3],
+            history: VecDeque::new(),
+            change: None,
+            errors: (0.0, 0.0),
+        }
+    }
+
+    /// New settings (the window is kept).
+    pub fn set_config(&mut self, config: DiagnosisConfig) {
+        self.config = config;
+    }
+
+    /// The band in force is `model`: another band than before starts the window afresh.
+    pub fn on_band(&mut self, model: &dyn BandModel) {
+        let key = (model.id(), model.calibration_id());
+        if key != self.key {
+            *self = Diagnoser {
+                key,
+                scales: model.operating_point(),
+                ..Diagnoser::new(self.config)
+            };
+        }
+    }
+
+    /// A measurement `m` [m] at `t` [s] and speed `speed` [rad/s] on the law `p`, with what the
+    /// early warning made of it and its residuals' lag-1 correlation `rho` [-]. Returns the
+    /// diagnosis due now, if any (its `channel` left for the caller to name).
+    pub fn on_measurement(
+        &mut self,
+        t: f64,
+        speed: f64,
+        m: f64,
+        p: &Predictive,
+        rho: f64,
+        warning: Option<&Warning>,
+    ) -> Option<DiagnosisRequest> {
+        if !(m > 0.0 && m.is_finite()) {
+            return None;
+        }
+        self.history.push_back(Observation {
+            t,
+            speed,
+            ln_value: m.ln(),
+            ln_mean: p.ln_mean,
+        });
+        while self.history.len() > self.config.max_samples as usize {
+            self.history.pop_front();
+        }
+        self.errors = (p.model_sigma, p.noise_sigma);
+        match warning {
+            Some(Warning::Raised(c)) => self.change = Some((c.onset, t)),
+            Some(Warning::Cleared(..)) => self.change = None,
+            None => {}
+        }
+        let (onset, due) = self.change?;
+        if !self.config.enabled || t < due {
+            return None;
+        }
+        let after = self.history.iter().rev().take_while(|o| o.t >= onset);
+        if after.take(self.config.min_samples as usize).count() < self.config.min_samples as usize {
+            return None;
+        }
+        self.change = Some((onset, t + self.config.update_interval));
+        let start = onset - self.config.reference_window;
+        let observations: Vec<Observation> = self
+            .history
+            .iter()
+            .filter(|o| o.t >= start)
+            .copied()
+            .collect();
+        Some(DiagnosisRequest {
+            channel: String::new(),
+            key: self.key,
+            window: Window {
+                observations,
+                onset,
+                noise: self.errors.1,
+                bias: self.errors.0,
+                rho,
+                scales: self.scales,
+            },
+            config: self.config,
+        })
+    }
+}
+
+/// Runs `request` with the channel's `builder` (which knows its rotor model).
+pub fn run_request(builder: &dyn BandModelBuilder, request: &DiagnosisRequest) -> Diagnosed {
+    let t0 = std::time::Instant::now();
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        builder.diagnose(&request.window, &request.config)
+    }))
+    .unwrap_or_else(|_| Err("the diagnosis panicked".into()));
+    Diagnosed {
+        channel: request.channel.clone(),
+        key: request.key,
+        result,
+        seconds: t0.elapsed().as_secs_f64(),
+    }
+}
+
+/// Receives what the worker diagnosed (on its thread: keep it short).
+pub type OnDiagnosed = Box<dyn Fn(Diagnosed) + Send + Sync>;
+
+struct Queue {
+    jobs: VecDeque<(Arc<dyn BandModelBuilder>, DiagnosisRequest)>,
+    stop: bool,
+}
+
+/// The diagnosis thread. Drop stops it (after the diagnosis it is running).
+pub struct DiagnosisWorker {
+    shared: Arc<(Mutex<Queue>, Condvar)>,
+    thread: Option<std::thread::JoinHandle<()>>,
+}
+
+impl DiagnosisWorker {
+    pub fn start(notify: OnDiagnosed) -> Result<Self, String> {
+        let shared = Arc::new((
+            Mutex::new(Queue {
+                jobs: VecDeque::new(),
+                stop: false,
+            }),
+            Condvar::new(),
+        ));
+        let s2 = shared.clone();
+        let thread = std::thread::Builder::new()
+            .name("diagnosis".into())
+            .spawn(move || loop {
+                let job = {
+                    let (m, cv) = &*s2;
+                    let mut q = m.lock().unwrap_or_else(|e| e.into_inner());
+                    while q.jobs.is_empty() && !q.stop {
+                        q = cv.wait(q).unwrap_or_else(|e| e.into_inner());
+                    }
+                    if q.stop {
+                        return;
+                    }
+                    q.jobs.pop_front()
+                };
+                if let Some((builder, request)) = job {
+                    notify(run_request(builder.as_ref(), &request));
+                }
+            })
+            .map_err(|e| format!("cannot start the diagnosis thread: {e}"))?;
+        Ok(DiagnosisWorker {
+            shared,
+            thread: Some(thread),
+        })
+    }
+
+    /// Queues `request` for `builder`; a request of the same channel still waiting is replaced.
+    pub fn submit(&self, builder: Arc<dyn BandModelBuilder>, request: DiagnosisRequest) {
+        let (m, cv) = &*self.shared;
+        let mut q = m.lock().unwrap_or_else(|e| e.into_inner());
+        q.jobs.retain(|(_, r)| r.channel != request.channel);
+        q.jobs.push_back((builder, request));
+        cv.notify_all();
+    }
+}
+
+impl Drop for DiagnosisWorker {
+    fn drop(&mut self) {
+        {
+            let (m, cv) = &*self.shared;
+            m.lock().unwrap_or_else(|e| e.into_inner()).stop = true;
+            cv.notify_all();
+        }
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+/// The `~/diagnosis` message of `d` (None if it could not run); `to_ros` turns a monitor time [s]
+/// into a ROS time.
+pub fn diagnosis_msg(
+    d: &Diagnosed,
+    header: crate::msgs::Header,
+    interval: f64,
+    to_ros: impl Fn(f64) -> crate::msgs::Time,
+) -> Option<crate::msgs::Diagnosis> {
+    let x = d.result.as_ref().ok()?;
+    let count = |n: usize| u32::try_from(n).unwrap_or(u32::MAX);
+    Some(crate::msgs::Diagnosis {
+        header,
+        channel: d.channel.clone(),
+        onset: to_ros(x.onset),
+        last_sample: to_ros(x.time),
+        samples: count(x.samples),
+        reference_samples: count(x.reference_samples),
+        speed_min: x.speed_range.0,
+        speed_max: x.speed_range.1,
+        hypotheses: x
+            .assessments
+            .iter()
+            .map(|a| crate::msgs::DiagnosisHypothesis {
+                name: a.hypothesis.name().into(),
+                label: a.hypothesis.label().into(),
+                probability: a.probability,
+                size: a.size.value,
+                size_lower: a.size.lower,
+                size_upper: a.size.upper,
+                in_set: a.in_set,
+            })
+            .collect(),
+        explained: x.explained,
+        chi2: x.chi2,
+        chi2_dof: x.dof,
+        chi2_limit: x.chi2_limit,
+        interval,
+        summary: x.summary(interval),
+        surrogate_id: d.key.0,
+        calibration_id: d.key.1,
+    })
+}
