@@ -1,12 +1,16 @@
 //! `gearbox_monitor diagnose --input FILE`: the replay of a recording with every diagnosis of the
 //! changes it finds printed in full (each hypothesis's probability and size), and
 //! `diagnosis.json`; `replay` prints the last diagnosis of each change and writes the same file.
+//! The file's head is the latest diagnosis as `{"hypotheses": [{"name", "probability", "change",
+//! "low", "high", "in_set"}, …]}` with the names `bearing_damping`, `bearing_stiffness`,
+//! `mesh_stiffness`, `excitation` and `sensor` (its `kind`: `gain_step`, `gain_drift` or
+//! `flat_line`), probabilities summing to 1; `diagnoses` holds every diagnosis in full.
 
 use clap::ValueEnum;
 use serde::Serialize;
 
 use super::out::say;
-use crate::diagnosis::Diagnosis;
+use crate::diagnosis::{Diagnosis, Hypothesis};
 use crate::node::diagnosis::Diagnosed;
 use crate::units;
 
@@ -34,8 +38,81 @@ struct Entry<'a> {
     error: Option<&'a str>,
 }
 
-/// `diagnosis.json`: every diagnosis in time order (non-finite numbers as null).
-pub fn diagnosis_json(diagnosed: &[Diagnosed]) -> anyhow::Result<String> {
+/// One cause in the head of `diagnosis.json` (the names: the three sensor faults are one
+/// `sensor` entry, the most probable of them saying its `kind`).
+#[derive(Serialize)]
+struct Cause {
+    name: &'static str,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    kind: Option<&'static str>,
+    /// [-]
+    probability: f64,
+    /// Relative change of the parameter (posterior median) [-].
+    change: f64,
+    /// [-]
+    low: f64,
+    /// [-]
+    high: f64,
+    in_set: bool,
+}
+
+/// The head of the file: the latest diagnosis.
+#[derive(Serialize)]
+struct Head<'a> {
+    channel: &'a str,
+    /// [s]
+    time_s: f64,
+    /// [s]
+    onset_s: f64,
+    samples: usize,
+    explained: bool,
+    summary: String,
+    hypotheses: Vec<Cause>,
+    /// Every diagnosis, in time order.
+    diagnoses: Vec<Entry<'a>>,
+}
+
+/// The causes of `d` under the file's names.
+fn causes(d: &Diagnosis) -> Vec<Cause> {
+    let cause = |a: &crate::diagnosis::Assessment, name, kind| Cause {
+        name,
+        kind,
+        probability: a.probability,
+        change: a.size.value,
+        low: a.size.lower,
+        high: a.size.upper,
+        in_set: a.in_set,
+    };
+    let mut out: Vec<Cause> = d
+        .assessments
+        .iter()
+        .filter(|a| !a.hypothesis.is_sensor())
+        .map(|a| cause(a, a.hypothesis.name(), None))
+        .collect();
+    let sensors: Vec<_> = d
+        .assessments
+        .iter()
+        .filter(|a| a.hypothesis.is_sensor())
+        .collect();
+    if let Some(top) = sensors.first() {
+        let kind = match top.hypothesis {
+            Hypothesis::SensorGain => "gain_step",
+            Hypothesis::SensorDrift => "gain_drift",
+            _ => "flat_line",
+        };
+        let mut c = cause(top, "sensor", Some(kind));
+        c.probability = sensors.iter().map(|a| a.probability).sum();
+        c.in_set = sensors.iter().any(|a| a.in_set);
+        out.push(c);
+    }
+    out.sort_by(|a, b| b.probability.total_cmp(&a.probability));
+    out
+}
+
+/// `diagnosis.json`: the latest diagnosis's causes under the names at the head, then every
+/// diagnosis in time order (non-finite numbers as null); `{"hypotheses": [], "diagnoses": […]}`
+/// when none ran.
+pub fn diagnosis_json(diagnosed: &[Diagnosed], interval: f64) -> anyhow::Result<String> {
     let entries: Vec<Entry> = diagnosed
         .iter()
         .map(|d| Entry {
@@ -47,7 +124,27 @@ pub fn diagnosis_json(diagnosed: &[Diagnosed]) -> anyhow::Result<String> {
             error: d.result.as_ref().err().map(String::as_str),
         })
         .collect();
-    Ok(serde_json::to_string_pretty(&entries)? + "\n")
+    let latest = diagnosed
+        .iter()
+        .rev()
+        .find_map(|d| d.result.as_ref().ok().map(|x| (d.channel.as_str(), x)));
+    let text = match latest {
+        Some((channel, x)) => serde_json::to_string_pretty(&Head {
+            channel,
+            time_s: x.time,
+            onset_s: x.onset,
+            samples: x.samples,
+            explained: x.explained,
+            summary: x.summary(interval),
+            hypotheses: causes(x),
+            diagnoses: entries,
+        })?,
+        None => serde_json::to_string_pretty(&serde_json::json!({
+            "hypotheses": [],
+            "diagnoses": entries,
+        }))?,
+    };
+    Ok(text + "\n")
 }
 
 /// The diagnoses for the terminal: the last of each change (`Summary`) or all (`Full`).

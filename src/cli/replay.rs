@@ -135,7 +135,12 @@ pub fn run_with(args: &ReplayArgs, detail: Detail) -> anyhow::Result<()> {
     };
     let (r, diagnosed) = r;
     let dir = output_dir(&args.out)?;
-    let j = write_file(&dir, "diagnosis.json", &diagnosis_json(&diagnosed)?)?;
+    let interval = cfg.node.diagnosis.interval;
+    let j = write_file(
+        &dir,
+        "diagnosis.json",
+        &diagnosis_json(&diagnosed, interval)?,
+    )?;
     let p = write_file(&dir, "predictions.csv", &r.predictions_csv())?;
     let a = write_file(&dir, "alarms.csv", &r.alarms_csv())?;
     let d = write_file(&dir, "detections.csv", &r.detections_csv(MEASURED_CHANNEL))?;
@@ -154,7 +159,7 @@ pub fn run_with(args: &ReplayArgs, detail: Detail) -> anyhow::Result<()> {
         );
     }
     print_summary(&r);
-    print_diagnoses(&diagnosed, cfg.node.diagnosis.interval, detail);
+    print_diagnoses(&diagnosed, interval, detail);
     say!(
         "wrote {}, {}, {}, {}, {} and {}",
         p.display(),

@@ -1,5 +1,6 @@
 //! The alarm journal: an append-only file of JSON lines, one per alarm transition,
-//! acknowledgement or restored latch, each written and synced to disk *before* the state is
+//! acknowledgement or restored latch (and, for the record, each early warning raised or cleared
+//! and each diagnosis), each written and synced to disk *before* the state is
 //! published — so that every alarm event anybody saw is on disk, even after `kill -9` or a power
 //! cut. At start-up the node reads it back: a latch that was held when the node stopped is held
 //! again until acknowledged (docs/design.md §Surrogate and node, journal).
@@ -24,6 +25,21 @@ pub enum EntryKind {
     Acknowledged,
     /// A latch held again at start-up, from the journal.
     Restored,
+    /// The early warning raised or cleared a change (`from`/`to`: none, up, down; `text` says
+    /// what). Not an alarm state: read back for the record only.
+    Alert,
+    /// A diagnosis of a change (`text`: its summary). Not an alarm state.
+    Diagnosis,
+}
+
+impl EntryKind {
+    /// An entry of the alarm's own state (what start-up reads back to hold a latch).
+    pub fn is_alarm(self) -> bool {
+        matches!(
+            self,
+            EntryKind::Transition | EntryKind::Acknowledged | EntryKind::Restored
+        )
+    }
 }
 
 /// One line of the journal.
@@ -51,6 +67,9 @@ pub struct Entry {
     pub shaft_speed: Option<f64>,
     pub surrogate_id: u64,
     pub calibration_id: u64,
+    /// What an alert or a diagnosis said (absent on alarm entries).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub text: Option<String>,
 }
 
 /// A finite number, or none (JSON has no NaN).
@@ -65,7 +84,7 @@ pub struct Recovered {
     pub entries: usize,
     /// Lines that were not entries (a line torn by a crash; anything else damaged).
     pub damaged: usize,
-    /// The last entry of each channel.
+    /// The last alarm entry of each channel.
     pub last: HashMap<String, Entry>,
 }
 
@@ -93,7 +112,9 @@ pub fn parse(text: &str) -> Recovered {
         match serde_json::from_str::<Entry>(line) {
             Ok(e) => {
                 r.entries += 1;
-                r.last.insert(e.channel.clone(), e);
+                if e.kind.is_alarm() {
+                    r.last.insert(e.channel.clone(), e);
+                }
             }
             Err(_) => r.damaged += 1,
         }
@@ -192,7 +213,31 @@ mod tests {
             shaft_speed: Some(600.0),
             surrogate_id: 1,
             calibration_id: 0,
+            text: None,
         }
+    }
+
+    /// An alert or a diagnosis after a latch does not release it at the next start-up.
+    #[test]
+    fn alerts_and_diagnoses_are_recorded_but_do_not_hide_a_latch() {
+        let mut alert = entry("measured", "up", false);
+        alert.kind = EntryKind::Alert;
+        alert.text = Some("the measurements moved up".into());
+        let mut diag = entry("measured", "none", false);
+        diag.kind = EntryKind::Diagnosis;
+        let lines: Vec<String> = [entry("measured", "Latched", true), alert, diag]
+            .iter()
+            .map(|e| serde_json::to_string(e).unwrap())
+            .collect();
+        let r = parse(&lines.join("\n"));
+        assert_eq!(r.entries, 3);
+        assert!(r.latched("measured"), "{r:?}");
+        assert!(lines[1].contains("\"kind\":\"alert\"") && lines[1].contains("moved up"));
+        assert!(
+            !lines[0].contains("\"text\""),
+            "alarm entries carry no text: {}",
+            lines[0]
+        );
     }
 
     #[test]

@@ -1,13 +1,14 @@
 //! The early warning over DDS: `~/alert` (gearbox_monitor_msgs/Alert, transient-local) at every
 //! change and every diagnostics period, and a line on /rosout at each change (WARN when raised);
 //! `~/diagnosis` (gearbox_monitor_msgs/Diagnosis, transient-local) with a WARN line for every
-//! diagnosis of a change.
+//! diagnosis of a change; both recorded in the alarm journal, if there is one.
 //! The decisions are the monitor's (crate::node::early_warning); this only moves them out.
 
 use super::ros_loop::EventLoop;
 use crate::msgs::{Alert, Time};
 use crate::node::diagnosis::{diagnosis_msg, Diagnosed};
 use crate::node::early_warning::Warning;
+use crate::node::journal::EntryKind;
 use crate::ros_args::LogLevel;
 
 impl EventLoop {
@@ -71,6 +72,11 @@ impl EventLoop {
         };
         let stamp = self.stamp();
         self.log.log(level, stamp, &text);
+        let (from, to) = match w {
+            Warning::Raised(c) => ("none", c.direction.name()),
+            Warning::Cleared(d, _) => (d.name(), "none"),
+        };
+        self.journal_note(EntryKind::Alert, channel, from, to, &text);
     }
 }
 
@@ -93,6 +99,7 @@ impl EventLoop {
                     msg.summary
                 );
                 self.log.log(LogLevel::Warn, stamp, &text);
+                self.journal_note(EntryKind::Diagnosis, &d.channel, "none", "none", &text);
                 self.last_diagnosis = Some(msg.summary.clone());
                 let _ = self.pubs.diagnosis.async_publish(msg).await;
             }

@@ -609,6 +609,45 @@ impl EventLoop {
             shaft_speed: finite(m.shaft_speed),
             surrogate_id: m.surrogate_id,
             calibration_id: m.calibration_id,
+            text: None,
+        };
+        let written = self.journal.as_mut().map(|j| j.append(&entry));
+        if let Some(Err(e)) = written {
+            self.log.log(LogLevel::Error, m.header.stamp, &e);
+        }
+    }
+
+    /// Appends an early-warning or diagnosis entry of `channel` to the journal (`from` → `to`,
+    /// what it said in `text`), with the alarm's state as it is; failures as in [`Self::journal`].
+    pub fn journal_note(
+        &mut self,
+        kind: EntryKind,
+        channel: &str,
+        from: &str,
+        to: &str,
+        text: &str,
+    ) {
+        if self.journal.is_none() {
+            return;
+        }
+        let v = self.monitor.verdict();
+        let m = self.monitor.alarm_msg(self.header());
+        let entry = Entry {
+            kind,
+            unix_time: unix_now(),
+            stamp: m.header.stamp.as_secs_f64(),
+            node: self.fqn.clone(),
+            channel: channel.into(),
+            from: from.into(),
+            to: to.into(),
+            asserted: v.asserted,
+            latched: v.latched,
+            measured: finite(m.measured),
+            threshold: finite(m.threshold),
+            shaft_speed: finite(m.shaft_speed),
+            surrogate_id: m.surrogate_id,
+            calibration_id: m.calibration_id,
+            text: Some(text.into()),
         };
         let written = self.journal.as_mut().map(|j| j.append(&entry));
         if let Some(Err(e)) = written {

@@ -57,7 +57,7 @@ pub struct ProfileSummary {
 }
 
 impl ProfileSummary {
-    fn of(p: &SpeedProfile, rate: f64) -> Self {
+    pub(crate) fn of(p: &SpeedProfile, rate: f64) -> Self {
         Self {
             low_rpm: crate::units::to_rpm(p.low),
             high_rpm: crate::units::to_rpm(p.high),

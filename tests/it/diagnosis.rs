@@ -175,3 +175,103 @@ fn a_stuck_sensor_is_a_flat_line() {
     assert_eq!(top.hypothesis, Hypothesis::SensorFlat, "{}", d.summary(0.9));
     assert!(top.probability > 0.99);
 }
+
+/// `diagnose` on recordings made by `simulate`: `diagnosis.json` has the latest diagnosis at its
+/// head under the names, probabilities summing to one, the damping loss among the causes
+/// the data cannot tell apart, and every diagnosis in full after it.
+#[test]
+fn diagnose_writes_the_causes_of_the_latest_diagnosis_under_their_names() {
+    let dir = std::env::temp_dir().join(format!("gearbox_monitor_diag_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let bin = env!("CARGO_BIN_EXE_gearbox_monitor");
+    let run = |args: &[&str]| {
+        let o = std::process::Command::new(bin).args(args).output().unwrap();
+        assert!(
+            o.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        String::from_utf8_lossy(&o.stdout).to_string()
+    };
+    let p = |name: &str| dir.join(name).display().to_string();
+    let (h, f) = (p("h.csv"), p("f.csv"));
+    let plant = "--excitation 1.2 --bearing-damping 0.95";
+    let args = |rest: String| -> Vec<String> {
+        format!("simulate {plant} {rest}")
+            .split(' ')
+            .map(String::from)
+            .collect()
+    };
+    for rest in [
+        format!("--damping-loss 0 --seed 5 --out {h}"),
+        format!("--damping-loss 0.1 --fault-at 0.55 --seed 6 --out {f}"),
+    ] {
+        let a = args(rest);
+        run(&a.iter().map(String::as_str).collect::<Vec<_>>());
+    }
+    let out = run(&[
+        "diagnose",
+        "--input",
+        &f,
+        "--calibrate-on",
+        &h,
+        "--out",
+        &p("d"),
+    ]);
+    assert!(out.contains("in the set"), "{out}");
+    let j: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("d/diagnosis.json")).unwrap())
+            .unwrap();
+    let hs = j["hypotheses"].as_array().unwrap();
+    let names: Vec<&str> = hs.iter().map(|h| h["name"].as_str().unwrap()).collect();
+    for n in &names {
+        assert!(
+            [
+                "bearing_damping",
+                "bearing_stiffness",
+                "mesh_stiffness",
+                "excitation",
+                "sensor"
+            ]
+            .contains(n),
+            "{n}"
+        );
+    }
+    assert_eq!(names.len(), 5, "{names:?}");
+    let total: f64 = hs.iter().map(|h| h["probability"].as_f64().unwrap()).sum();
+    assert!((total - 1.0).abs() < 1e-9, "{total}");
+    let damping = hs.iter().find(|h| h["name"] == "bearing_damping").unwrap();
+    assert_eq!(damping["in_set"], true, "{j}");
+    let (low, high) = (
+        damping["low"].as_f64().unwrap(),
+        damping["high"].as_f64().unwrap(),
+    );
+    assert!(low < -0.07 && high > -0.13 && low < high, "{damping}");
+    assert!(j["diagnoses"].as_array().unwrap().len() >= 2, "{j}");
+    assert!(j["onset_s"].as_f64().unwrap() > 20.0);
+}
+
+/// The confusion study (`validate-diagnosis`) on two seeded plants of a wide run-up, every cause at
+/// twice its detection limit: each machine and sensor fault is named, except a sensor-gain step,
+/// which on one channel is the same function of the data as an excitation change and is only ever
+/// in the set with it.
+#[test]
+fn the_confusion_study_names_every_cause_a_single_channel_can_tell() {
+    use gearbox_monitor::validation::diagnosis::{confusion, Cause};
+    let causes: Vec<(Cause, f64)> = Cause::ALL.iter().map(|&c| (c, c.default_level())).collect();
+    let r = confusion(wide_bench(), wide(), &causes, 2, 25.0, 0.02, 9).unwrap();
+    assert_eq!(r.run, 14);
+    assert_eq!(r.diagnosed, 14, "{:?}", r.matrix);
+    assert_eq!(r.set_coverage, 1.0, "{:?}", r.matrix);
+    for c in &r.cases {
+        if c.cause == Cause::SensorGain {
+            assert!(
+                c.set.contains(&"excitation") && c.set.contains(&"sensor_gain"),
+                "{c:?}"
+            );
+        } else {
+            assert!(c.top_correct, "{c:?}");
+        }
+    }
+}

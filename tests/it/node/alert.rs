@@ -15,6 +15,10 @@ fn a_fall_below_the_band_is_alerted_down_where_the_alarm_never_rises() {
     s.detection.learn_samples = 0;
     s.uncertain.mesh_stiffness.deviation = 0.01;
     s.uncertain.bearing_damping.deviation = 0.01;
+    let journal =
+        std::env::temp_dir().join(format!("gm_alert_journal_{}.jsonl", std::process::id()));
+    let _ = std::fs::remove_file(&journal);
+    s.journal_file = journal.display().to_string();
     let _node = NodeUnderTest::start(domain, s, builder(0));
     let peer = Peer::new(domain);
     let w = 600.0;
@@ -93,4 +97,29 @@ fn a_fall_below_the_band_is_alerted_down_where_the_alarm_never_rises() {
     // the test sent one value over and over: noise-free, that is a sensor stuck at a constant
     assert_eq!(d.hypotheses[0].name, "sensor_flat", "{d:?}");
     assert!(d.summary.starts_with("sensor flat line"), "{}", d.summary);
+
+    // The journal holds the alert and the diagnosis beside the alarm's own entries.
+    let text = std::fs::read_to_string(&journal).unwrap();
+    let entries: Vec<serde_json::Value> = text
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    let alert = entries.iter().find(|e| e["kind"] == "alert").expect(&text);
+    assert_eq!(
+        (alert["from"].as_str(), alert["to"].as_str()),
+        (Some("none"), Some("down"))
+    );
+    assert!(
+        alert["text"].as_str().unwrap().contains("early warning"),
+        "{alert}"
+    );
+    let diag = entries
+        .iter()
+        .find(|e| e["kind"] == "diagnosis")
+        .expect(&text);
+    assert!(
+        diag["text"].as_str().unwrap().contains("sensor flat line"),
+        "{diag}"
+    );
+    let _ = std::fs::remove_file(&journal);
 }
