@@ -495,6 +495,26 @@ impl NodeSettings {
                 ParamValue::String(self.calibration.file.clone()),
             ),
             (
+                "detection.enabled".into(),
+                ParamValue::Bool(self.detection.enabled),
+            ),
+            (
+                "detection.false_alarm_interval".into(),
+                ParamValue::Double(self.detection.false_alarm_interval),
+            ),
+            (
+                "detection.coverage".into(),
+                ParamValue::Double(self.detection.coverage),
+            ),
+            (
+                "diagnosis.enabled".into(),
+                ParamValue::Bool(self.diagnosis.enabled),
+            ),
+            (
+                "diagnosis.update_interval".into(),
+                ParamValue::Double(self.diagnosis.update_interval),
+            ),
+            (
                 "journal_file".into(),
                 ParamValue::String(self.journal_file.clone()),
             ),
@@ -522,8 +542,21 @@ impl NodeSettings {
                 expected: "a double",
             })
         };
+        let boolean = || match value {
+            ParamValue::Bool(b) => Ok(*b),
+            _ => Err(SettingsError::WrongType {
+                name: name.into(),
+                value: value.clone(),
+                expected: "a bool",
+            }),
+        };
         let mut effect = Effect::Immediate;
         match name {
+            "detection.enabled" => next.detection.enabled = boolean()?,
+            "detection.false_alarm_interval" => next.detection.false_alarm_interval = double()?,
+            "detection.coverage" => next.detection.coverage = double()?,
+            "diagnosis.enabled" => next.diagnosis.enabled = boolean()?,
+            "diagnosis.update_interval" => next.diagnosis.update_interval = double()?,
             "hardware_id" => match value {
                 ParamValue::String(s) => next.hardware_id = s.clone(),
                 _ => {

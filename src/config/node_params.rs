@@ -249,6 +249,35 @@ const TABLE: &[Entry] = &[
         "Calibration file: loaded at start-up and when set, written at every calibration",
         "a file path, or empty for none",
     ),
+    text(
+        "detection.enabled",
+        "The early warning: a two-sided CUSUM on the residual of each measurement (~/alert)",
+        "true or false",
+    ),
+    number(
+        "detection.false_alarm_interval",
+        "Mean operating time between false early warnings of one channel, at detection.sample_rate; \
+         sets the CUSUM's threshold (31557600 s: one year)",
+        "s",
+        float(60.0, 3.2e9),
+    ),
+    number(
+        "detection.coverage",
+        "Coverage of the band of the measurement in ~/prediction (measurement_lower/upper)",
+        "-",
+        float(0.5, 0.9999),
+    ),
+    text(
+        "diagnosis.enabled",
+        "The diagnosis of each change the early warning raises (~/diagnosis)",
+        "true or false",
+    ),
+    number(
+        "diagnosis.update_interval",
+        "Time between diagnoses of a change in force, as data come in",
+        "s",
+        duration(0.1),
+    ),
     start_up(text(
         "journal_file",
         "Alarm journal: every alarm transition and acknowledgement appended, read at start-up to \
@@ -468,7 +497,7 @@ mod tests {
                 checked += 1;
             }
         }
-        assert_eq!(checked, 2 * 16, "16 numeric parameters");
+        assert_eq!(checked, 2 * 19, "19 numeric parameters");
         // The range's own words when no earlier check fires.
         let e = NodeSettings::default()
             .apply_param("alarm.margin", &ParamValue::Double(10.5))

@@ -128,3 +128,52 @@ fn a_failed_rebuild_takes_back_only_its_own_change() {
     // Nothing left to take back.
     assert!(s.revert_failed(&failed, &in_force).is_empty());
 }
+
+/// The early warning's and the diagnosis's run-time parameters: set, checked against the range
+/// the descriptor advertises and against their own rules, named with the value when refused.
+#[test]
+fn detection_and_diagnosis_parameters_set_and_refuse_with_the_name() {
+    let mut s = NodeSettings::default();
+    let year = s.detection.threshold();
+    s.apply_param(
+        "detection.false_alarm_interval",
+        &ParamValue::Double(3600.0),
+    )
+    .unwrap();
+    assert_eq!(s.detection.false_alarm_interval, 3600.0);
+    assert!(
+        s.detection.threshold() < year,
+        "a shorter interval, a lower threshold"
+    );
+    s.apply_param("detection.enabled", &ParamValue::Bool(false))
+        .unwrap();
+    s.apply_param("diagnosis.update_interval", &ParamValue::Double(2.0))
+        .unwrap();
+    assert!(!s.detection.enabled && s.diagnosis.update_interval == 2.0);
+    let e = s
+        .apply_param("detection.coverage", &ParamValue::Double(1.0))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("detection.coverage") && e.contains('1'), "{e}");
+    let e = s
+        .apply_param("diagnosis.enabled", &ParamValue::Integer(1))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("diagnosis.enabled") && e.contains("bool"), "{e}");
+    assert_eq!(
+        s.detection.coverage, 0.95,
+        "a refused value leaves the setting"
+    );
+    let names: Vec<String> = s.to_params().into_iter().map(|(n, _)| n).collect();
+    for n in [
+        "detection.enabled",
+        "detection.false_alarm_interval",
+        "diagnosis.enabled",
+    ] {
+        assert!(names.iter().any(|x| x == n), "{n} not declared");
+        assert!(
+            crate::config::node_params::describe(n).is_some(),
+            "{n} not described"
+        );
+    }
+}
