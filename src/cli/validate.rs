@@ -18,7 +18,6 @@ use super::common::{load_config, output_dir, write_file};
 use crate::config::model::ShaftName;
 use crate::config::Config;
 use crate::telemetry::plant::{SpeedProfile, TrueParameters};
-use crate::units;
 use crate::validation::studies::{
     coverage, detection, draw_truth, healthy_alarms, healthy_counts, healthy_profiles,
     CoverageReport, FaultKind,
@@ -101,18 +100,10 @@ pub fn run(args: &ValidateArgs) -> anyhow::Result<()> {
     let dir = output_dir(&args.out)?;
     let (rate, noise) = (25.0, 0.02);
     // The paper's range, one 40 s run-up and run-down (1001 samples), and a wide run-up.
-    let paper = SpeedProfile {
-        low: units::rpm(5600.0),
-        high: units::rpm(6100.0),
-        duration: 40.0,
-        cycles: 1,
-    };
-    let wide = SpeedProfile {
-        low: units::rpm(2000.0),
-        high: units::rpm(12000.0),
-        duration: 40.0,
-        cycles: 1,
-    };
+    let (paper, wide) = (
+        crate::validation::paper_profile(40.0),
+        crate::validation::wide_profile(40.0),
+    );
     let t0 = Instant::now();
     let bench = Bench::new(&cfg, &cfg, None, paper.low * 0.98, paper.high * 1.02)?;
     let bench_wide = Bench::new(&cfg, &cfg, None, wide.low * 0.98, wide.high * 1.02)?;

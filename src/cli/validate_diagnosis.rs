@@ -13,10 +13,8 @@ use clap::Args;
 use serde_json::json;
 
 use super::common::{load_config, output_dir, write_file};
-use crate::telemetry::plant::SpeedProfile;
-use crate::units;
 use crate::validation::diagnosis::{confusion, Cause, ConfusionReport};
-use crate::validation::Bench;
+use crate::validation::{paper_profile, wide_profile, Bench};
 
 /// Arguments of `validate-diagnosis`.
 #[derive(Debug, Args)]
@@ -62,18 +60,7 @@ pub fn run(args: &ValidateDiagnosisArgs) -> anyhow::Result<()> {
     let cfg = load_config(args.config.as_deref())?;
     let dir = output_dir(&args.out)?;
     let (rate, noise) = (25.0, 0.02);
-    let paper = SpeedProfile {
-        low: units::rpm(5600.0),
-        high: units::rpm(6100.0),
-        duration: 40.0,
-        cycles: 1,
-    };
-    let wide = SpeedProfile {
-        low: units::rpm(2000.0),
-        high: units::rpm(12000.0),
-        duration: 40.0,
-        cycles: 1,
-    };
+    let (paper, wide) = (paper_profile(40.0), wide_profile(40.0));
     let causes: Vec<(Cause, f64)> = Cause::ALL.iter().map(|&c| (c, c.default_level())).collect();
     let mut out = serde_json::Map::new();
     for (name, profile) in [("paper range", paper), ("wide run-up", wide)] {

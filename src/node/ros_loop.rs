@@ -589,32 +589,11 @@ impl EventLoop {
     /// Appends an entry for the main alarm to the journal (before the state is published); a
     /// failure is logged and reported in `/diagnostics`, and the node goes on.
     pub fn journal(&mut self, kind: EntryKind, before: Verdict) {
-        if self.journal.is_none() {
-            return;
-        }
-        let after = self.monitor.verdict();
-        let m = self.monitor.alarm_msg(self.header());
-        let entry = Entry {
-            kind,
-            unix_time: unix_now(),
-            stamp: m.header.stamp.as_secs_f64(),
-            node: self.fqn.clone(),
-            channel: m.channel.clone(),
-            from: format!("{:?}", before.state),
-            to: format!("{:?}", after.state),
-            asserted: after.asserted,
-            latched: after.latched,
-            measured: finite(m.measured),
-            threshold: finite(m.threshold),
-            shaft_speed: finite(m.shaft_speed),
-            surrogate_id: m.surrogate_id,
-            calibration_id: m.calibration_id,
-            text: None,
-        };
-        let written = self.journal.as_mut().map(|j| j.append(&entry));
-        if let Some(Err(e)) = written {
-            self.log.log(LogLevel::Error, m.header.stamp, &e);
-        }
+        let (from, to) = (
+            format!("{:?}", before.state),
+            format!("{:?}", self.monitor.verdict().state),
+        );
+        self.append_entry(kind, None, from, to, None);
     }
 
     /// Appends an early-warning or diagnosis entry of `channel` to the journal (`from` → `to`,
@@ -627,6 +606,20 @@ impl EventLoop {
         to: &str,
         text: &str,
     ) {
+        let text = Some(text.to_string());
+        self.append_entry(kind, Some(channel), from.into(), to.into(), text);
+    }
+
+    /// One journal entry with the alarm's state and inputs as they are now (`channel`: the main
+    /// alarm's if none).
+    fn append_entry(
+        &mut self,
+        kind: EntryKind,
+        channel: Option<&str>,
+        from: String,
+        to: String,
+        text: Option<String>,
+    ) {
         if self.journal.is_none() {
             return;
         }
@@ -637,9 +630,9 @@ impl EventLoop {
             unix_time: unix_now(),
             stamp: m.header.stamp.as_secs_f64(),
             node: self.fqn.clone(),
-            channel: channel.into(),
-            from: from.into(),
-            to: to.into(),
+            channel: channel.map_or_else(|| m.channel.clone(), str::to_string),
+            from,
+            to,
             asserted: v.asserted,
             latched: v.latched,
             measured: finite(m.measured),
@@ -647,7 +640,7 @@ impl EventLoop {
             shaft_speed: finite(m.shaft_speed),
             surrogate_id: m.surrogate_id,
             calibration_id: m.calibration_id,
-            text: Some(text.into()),
+            text,
         };
         let written = self.journal.as_mut().map(|j| j.append(&entry));
         if let Some(Err(e)) = written {

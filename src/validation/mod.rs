@@ -75,6 +75,16 @@ pub fn paper_profile(duration: f64) -> SpeedProfile {
     }
 }
 
+/// A wide run-up through the criticals, 2000–12000 r/min, once, in `duration` [s].
+pub fn wide_profile(duration: f64) -> SpeedProfile {
+    SpeedProfile {
+        low: crate::units::rpm(2000.0),
+        high: crate::units::rpm(12000.0),
+        duration,
+        cycles: 1,
+    }
+}
+
 /// The node's model and settings, and a plant's model (the same, or another config's), over a
 /// speed span.
 pub struct Bench {
