@@ -215,10 +215,13 @@ pub fn run(args: &ValidateArgs) -> anyhow::Result<()> {
             )?;
             let show = |l: Option<f64>| l.map_or("none".into(), |v| format!("{:.0} %", 100.0 * v));
             say!(
-                "detection, {kind:?}, plant at excitation {excitation}: early warning {} (false alerts {}/{} runs), calibrated alarm {} (false alarms {}/{} runs), prior band {} (false alarms {}/{} runs)",
+                "detection, {kind:?}, plant at excitation {excitation}: early warning {} (false alerts {}/{} runs), model-free baseline {} (false alerts {}/{} runs), calibrated alarm {} (false alarms {}/{} runs), prior band {} (false alarms {}/{} runs)",
                 show(r.limit_early),
                 r.healthy_early.alarmed_runs,
                 r.healthy_early.runs,
+                show(r.limit_baseline),
+                r.healthy_baseline.alarmed_runs,
+                r.healthy_baseline.runs,
                 show(r.limit_calibrated),
                 r.healthy_calibrated.alarmed_runs,
                 r.healthy_calibrated.runs,
@@ -233,11 +236,12 @@ pub fn run(args: &ValidateArgs) -> anyhow::Result<()> {
                 .filter(|x| [0.05, 0.1, 0.4].contains(&x.level))
             {
                 say!(
-                    "  {:.0} %: early warning {} after onset (onset estimate off by {}), calibrated alarm {}",
+                    "  {:.0} %: early warning {} after onset (onset estimate off by {}), model-free baseline {}, calibrated alarm {}",
                     100.0 * row.level,
                     delay(row.delay_early),
                     row.onset_error_early
                         .map_or("-".into(), |e| format!("{e:+.2} s")),
+                    delay(row.delay_baseline),
                     delay(row.delay_calibrated)
                 );
             }

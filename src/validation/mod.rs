@@ -6,6 +6,7 @@
 //! Pure like the numerical core: seeds are arguments, nothing is timed or written here (the
 //! `validate-calibration` subcommand and the tests do that).
 
+pub mod baseline;
 pub mod diagnosis;
 pub mod studies;
 

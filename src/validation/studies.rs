@@ -1,6 +1,7 @@
 //! The studies: coverage of the posterior intervals, false alarms after calibration, the smallest
 //! detected faults (calibrated against uncalibrated), and model-form errors flagged by the misfit.
 
+use super::baseline::Baseline;
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 use serde::Serialize;
@@ -278,6 +279,8 @@ pub struct DetectionRow {
     pub delay_early: Option<f64>,
     /// Its estimated onset minus the true onset [s].
     pub onset_error_early: Option<f64>,
+    /// Time from onset to the first alert of the model-free baseline, if any [s].
+    pub delay_baseline: Option<f64>,
 }
 
 /// The smallest faults of one kind detected, on both bands.
@@ -291,12 +294,16 @@ pub struct DetectionReport {
     pub healthy_prior: AlarmCount,
     /// The early warnings of the healthy replays on the calibrated band.
     pub healthy_early: AlarmCount,
+    /// The alerts of the model-free baseline (learned on one healthy run) on the healthy runs.
+    pub healthy_baseline: AlarmCount,
     /// Smallest level detected, provided the band raised no false alarm on the healthy replays.
     pub limit_calibrated: Option<f64>,
     pub limit_prior: Option<f64>,
     /// Smallest level the early warning detected, provided it raised nothing on the healthy
     /// replays.
     pub limit_early: Option<f64>,
+    /// The same for the model-free baseline.
+    pub limit_baseline: Option<f64>,
 }
 
 /// Fault levels of `kind` injected at `fault_at` × the run into runs of `truth`, watched by the
@@ -320,6 +327,27 @@ pub fn detection(
     let [healthy_calibrated, healthy_early] =
         healthy_counts(bench, truth, band, &profiles, rate, noise, seed)?;
     let healthy_prior = healthy_alarms(bench, truth, prior, &profiles, rate, noise, seed)?;
+    // The model-free baseline: learned on one more healthy run of this plant, 40 speed bins.
+    let run = |p: SpeedProfile, fault, seed| Run {
+        truth,
+        profile: p,
+        rate,
+        noise,
+        fault,
+        seed,
+    };
+    let reference = bench.simulate(&run(profile, None, seed ^ 0xba5e))?;
+    let baseline = Baseline::learn(&reference, profile.low, profile.high * (1.0 + 1e-9), 40)
+        .ok_or_else(|| ValidationError::Plant("no baseline could be learned".into()))?;
+    let detect = bench.settings.detection;
+    let mut healthy_baseline = AlarmCount::default();
+    for (k, p) in profiles.iter().enumerate() {
+        let samples = bench.simulate(&run(*p, None, seed.wrapping_add(1000 + k as u64)))?;
+        let n = baseline.alerts(&samples, &detect).len();
+        healthy_baseline.runs += 1;
+        healthy_baseline.alarmed_runs += usize::from(n > 0);
+        healthy_baseline.alarms += n;
+    }
     let onset = fault_at * profile.duration;
     let mut rows = Vec::new();
     for (k, &level) in levels.iter().enumerate() {
@@ -339,12 +367,17 @@ pub fn detection(
         };
         let calibrated = bench.monitor(&samples, band);
         let early = calibrated.detections.iter().find(|d| d.time >= onset);
+        let base = baseline
+            .alerts(&samples, &detect)
+            .into_iter()
+            .find(|a| a.0 >= onset);
         rows.push(DetectionRow {
             level,
             delay_calibrated: delay(&calibrated),
             delay_prior: delay(&bench.monitor(&samples, prior)),
             delay_early: early.map(|d| d.time - onset),
             onset_error_early: early.map(|d| d.onset - onset),
+            delay_baseline: base.map(|a| a.0 - onset),
         });
     }
     let limit = |clean: bool, f: fn(&DetectionRow) -> Option<f64>| {
@@ -363,9 +396,11 @@ pub fn detection(
         limit_calibrated: limit(healthy_calibrated.alarmed_runs == 0, |r| r.delay_calibrated),
         limit_prior: limit(healthy_prior.alarmed_runs == 0, |r| r.delay_prior),
         limit_early: limit(healthy_early.alarmed_runs == 0, |r| r.delay_early),
+        limit_baseline: limit(healthy_baseline.alarmed_runs == 0, |r| r.delay_baseline),
         rows,
         healthy_calibrated,
         healthy_prior,
         healthy_early,
+        healthy_baseline,
     })
 }

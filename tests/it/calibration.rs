@@ -651,6 +651,15 @@ fn the_early_warning_sees_five_percent_faults_either_way_and_nothing_on_healthy_
         assert!(delay < 5.0, "{kind:?}: alerted {delay} s after onset");
         let onset = row.onset_error_early.unwrap();
         assert!(onset.abs() < 1.0, "{kind:?}: onset off by {onset} s");
+        // The model-free baseline, learned on a healthy run of the same plant and profile, is
+        // quiet on the healthy runs too, and never faster than the model-based early warning.
+        assert_eq!(r.healthy_baseline.alarms, 0, "{kind:?}: {r:?}");
+        if let Some(b) = row.delay_baseline {
+            assert!(
+                b >= delay,
+                "{kind:?}: baseline {b} s, early warning {delay} s"
+            );
+        }
     }
 }
 
