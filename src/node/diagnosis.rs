@@ -1,9 +1,10 @@
 //! The diagnosis of one channel's changes (crate::diagnosis), as the node runs it: [`Diagnoser`]
 //! keeps the window of recent measurements on the band in force and says when a diagnosis is due
 //! (once the early warning has raised a change and `min_samples` measurements followed its onset,
-//! then every `update_interval` while it lasts, on all the data since its onset); [`DiagnosisWorker`] runs them on a thread of their own, off the hot
-//! path, a newer request of a channel replacing one still waiting. The offline replay runs the
-//! same requests on its own thread ([`run_request`]), so that both give the same diagnoses.
+//! then every `update_interval` while it lasts, on all the data since its onset);
+//! [`DiagnosisWorker`] runs them on a thread of their own, off the hot path, a newer request of a
+//! channel replacing one still waiting. The offline replay runs the same requests with
+//! [`run_request`] (`telemetry::replay::diagnose_all`), so that both give the same diagnoses.
 
 use std::collections::VecDeque;
 use std::sync::{Arc, Condvar, Mutex};
@@ -45,8 +46,6 @@ pub struct Diagnoser {
     history: VecDeque<Observation>,
     /// The change in force: its onset and when the next diagnosis is due [s].
     change: Option<(f64, f64)>,
-    /// σ of the band's static error and of the noise on the last measurement, in ln [-].
-    errors: (f64, f64),
 }
 
 impl Diagnoser {
@@ -57,7 +56,6 @@ impl Diagnoser {
             scales: [1.0; 3],
             history: VecDeque::new(),
             change: None,
-            errors: (0.0, 0.0),
         }
     }
 
@@ -102,7 +100,6 @@ impl Diagnoser {
         while self.history.len() > self.config.max_samples as usize {
             self.history.pop_front();
         }
-        self.errors = (p.model_sigma, p.noise_sigma);
         match warning {
             Some(Warning::Raised(c)) => self.change = Some((c.onset, t)),
             Some(Warning::Cleared(..)) => self.change = None,
@@ -130,8 +127,8 @@ impl Diagnoser {
             window: Window {
                 observations,
                 onset,
-                noise: self.errors.1,
-                bias: self.errors.0,
+                noise: p.noise_sigma,
+                bias: p.model_sigma,
                 rho,
                 scales: self.scales,
             },
