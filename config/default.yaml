@@ -197,9 +197,11 @@ node:
   # measurement. false_alarm_interval [s] at sample_rate [Hz] sets its threshold (31557600 s: one
   # year); design_shift [noise σ]; coverage of the published band of the measurement;
   # nuisance_coverage of the band's own error it allows for; prior_noise: the noise on the
-  # uncalibrated band; learn_samples: measurements to learn the residuals' correlation on.
+  # uncalibrated band; learn_samples: measurements to learn the residuals' correlation on;
+  # innovation_limit [noise σ]: the most one measurement adds (a lone spike raises nothing).
   detection: { enabled: true, false_alarm_interval: 31557600.0, sample_rate: 25.0, design_shift: 1.0,
-               coverage: 0.95, nuisance_coverage: 0.999, prior_noise: 0.02, learn_samples: 250 }
+               coverage: 0.95, nuisance_coverage: 0.999, prior_noise: 0.02, learn_samples: 250,
+               innovation_limit: 6.0 }
   # The diagnosis of what the early warning raises (docs/design.md §Diagnosis): reference_window
   # [s] of healthy data before the onset, at most max_samples measurements, the first once
   # min_samples followed the onset, a new one every update_interval [s]; each cause a factor within 1 + max_change either way; the size's interval;

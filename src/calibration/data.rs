@@ -9,6 +9,18 @@
 //! difference (von Neumann) of the residuals in time order: the reference leaves only a slowly
 //! varying error, which successive differences cancel, while white noise doubles. It is the
 //! yardstick of the misfit measure.
+//!
+//! Outliers (a spike, a dropped bit, a sample of another channel) are set aside before they reach
+//! a bin (docs/calibration.md §2): a sample whose residual lies more than [`OUTLIER_SIGMAS`] noise
+//! σ from the median of the five residuals around it in time (two before, two after) is counted
+//! and not used. The σ of that test is the successive-difference noise of the samples accepted so
+//! far, and, until [`WARM_UP`] differences were seen, the median absolute successive difference
+//! (robust to the outliers themselves). Each sample is judged once two more have arrived, so a
+//! bin lags the stream by two samples until [`SpeedBins::finish`] or a break in the sequence.
+//! Gaussian noise never crosses 6 σ from a median of five (about 1 in 10¹⁰), so clean data lose
+//! nothing; a recording of which over [`MAX_OUTLIER_FRACTION`] are outliers is refused.
+
+use std::collections::VecDeque;
 
 use serde::{Deserialize, Serialize};
 
@@ -94,8 +106,35 @@ pub enum DataError {
         "no measurement could be paired with a shaft speed (none within {max_age} s before it)"
     )]
     NoPairs { max_age: f64 },
+    #[error("{outliers} of {total} samples ({percent:.1} %) lie over {sigmas} noise σ from their neighbours (at most {limit_percent} % may): the recording is not clean enough to calibrate on")]
+    Outliers {
+        outliers: u64,
+        total: u64,
+        percent: f64,
+        sigmas: f64,
+        limit_percent: f64,
+    },
     #[error("bin settings: {0}")]
     Settings(String),
+}
+
+/// Distance from the median of its neighbours beyond which a sample is an outlier [noise σ].
+pub const OUTLIER_SIGMAS: f64 = 6.0;
+/// Successive differences seen before the noise of the samples accepted so far is trusted as the
+/// outlier test's σ (the median absolute difference stands in until then) [-].
+pub const WARM_UP: usize = 32;
+/// Largest fraction of a recording that may be outliers [-].
+pub const MAX_OUTLIER_FRACTION: f64 = 0.05;
+/// Samples on either side of the one judged.
+const HALF_WINDOW: usize = 2;
+
+/// A sample held until its neighbours have arrived.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+struct Held {
+    bin: usize,
+    speed: f64,
+    residual: f64,
+    judged: bool,
 }
 
 /// Fixed fine bins over a speed range, and the noise estimator.
@@ -111,8 +150,20 @@ pub struct SpeedBins {
     /// Sum of squared successive differences of the residual, and their count.
     ssd: f64,
     ssd_count: u64,
-    /// Residual of the last sample, while the sequence is unbroken.
+    /// Residual of the last accepted sample, while the sequence is unbroken.
     last: Option<f64>,
+    /// Samples set aside as outliers.
+    #[serde(default)]
+    pub outliers: u64,
+    /// The current sequence's last samples: judged context and those waiting to be judged.
+    #[serde(default)]
+    held: VecDeque<Held>,
+    /// The first absolute successive differences of the raw residuals (the warm-up σ).
+    #[serde(default)]
+    warm_up: Vec<f64>,
+    /// Residual of the last raw sample, while the sequence is unbroken.
+    #[serde(default)]
+    last_raw: Option<f64>,
 }
 
 impl SpeedBins {
@@ -142,36 +193,119 @@ impl SpeedBins {
             ssd: 0.0,
             ssd_count: 0,
             last: None,
+            outliers: 0,
+            held: VecDeque::new(),
+            warm_up: Vec::new(),
+            last_raw: None,
         })
     }
 
     /// Adds one healthy pair: shaft speed [rad/s], measured amplitude [m] and the reference
     /// amplitude at that speed [m]. Values that are not finite and positive break the noise
     /// sequence and are not used (the caller counts them); a speed outside the range is counted.
+    /// The sample reaches its bin once it is judged not to be an outlier (module doc).
     pub fn push(&mut self, speed: f64, measured: f64, reference: f64) {
         let ok = |v: f64| v.is_finite() && v > 0.0;
         if !(ok(speed) && ok(measured) && ok(reference)) {
-            self.last = None;
+            self.break_sequence();
             return;
         }
         let k = ((speed - self.start) / self.width).floor();
         if !(k >= 0.0 && (k as usize) < self.bins.len()) {
             self.outside += 1;
-            self.last = None;
+            self.break_sequence();
             return;
         }
         let r = measured.ln() - reference.ln();
-        self.bins[k as usize].push(speed, r);
-        if let Some(prev) = self.last {
-            self.ssd += (r - prev) * (r - prev);
-            self.ssd_count += 1;
+        if let Some(prev) = self.last_raw {
+            if self.warm_up.len() < WARM_UP {
+                self.warm_up.push((r - prev).abs());
+            }
         }
-        self.last = Some(r);
+        self.last_raw = Some(r);
+        self.held.push_back(Held {
+            bin: k as usize,
+            speed,
+            residual: r,
+            judged: false,
+        });
+        self.judge(false);
     }
 
-    /// Marks a break in the time sequence (the next sample starts a new run of differences).
+    /// The σ of the outlier test: the accepted samples' noise once [`WARM_UP`] differences were
+    /// seen, before that the median absolute raw difference / (0.6745·√2) once [`WARM_UP`] were
+    /// (at the end of a sequence, 8), else none [-].
+    fn test_sigma(&self, end: bool) -> Option<f64> {
+        if self.ssd_count as usize >= WARM_UP {
+            return self.noise();
+        }
+        if self.warm_up.len() < WARM_UP && !end {
+            return None;
+        }
+        let mut d = self.warm_up.clone();
+        if d.len() < 8 {
+            return None;
+        }
+        d.sort_by(f64::total_cmp);
+        Some(median_sorted(&d) / (0.674_489_75 * std::f64::consts::SQRT_2))
+    }
+
+    /// Judges the held samples whose neighbours have arrived (all of them at the end of a
+    /// sequence), then drops what no later judgement needs.
+    fn judge(&mut self, end: bool) {
+        while let Some(i) = self.held.iter().position(|h| !h.judged) {
+            let after = self.held.len() - 1 - i;
+            if !end && after < HALF_WINDOW {
+                break;
+            }
+            let sigma = match (self.test_sigma(end), end) {
+                (Some(s), _) => Some(s),
+                (None, false) => break,
+                // Too little to judge by: accepted as it is.
+                (None, true) => None,
+            };
+            let lo = i.saturating_sub(HALF_WINDOW);
+            let hi = (i + HALF_WINDOW).min(self.held.len() - 1);
+            let mut w: Vec<f64> = (lo..=hi).map(|j| self.held[j].residual).collect();
+            w.sort_by(f64::total_cmp);
+            let h = self.held[i];
+            let outlier = match sigma {
+                Some(s) if w.len() >= 3 => {
+                    (h.residual - median_sorted(&w)).abs() > OUTLIER_SIGMAS * s
+                }
+                _ => false,
+            };
+            self.held[i].judged = true;
+            if outlier {
+                self.outliers += 1;
+            } else {
+                self.bins[h.bin].push(h.speed, h.residual);
+                if let Some(prev) = self.last {
+                    self.ssd += (h.residual - prev) * (h.residual - prev);
+                    self.ssd_count += 1;
+                }
+                self.last = Some(h.residual);
+            }
+        }
+        while self.held.len() > 2 * HALF_WINDOW
+            && self.held.iter().take(HALF_WINDOW + 1).all(|h| h.judged)
+        {
+            self.held.pop_front();
+        }
+    }
+
+    /// Marks a break in the time sequence: the held samples are judged with the neighbours they
+    /// have, and the next sample starts a new run of differences.
     pub fn break_sequence(&mut self) {
+        self.judge(true);
+        self.held.clear();
         self.last = None;
+        self.last_raw = None;
+    }
+
+    /// Judges the samples still held (the end of the recording).
+    pub fn finish(&mut self) {
+        self.break_sequence();
     }
 
     /// Forgets every sample.
@@ -181,6 +315,10 @@ impl SpeedBins {
         self.ssd = 0.0;
         self.ssd_count = 0;
         self.last = None;
+        self.outliers = 0;
+        self.held.clear();
+        self.warm_up.clear();
+        self.last_raw = None;
     }
 
     /// The fine bins.
@@ -219,6 +357,16 @@ impl SpeedBins {
     /// Checks the data against `req`; the first shortfall is the error.
     pub fn check(&self, req: &Requirements) -> Result<Coverage, DataError> {
         let samples = self.samples();
+        let total = samples + self.outliers;
+        if total > 0 && self.outliers as f64 > MAX_OUTLIER_FRACTION * total as f64 {
+            return Err(DataError::Outliers {
+                outliers: self.outliers,
+                total,
+                percent: 100.0 * self.outliers as f64 / total as f64,
+                sigmas: OUTLIER_SIGMAS,
+                limit_percent: 100.0 * MAX_OUTLIER_FRACTION,
+            });
+        }
         if samples < req.min_samples {
             return Err(DataError::TooShort {
                 got: samples,
@@ -254,6 +402,7 @@ impl SpeedBins {
             low: lo,
             high: hi,
             noise: self.noise().unwrap_or(f64::NAN),
+            outliers: self.outliers,
         }
     }
 
@@ -313,6 +462,19 @@ pub struct Coverage {
     pub high: f64,
     /// Noise level from successive differences (relative) [-].
     pub noise: f64,
+    /// Samples set aside as outliers (0 in files written before the test).
+    #[serde(default)]
+    pub outliers: u64,
+}
+
+/// The median of sorted, non-empty `v`.
+fn median_sorted(v: &[f64]) -> f64 {
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
 }
 
 /// One bin of the likelihood: a group of fine bins at its mean speed.
@@ -417,9 +579,77 @@ mod tests {
             let n: f64 = StandardNormal.sample(&mut rng);
             bins.push(w, truth * (0.02 * n).exp(), 1e-6);
         }
+        bins.finish();
         let s = bins.noise().unwrap();
         assert!((s - 0.02).abs() < 0.0005, "{s}");
         assert_eq!(bins.samples(), 20_000);
+    }
+
+    /// 20,000 samples of 2 % noise under a slow 5 % wave, every `every`-th (if any) a spike of
+    /// `spike` × the amplitude.
+    fn noisy(every: Option<usize>, spike: f64) -> (SpeedBins, u64) {
+        use rand::rngs::StdRng;
+        use rand::SeedableRng;
+        use rand_distr::{Distribution, StandardNormal};
+        let mut rng = StdRng::seed_from_u64(9);
+        let mut bins = SpeedBins::new(500.0, 700.0, 1.0).unwrap();
+        let mut spikes = 0;
+        for i in 0..20_000 {
+            let w = 500.0 + 200.0 * i as f64 / 20_000.0;
+            let truth = 1e-6 * (1.0 + 0.05 * (w / 20.0).sin());
+            let n: f64 = StandardNormal.sample(&mut rng);
+            let mut y = truth * (0.02 * n).exp();
+            if every.is_some_and(|e| i % e == e / 2) {
+                y *= spike;
+                spikes += 1;
+            }
+            bins.push(w, y, 1e-6);
+        }
+        bins.finish();
+        (bins, spikes)
+    }
+
+    #[test]
+    fn outliers_are_set_aside_and_counted_and_clean_data_lose_none() {
+        let (clean, _) = noisy(None, 1.0);
+        assert_eq!((clean.outliers, clean.samples()), (0, 20_000));
+        // 1 % of the samples 5 × too large: without the test the noise reads ≈ 16 %.
+        let (dirty, spikes) = noisy(Some(100), 5.0);
+        assert_eq!(spikes, 200);
+        assert_eq!(dirty.outliers, 200);
+        assert_eq!(dirty.samples(), 19_800);
+        let s = dirty.noise().unwrap();
+        assert!((s - 0.02).abs() < 0.0005, "{s}");
+        // Spikes down as well (a dropped bit): 0.5 ×, 35 σ.
+        let (low, _) = noisy(Some(50), 0.5);
+        assert_eq!(low.outliers, 400);
+        // The within-bin spread is the noise's, not the spikes'.
+        let var: f64 = dirty.bins().iter().map(|b| b.m2).sum::<f64>() / dirty.samples() as f64;
+        assert!(var.sqrt() < 0.03, "{}", var.sqrt());
+    }
+
+    #[test]
+    fn a_recording_of_many_outliers_is_refused_with_the_count() {
+        // Every tenth sample: 10 %, over the 5 % allowed.
+        let (bins, _) = noisy(Some(10), 5.0);
+        let req = Requirements {
+            min_samples: 100,
+            min_span: 10.0,
+            min_bins: 3,
+        };
+        let e = bins.check(&req).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                DataError::Outliers {
+                    outliers: 2000,
+                    total: 20_000,
+                    ..
+                }
+            ),
+            "{e}"
+        );
+        assert!(e.to_string().contains("10.0 %"), "{e}");
     }
 
     #[test]
@@ -430,6 +660,7 @@ mod tests {
             let w = 10.0 + 80.0 * i as f64 / 999.0;
             bins.push(w, (0.01 * w).exp(), (0.01 * w).exp());
         }
+        bins.finish();
         let groups = bins.analysis_bins(8, |w| (0.01 * w).exp());
         assert_eq!(groups.len(), 8);
         for g in &groups {
@@ -448,6 +679,7 @@ mod tests {
         for i in 0..50 {
             bins.push(600.0 + i as f64 * 0.1, 1e-6, 1e-6);
         }
+        bins.finish();
         let req = Requirements {
             min_samples: 100,
             min_span: 10.0,

@@ -7,8 +7,11 @@ use serde::{Deserialize, Serialize};
 
 use super::data::AnalysisBin;
 use super::ensemble::{sample_with, Chain, EnsembleOptions};
+use super::information::{information, PULL_LIMIT};
 use super::likelihood::{Forward, Level, Priors, Target, LOG_NOISE};
-use super::posterior::{summarize, Draw, Identification, Unknown, UnknownSummary};
+use super::posterior::{
+    identification_of, summarize, Draw, Edge, Identification, Unknown, UnknownSummary,
+};
 use super::rotor::ForwardKind;
 use super::CalibrationError;
 use crate::uq::design::open_unit;
@@ -174,6 +177,42 @@ fn start<F: Forward + ?Sized>(
     cand.into_iter().take(walkers).map(|c| c.1).collect()
 }
 
+/// Labels the excitation and the scales by what the data say of them at the posterior median
+/// (docs/calibration.md §4), not by how narrow the box leaves them; a crowded side counts as
+/// pressed on only where the data pull that way.
+fn judge_by_information<F: Forward + ?Sized>(
+    summary: &mut [UnknownSummary],
+    bins: &[AnalysisBin],
+    forward: &F,
+    priors: &Priors,
+) {
+    let med = |u: Unknown| summary[u.index()].q50;
+    let info = information(
+        bins,
+        forward,
+        priors,
+        med(Unknown::Excitation),
+        [
+            med(Unknown::MeshStiffness),
+            med(Unknown::BearingStiffness),
+            med(Unknown::BearingDamping),
+        ],
+        med(Unknown::Noise),
+    );
+    for (k, s) in summary.iter_mut().take(4).enumerate() {
+        s.pull = info.pull[k];
+        if info.ratio[k].is_finite() {
+            s.information_ratio = info.ratio[k];
+            s.identification = identification_of(info.ratio[k]);
+        }
+        s.edge = match s.edge {
+            Some(Edge::Lower) if s.pull < -PULL_LIMIT => Some(Edge::Lower),
+            Some(Edge::Upper) if s.pull > PULL_LIMIT => Some(Edge::Upper),
+            _ => None,
+        };
+    }
+}
+
 /// Samples the posterior of `bins` under `forward` and `priors`.
 pub fn infer<F: Forward + ?Sized>(
     bins: &[AnalysisBin],
@@ -255,7 +294,8 @@ pub fn infer<F: Forward + ?Sized>(
             [la.exp(), sc[0], sc[1], sc[2], x[LOG_NOISE].exp()]
         })
         .collect();
-    let (summary, correlations) = summarize(&draws, &priors, &rhat, &ess);
+    let (mut summary, correlations) = summarize(&draws, &priors, &rhat, &ess);
+    judge_by_information(&mut summary, bins, forward, &priors);
 
     // The fit at the posterior median of the scales, with the median level for them.
     let med = |u: Unknown| summary[u.index()].q50;

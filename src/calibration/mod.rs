@@ -21,6 +21,7 @@ pub mod data;
 pub mod ensemble;
 pub mod forward;
 pub mod inference;
+pub mod information;
 pub mod likelihood;
 pub mod posterior;
 pub mod rotor;

@@ -88,6 +88,21 @@ impl Prior {
     }
 }
 
+fn nan() -> f64 {
+    f64::NAN
+}
+
+/// The label of a ratio of posterior to prior widths.
+pub fn identification_of(ratio: f64) -> Identification {
+    if ratio < 0.5 {
+        Identification::Identified
+    } else if ratio < 0.9 {
+        Identification::Partly
+    } else {
+        Identification::NotIdentified
+    }
+}
+
 /// One posterior draw: excitation, mesh stiffness, bearing stiffness, bearing damping, noise.
 pub type Draw = [f64; 5];
 
@@ -123,9 +138,20 @@ pub struct UnknownSummary {
     pub prior: Prior,
     /// (q95 − q05) of the posterior over that of the prior [-].
     pub width_ratio: f64,
+    /// What the data say by themselves: the Laplace posterior σ over the prior's (see
+    /// [`super::information`]; for the noise, the width ratio; NaN in files written before it)
+    /// [-].
+    #[serde(default = "nan")]
+    pub information_ratio: f64,
+    /// The data's standardized pull at the posterior median, positive upward (0 for the noise)
+    /// [-].
+    #[serde(default)]
+    pub pull: f64,
+    /// From the information ratio (the noise: from the width ratio), not from the box.
     pub identification: Identification,
     /// The posterior crowds a side of the prior box (over twice the mass a uniform law has in
-    /// the outer 5 % there).
+    /// the outer 5 % there) and the data pull that way by over
+    /// [`super::information::PULL_LIMIT`] σ.
     pub edge: Option<Edge>,
     /// Split R̂ of the chains of this unknown (1 = converged) [-].
     pub rhat: f64,
@@ -179,13 +205,7 @@ pub fn summarize(
                 quantile_sorted(&col, 0.95),
             );
             let width_ratio = (q95 - q05) / (prior.quantile(0.95) - prior.quantile(0.05));
-            let identification = if width_ratio < 0.5 {
-                Identification::Identified
-            } else if width_ratio < 0.9 {
-                Identification::Partly
-            } else {
-                Identification::NotIdentified
-            };
+            let identification = identification_of(width_ratio);
             let (lo5, hi5) = (prior.quantile(0.05), prior.quantile(0.95));
             let below = col.iter().filter(|&&v| v <= lo5).count() as f64 / n;
             let above = col.iter().filter(|&&v| v >= hi5).count() as f64 / n;
@@ -205,6 +225,8 @@ pub fn summarize(
                 q95,
                 prior,
                 width_ratio,
+                information_ratio: width_ratio,
+                pull: 0.0,
                 identification,
                 edge,
                 rhat: rhat[k],

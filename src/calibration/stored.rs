@@ -190,6 +190,7 @@ pub mod tests_support {
                 low: 1.0,
                 high: 2.0,
                 noise: 0.02,
+                outliers: 0,
             },
             fit: Fit {
                 noise_reference: 0.02,

@@ -113,8 +113,9 @@ fn calibrated_config(cfg_text: &str, input: &Path) -> anyhow::Result<String> {
 }
 
 /// The posterior summary of each unknown: name, mean, std, 5/50/95 % quantiles (factors or
-/// ratios), posterior/prior width ratio, identification, split R̂ and ESS.
-fn unknown_rows(o: &Outcome) -> Vec<[String; 10]> {
+/// ratios), posterior/prior width ratio, the data's own (information) ratio, identification
+/// (from the latter), split R̂ and ESS.
+fn unknown_rows(o: &Outcome) -> Vec<[String; 11]> {
     o.inference
         .summary
         .iter()
@@ -127,6 +128,7 @@ fn unknown_rows(o: &Outcome) -> Vec<[String; 10]> {
                 format!("{:.4}", s.q50),
                 format!("{:.4}", s.q95),
                 format!("{:.3}", s.width_ratio),
+                format!("{:.3}", s.information_ratio),
                 format!("{:?}", s.identification).to_lowercase(),
                 format!("{:.3}", s.rhat),
                 format!("{:.0}", s.ess),
@@ -138,7 +140,7 @@ fn unknown_rows(o: &Outcome) -> Vec<[String; 10]> {
 /// Writes the table of unknowns to the terminal.
 fn print_table(o: &Outcome) {
     say!(
-        "{:<18} {:>9} {:>9} {:>9} {:>9} {:>9} {:>7}  {:<15} {:>6} {:>6}",
+        "{:<18} {:>9} {:>9} {:>9} {:>9} {:>9} {:>7} {:>7}  {:<15} {:>6} {:>6}",
         "unknown",
         "mean",
         "std",
@@ -146,13 +148,14 @@ fn print_table(o: &Outcome) {
         "50 %",
         "95 %",
         "ratio",
+        "info",
         "identified",
         "R̂",
         "ESS"
     );
     for r in unknown_rows(o) {
         say!(
-            "{:<18} {:>9} {:>9} {:>9} {:>9} {:>9} {:>7}  {:<15} {:>6} {:>6}",
+            "{:<18} {:>9} {:>9} {:>9} {:>9} {:>9} {:>7} {:>7}  {:<15} {:>6} {:>6}",
             r[0],
             r[1],
             r[2],
@@ -162,7 +165,8 @@ fn print_table(o: &Outcome) {
             r[6],
             r[7],
             r[8],
-            r[9]
+            r[9],
+            r[10]
         );
     }
 }
@@ -186,6 +190,7 @@ fn calibration_report(
             "50 % [-]",
             "95 % [-]",
             "posterior/prior width [-]",
+            "information ratio [-]",
             "identified",
             "R̂ [-]",
             "ESS [-]",

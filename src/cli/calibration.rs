@@ -49,6 +49,7 @@ pub fn calibrate_samples(
     for &(_, speed, measured) in &pairs {
         bins.push(speed, measured, reference(speed));
     }
+    bins.finish();
     let created = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0.0, |d| d.as_secs_f64());
@@ -94,26 +95,38 @@ pub fn findings(o: &Outcome, cfg: &Config, coverage: &Coverage) -> Vec<String> {
         .partition(|x| x.identification == Identification::Identified);
     match o.inference.regime {
         Regime::LevelOnly => f.push(format!(
-            "over {span} the recording identifies the level only: {} stay near their priors (width ratios {}) — every scale acts as a level shift there; a wider run-up identifies the bearing terms",
+            "over {span} the recording identifies the level only: {} are not identified by it (information ratios {}, posterior width ratios {}) — every scale acts as a level shift there, and a posterior narrower than its box is the box's doing; a wider run-up identifies the bearing terms",
             unknown.iter().map(|x| x.unknown.name()).collect::<Vec<_>>().join(", "),
+            unknown.iter().map(|x| format!("{:.2}", x.information_ratio)).collect::<Vec<_>>().join(", "),
             unknown.iter().map(|x| format!("{:.2}", x.width_ratio)).collect::<Vec<_>>().join(", ")
         )),
         Regime::LevelAndShape => f.push(format!(
-            "over {span} the recording identifies the level and {} (width ratios {}); {} stay near their priors",
+            "over {span} the recording identifies the level and {} (information ratios {}); {} are not identified by it",
             known.iter().map(|x| x.unknown.name()).collect::<Vec<_>>().join(", "),
-            known.iter().map(|x| format!("{:.2}", x.width_ratio)).collect::<Vec<_>>().join(", "),
+            known.iter().map(|x| format!("{:.2}", x.information_ratio)).collect::<Vec<_>>().join(", "),
             if unknown.is_empty() { "none".to_string() } else { unknown.iter().map(|x| x.unknown.name()).collect::<Vec<_>>().join(", ") }
         )),
         Regime::Nothing => f.push(format!("over {span} the recording identifies nothing: the data are too few or too noisy")),
     }
     for x in s.iter().filter(|x| x.edge.is_some()) {
         f.push(format!(
-            "{} presses against the {} side of its prior box [{:.3}, {:.3}]: the data want a value outside it — widen `node.uncertain.{}` or suspect the model",
+            "{} presses against the {} side of its prior box [{:.3}, {:.3}]: the data pull that way by {:.1} σ and want a value outside it — widen `node.uncertain.{}` or suspect the model",
             x.unknown.name(),
             match x.edge { Some(crate::calibration::posterior::Edge::Lower) => "lower", _ => "upper" },
             x.prior.range().0,
             x.prior.range().1,
+            x.pull.abs(),
             x.unknown.name()
+        ));
+    }
+    if coverage.outliers > 0 {
+        let total = coverage.samples + coverage.outliers;
+        f.push(format!(
+            "{} of {} samples ({:.2} %) set aside as outliers (over {} noise σ from the median of their neighbours in time); the noise and the bins are of the rest",
+            coverage.outliers,
+            total,
+            100.0 * coverage.outliers as f64 / total as f64,
+            crate::calibration::data::OUTLIER_SIGMAS
         ));
     }
     let fit = &o.inference.fit;

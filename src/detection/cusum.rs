@@ -137,6 +137,7 @@ pub enum Event {
 pub struct Cusum {
     k: f64,
     h: f64,
+    limit: f64,
     learn: usize,
     learned: Vec<f64>,
     rho: Option<f64>,
@@ -152,6 +153,7 @@ impl Cusum {
         Cusum {
             k,
             h,
+            limit: f64::INFINITY,
             learn,
             learned: Vec::with_capacity(learn),
             rho: (learn == 0).then_some(0.0),
@@ -159,6 +161,14 @@ impl Cusum {
             up: Side::default(),
             down: Side::default(),
         }
+    }
+
+    /// The same detector with every whitened residual clipped to ±`limit` [noise σ] before it
+    /// is summed (Huber's CUSUM: a lone outlier cannot raise an alert; under no change the
+    /// increments only shrink, so the run length to a false alert only grows).
+    pub fn limited(mut self, limit: f64) -> Self {
+        self.limit = limit;
+        self
     }
 
     /// Where the detector stands.
@@ -200,7 +210,8 @@ impl Cusum {
         let x = match self.prev {
             Some(p) => (e - rho * p) / (1.0 - rho * rho).sqrt(),
             None => e * scale,
-        };
+        }
+        .clamp(-self.limit, self.limit);
         self.prev = Some(e);
         let slack = allowance * scale + self.k;
         let was = self.raised();
@@ -287,6 +298,46 @@ mod tests {
         assert!(
             (mean / target - 1.0).abs() < 0.1,
             "mean run length {mean} for a target {target} (h = {h:.3})"
+        );
+    }
+
+    /// 1 % of the measurements 5 × too large (80 noise σ at 2 % noise), 100,000 measurements at
+    /// the one-year threshold: the clipped detector raises nothing where the unclipped one
+    /// alerts at the first spike; a real 3 σ shift is still seen, a few samples later at most.
+    #[test]
+    fn lone_spikes_raise_nothing_once_the_innovations_are_clipped() {
+        let h = threshold_for_run_length(25.0 * crate::detection::YEAR, 0.5);
+        let spike = 5f64.ln() / 0.02;
+        let run = |limit: f64, shift: f64| {
+            let mut rng = StdRng::seed_from_u64(3);
+            let mut c = Cusum::new(0.5, h, 0).limited(limit);
+            let mut first = None;
+            for i in 0..100_000u64 {
+                let e = normal(&mut rng)
+                    + if i % 100 == 37 { spike } else { 0.0 }
+                    + if i >= 50_000 { shift } else { 0.0 };
+                if let (Event::Raised(a), None) = (c.update(i as f64, e, 0.0), first) {
+                    first = Some(a.time);
+                }
+            }
+            first
+        };
+        assert_eq!(run(f64::INFINITY, 0.0), Some(37.0));
+        assert_eq!(run(6.0, 0.0), None);
+        let seen = run(6.0, 3.0).expect("a 3 σ shift after the spikes");
+        let unclipped_shift = {
+            let mut rng = StdRng::seed_from_u64(3);
+            let mut c = Cusum::new(0.5, h, 0);
+            (0..100_000u64)
+                .find(|&i| {
+                    let e = normal(&mut rng) + if i >= 50_000 { 3.0 } else { 0.0 };
+                    matches!(c.update(i as f64, e, 0.0), Event::Raised(_))
+                })
+                .unwrap() as f64
+        };
+        assert!(
+            (50_000.0..50_000.0 + 25.0).contains(&seen) && seen - unclipped_shift < 8.0,
+            "3 σ shift seen at {seen} with spikes (clean, unclipped: {unclipped_shift})"
         );
     }
 

@@ -54,6 +54,10 @@ pub struct DetectionConfig {
     pub prior_noise: f64,
     /// Measurements over which the residuals' lag-1 autocorrelation is learned on a new band [-].
     pub learn_samples: u32,
+    /// Largest whitened residual one measurement may add to the statistic, in noise σ (Huber's
+    /// clipping): a lone spike then moves it by at most this less the reference, so it takes
+    /// ⌈h / (limit − k)⌉ measurements, not one, to raise an alert [-].
+    pub innovation_limit: f64,
 }
 
 /// One year of 365.25 days [s].
@@ -70,6 +74,7 @@ impl Default for DetectionConfig {
             nuisance_coverage: 0.999,
             prior_noise: 0.02,
             learn_samples: 250,
+            innovation_limit: 6.0,
         }
     }
 }
@@ -114,6 +119,13 @@ impl DetectionConfig {
         )?;
         let n = self.prior_noise;
         check("prior_noise", n, n > 0.0, "must be > 0 [-]")?;
+        let l = self.innovation_limit;
+        check(
+            "innovation_limit",
+            l,
+            l > 2.0 * self.reference(),
+            "must exceed the design shift [noise σ]",
+        )?;
         let samples = self.false_alarm_interval * self.sample_rate;
         check(
             "false_alarm_interval",
@@ -134,6 +146,16 @@ impl DetectionConfig {
             self.false_alarm_interval * self.sample_rate,
             self.reference(),
         )
+    }
+
+    /// A fresh detector with these settings.
+    pub fn cusum(&self) -> Cusum {
+        Cusum::new(
+            self.reference(),
+            self.threshold(),
+            self.learn_samples as usize,
+        )
+        .limited(self.innovation_limit)
     }
 
     /// The two-sided standard-normal quantile of the nuisance coverage [-].

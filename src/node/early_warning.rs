@@ -58,7 +58,7 @@ impl EarlyWarning {
     }
 
     fn cusum(c: &DetectionConfig) -> Cusum {
-        Cusum::new(c.reference(), c.threshold(), c.learn_samples as usize)
+        c.cusum()
     }
 
     /// New settings: the detector starts afresh.

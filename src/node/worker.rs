@@ -548,6 +548,7 @@ mod tests {
             for i in 0..n {
                 bins.push(5.0, 1.0 + i as f64, 1.0);
             }
+            bins.finish();
             Job::Calibrate(Box::new(CalibrationJob {
                 bins,
                 prior: params(1.0),

@@ -6,7 +6,7 @@
 //! calibration's: z·σ/√n per bin at the nuisance coverage. No physics: it sees what the reference
 //! saw, at the speeds it saw.
 
-use crate::detection::{Cusum, DetectionConfig, Event};
+use crate::detection::{DetectionConfig, Event};
 use crate::telemetry::{Sample, Signal};
 
 /// The learned baseline.
@@ -83,11 +83,7 @@ impl Baseline {
 
     /// The alerts the baseline raises on `samples`: (time raised, estimated onset) [s].
     pub fn alerts(&self, samples: &[Sample], config: &DetectionConfig) -> Vec<(f64, f64)> {
-        let mut cusum = Cusum::new(
-            config.reference(),
-            config.threshold(),
-            config.learn_samples as usize,
-        );
+        let mut cusum = config.cusum();
         let z = config.nuisance_z();
         let mut out = Vec::new();
         for (t, w, m) in pairs(samples) {

@@ -211,6 +211,7 @@ impl Bench {
         for &(_, w, m) in &pairs {
             bins.push(w, m, reference(w));
         }
+        bins.finish();
         RotorCalibrator::new(&self.node.builder)
             .calibrate(
                 &bins,

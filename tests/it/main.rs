@@ -7,6 +7,7 @@ mod cli;
 mod config;
 mod diagnosis;
 mod fuzz_mutation;
+mod identification;
 #[cfg(feature = "ros")]
 mod install;
 mod layering;
@@ -15,6 +16,7 @@ mod model;
 mod msgs_cdr;
 #[cfg(feature = "ros")]
 mod node;
+mod outliers;
 mod output;
 mod pce;
 mod plot;
