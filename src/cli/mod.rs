@@ -27,6 +27,7 @@ pub mod run;
 pub mod simulate;
 pub mod uq;
 pub mod validate;
+pub mod validate_detection;
 pub mod validate_diagnosis;
 
 use clap::{Parser, Subcommand};
@@ -67,6 +68,8 @@ pub enum Command {
     Response(response::ResponseArgs),
     /// Can the calibration be trusted? Coverage, false alarms, detection limits, model-form errors.
     ValidateCalibration(validate::ValidateArgs),
+    /// The early warning at scale: false alerts over many healthy hours, time to detection.
+    ValidateDetection(validate_detection::ValidateDetectionArgs),
     /// Does the diagnosis name the cause? A confusion matrix over seeded faults of every cause.
     ValidateDiagnosis(validate_diagnosis::ValidateDiagnosisArgs),
     /// Uncertainty study (paper Figs. 10–16): PCE against Monte Carlo, CSV, SVG and a summary.
@@ -138,6 +141,7 @@ fn dispatch() -> anyhow::Result<()> {
         Command::Keystore(a) => keystore::run(&a),
         Command::Uq(a) => uq::run(a),
         Command::ValidateCalibration(a) => validate::run(&a),
+        Command::ValidateDetection(a) => validate_detection::run(&a),
         Command::ValidateDiagnosis(a) => validate_diagnosis::run(&a),
     }
 }

@@ -7,6 +7,7 @@
 //! `validate-calibration` subcommand and the tests do that).
 
 pub mod baseline;
+pub mod detector;
 pub mod diagnosis;
 pub mod studies;
 

@@ -253,7 +253,7 @@ pub enum FaultKind {
 }
 
 impl FaultKind {
-    fn fault(self, level: f64, time: f64) -> Fault {
+    pub(crate) fn fault(self, level: f64, time: f64) -> Fault {
         let (d, k) = match self {
             FaultKind::DampingLoss => (1.0 - level, 1.0),
             FaultKind::StiffnessLoss => (1.0, 1.0 - level),

@@ -5,6 +5,7 @@ mod calibration;
 mod channels;
 mod cli;
 mod config;
+mod detection;
 mod diagnosis;
 mod fuzz_mutation;
 mod identification;
