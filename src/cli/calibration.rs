@@ -95,7 +95,7 @@ pub fn findings(o: &Outcome, cfg: &Config, coverage: &Coverage) -> Vec<String> {
         .partition(|x| x.identification == Identification::Identified);
     match o.inference.regime {
         Regime::LevelOnly => f.push(format!(
-            "over {span} the recording identifies the level only: {} are not identified by it (information ratios {}, posterior width ratios {}) — every scale acts as a level shift there, and a posterior narrower than its box is the box's doing; a wider run-up identifies the bearing terms",
+            "over {span} the recording identifies the level only: {} are not identified (information ratios {}: 1 when the data add nothing, under 0.5 identified; posterior width ratios {}) — every scale acts as a level shift there, and a posterior narrower than its box is the box's doing; a wider run-up identifies the bearing terms",
             unknown.iter().map(|x| x.unknown.name()).collect::<Vec<_>>().join(", "),
             unknown.iter().map(|x| format!("{:.2}", x.information_ratio)).collect::<Vec<_>>().join(", "),
             unknown.iter().map(|x| format!("{:.2}", x.width_ratio)).collect::<Vec<_>>().join(", ")

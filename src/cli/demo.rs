@@ -540,12 +540,27 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
         );
     }
     say!("diagnoses received: {}", diagnoses.len());
-    if let Some((t, d)) = diagnoses.last() {
+    // The last of each channel, in the order their first diagnoses came.
+    let mut channels: Vec<&str> = Vec::new();
+    for (_, d) in &diagnoses {
+        if !channels.contains(&d.channel.as_str()) {
+            channels.push(&d.channel);
+        }
+    }
+    for channel in channels {
+        let Some((t, d)) = diagnoses.iter().rev().find(|(_, d)| d.channel == channel) else {
+            continue;
+        };
         let vs_fault = fault.map_or(String::new(), |f| {
             format!(", {:.2} s after the fault", t - f.time)
         });
+        let of = if channel.is_empty() {
+            String::new()
+        } else {
+            format!(" of channel {channel}")
+        };
         say!(
-            "  last diagnosis at {t:.2} s{vs_fault}, on {} measurements since the onset at {:.0}–{:.0} r/min: {}",
+            "  last diagnosis{of} at {t:.2} s{vs_fault}, on {} measurements since the onset at {:.0}–{:.0} r/min: {}",
             d.samples,
             units::to_rpm(d.speed_min),
             units::to_rpm(d.speed_max),

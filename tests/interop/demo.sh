@@ -27,7 +27,7 @@ if grep -q '^  early warning at .*, -[0-9.]* s after the fault' "$OUT/stdout"; t
 # The diagnosis (~/diagnosis): the bearing-damping fault is named, alone or in the set the data
 # cannot tell apart.
 grep -q '^diagnoses received: [1-9]' "$OUT/stdout" || fail "no diagnosis"
-grep -q '^  last diagnosis at .* s after the fault, .*bearing damping' "$OUT/stdout" || fail "the diagnosis does not name bearing damping"
+grep -q '^  last diagnosis of channel measured at .* s after the fault, .*bearing damping' "$OUT/stdout" || fail "the diagnosis does not name bearing damping"
 # The raw signals: both tracked channels serve the carried-over calibration; the bearing-damping
 # fault shows at 1X and not at the mesh order.
 grep -Eq '^channel order1_x \(order 1\): [1-9][0-9]* blocks tracked, band of calibration [1-9][0-9]*; alarms raised [1-9][0-9]* \(0 before the fault\); fault detected' "$OUT/stdout" || fail "1X channel"
