@@ -24,7 +24,8 @@ use crate::node::band::{BandModel, BandModelBuilder};
 use crate::node::commissioning::Commissioner;
 use crate::node::diagnosis::Diagnosed;
 use crate::plot::replay::ReplayPlot;
-use crate::report::replay::replay_figures;
+use crate::plot::residual::ResidualPlot;
+use crate::report::replay::{replay_figures, residual_figure};
 use crate::report::{Report, Section, Table};
 use crate::telemetry::replay::{diagnose_all, replay, replay_with, Replay, ReplayBands};
 use crate::telemetry::{Recording, Sample, Signal};
@@ -148,7 +149,20 @@ pub fn run_with(args: &ReplayArgs, detail: Detail) -> anyhow::Result<()> {
     let plot = ReplayPlot::from_evaluations(&title, &r.evaluations, &r.raised(), &r.cleared());
     let svg = plot.to_svg(1000, 800).map_err(anyhow::Error::msg)?;
     let s = write_file(&dir, "replay.svg", &svg)?;
-    let html = write_file(&dir, "report.html", &replay_report(&plot, &r).to_html())?;
+    let residual = ResidualPlot::from_replay(
+        &format!("Early warning — {title}"),
+        &r.evaluations,
+        &r.detections,
+    );
+    if !residual.points.is_empty() {
+        let svg = residual.to_svg(1000, 700).map_err(anyhow::Error::msg)?;
+        write_file(&dir, "residual.svg", &svg)?;
+    }
+    let html = write_file(
+        &dir,
+        "report.html",
+        &replay_report(&plot, &residual, &r).to_html(),
+    )?;
     for c in band_change_rows(&r) {
         say!(
             "at {} s: {} (surrogate {}, calibration {})",
@@ -205,7 +219,7 @@ fn raised_rows(r: &Replay) -> Vec<[String; 4]> {
 }
 
 /// The interactive report: both panels, the summary, the alarms and the band changes.
-fn replay_report(plot: &ReplayPlot, r: &Replay) -> Report {
+fn replay_report(plot: &ReplayPlot, residual: &ResidualPlot, r: &Replay) -> Report {
     let c = r.counters;
     let summary = Table::key_values(
         "Summary",
@@ -248,6 +262,9 @@ fn replay_report(plot: &ReplayPlot, r: &Replay) -> Report {
     rep.table(alarms);
     for f in figs {
         rep.figure(f);
+    }
+    if !residual.points.is_empty() {
+        rep.figure(residual_figure(residual));
     }
     rep.table(changes);
     rep

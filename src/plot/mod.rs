@@ -7,3 +7,4 @@ pub mod campbell;
 pub mod canvas;
 pub mod labels;
 pub mod replay;
+pub mod residual;

@@ -8,6 +8,11 @@ use plotly::{Plot, Scatter};
 use super::figure::{self, band, base_layout, finite_span, hover, plot_with, vertical_lines};
 use super::figure::{Figure, BLACK, BLUE, GREEN, ORANGE, RED};
 use crate::plot::replay::{PlotPoint, ReplayPlot};
+use crate::plot::residual::ResidualPlot;
+use plotters::style::RGBColor;
+
+const GREY: RGBColor = RGBColor(120, 120, 120);
+const PURPLE: RGBColor = RGBColor(148, 103, 189);
 
 /// The hover text of one measurement: time, speed, measurement, band and threshold.
 fn point_text(p: &PlotPoint) -> String {
@@ -163,4 +168,64 @@ fn threshold(
 /// Both panels of the SVG, time first.
 pub fn replay_figures(r: &ReplayPlot) -> Vec<Figure> {
     vec![time_figure(r), speed_figure(r)]
+}
+
+/// The early warning's figure: the standardized residuals, S⁺ and −S⁻ against ±h, the alerts.
+pub fn residual_figure(r: &ResidualPlot) -> Figure {
+    let layout = base_layout(&format!("{} — early warning", r.title))
+        .x_axis(figure::linear_axis("time [s]"))
+        .y_axis(figure::linear_axis(
+            "residual [noise σ], CUSUM statistic [-]",
+        ));
+    let mut p = plot_with(layout);
+    let t: Vec<f64> = r.points.iter().map(|q| q.time).collect();
+    p.add_trace(
+        Scatter::new(t.clone(), r.points.iter().map(|q| q.residual).collect())
+            .name("standardized residual")
+            .mode(Mode::Markers)
+            .marker(Marker::new().color(figure::rgba(GREY, 0.6)).size(3))
+            .hover_template(hover(&["%{x:.2f} s", "%{y:.2f} σ"])),
+    );
+    let series = [
+        ("S⁺ (up)", RED, 1.0, false, 0),
+        ("−S⁻ (down)", GREEN, -1.0, false, 1),
+        ("threshold h", ORANGE, 1.0, true, 2),
+        ("threshold −h", ORANGE, -1.0, true, 2),
+    ];
+    for (name, color, sign, dashed, k) in series {
+        let y = r
+            .points
+            .iter()
+            .map(|q| sign * [q.up, q.down, q.threshold][k])
+            .collect();
+        p.add_trace(
+            figure::line(name, t.clone(), y, color, 1.5, dashed)
+                .hover_template(hover(&["%{x:.2f} s", "%{y:.2f}"])),
+        );
+    }
+    let span = r
+        .points
+        .iter()
+        .flat_map(|q| [q.residual, q.up, -q.down, q.threshold, -q.threshold])
+        .fold((-1.0f64, 1.0f64), |(a, b), v| (a.min(v), b.max(v)));
+    let raised: Vec<f64> = r.alerts.iter().map(|a| a.0).collect();
+    let onsets: Vec<f64> = r.alerts.iter().map(|a| a.1).collect();
+    for (name, times, dash) in [
+        ("alert raised", &raised, DashType::Solid),
+        ("its estimated onset", &onsets, DashType::Dot),
+    ] {
+        let (x, y) = vertical_lines(times, span);
+        p.add_trace(
+            Scatter::new(x, y)
+                .name(name)
+                .mode(Mode::Lines)
+                .line(Line::new().color(figure::rgb(PURPLE)).width(2.0).dash(dash))
+                .hover_template(hover(&["at %{x:.2f} s"])),
+        );
+    }
+    Figure::new(
+        "Early warning: residuals and the two-sided CUSUM against its threshold",
+        p,
+        420,
+    )
 }

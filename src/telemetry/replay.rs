@@ -74,6 +74,9 @@ pub struct Evaluation {
     /// Standardized residual of the measurement against where it should fall, NaN without a
     /// band [-].
     pub residual: f64,
+    /// The early warning's statistics S⁺, S⁻ and threshold h after it, NaN while it learns or
+    /// without a band [-].
+    pub statistic: [f64; 3],
 }
 
 /// A change the early warning found (crate::detection).
@@ -341,6 +344,14 @@ fn run_inner(
                     asserted: monitor.verdict().asserted,
                     surrogate_id,
                     residual: monitor.early_warning().last_residual(),
+                    statistic: {
+                        let st = monitor.early_warning().statistic();
+                        if st.learning || !monitor.early_warning().last_residual().is_finite() {
+                            [f64::NAN; 3]
+                        } else {
+                            [st.up, st.down, st.threshold]
+                        }
+                    },
                 });
             }),
         };

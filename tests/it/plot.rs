@@ -475,3 +475,72 @@ fn campbell_of_the_paper_system_shows_its_damping_range() {
     }
     assert!(svg.size == (1000.0, 700.0));
 }
+
+/// The early warning's chart of a real replay (a calibrated plant, a 10 % bearing-damping loss at
+/// 22 s): its axes and legend, and what it draws agrees with what the detector said — at the time
+/// of the alert the plotted S⁺ has reached the plotted h, before the onset it stays below it.
+#[test]
+fn the_residual_chart_shows_the_statistic_reach_its_threshold_at_the_alert() {
+    use gearbox_monitor::config::Config;
+    use gearbox_monitor::plot::residual::ResidualPlot;
+    use gearbox_monitor::telemetry::plant::{Fault, TrueParameters};
+    use gearbox_monitor::validation::{paper_profile, Bench, Run};
+    let cfg = Config::default_builtin();
+    let p = paper_profile(40.0);
+    let b = Bench::new(&cfg, &cfg, None, p.low * 0.98, p.high * 1.02).unwrap();
+    let truth = TrueParameters {
+        excitation: 1.3,
+        mesh_stiffness: 1.0,
+        bearing_stiffness: 1.0,
+        bearing_damping: 1.0,
+    };
+    let o = b
+        .calibrate(&b.simulate(&Run::healthy(truth, p, 2)).unwrap(), 2)
+        .unwrap();
+    let band = b.calibrated(&o.stored).unwrap();
+    let fault = Fault {
+        time: 22.0,
+        bearing_damping_factor: 0.9,
+        bearing_stiffness_factor: 1.0,
+    };
+    let samples = b
+        .simulate(&Run {
+            fault: Some(fault),
+            ..Run::healthy(truth, p, 3)
+        })
+        .unwrap();
+    let r = b.monitor(&samples, &*band);
+    let plot = ResidualPlot::from_replay("early warning", &r.evaluations, &r.detections);
+    assert_eq!(plot.alerts.len(), 1, "{:?}", r.detections);
+    let (raised, onset) = plot.alerts[0];
+    let at = plot
+        .points
+        .iter()
+        .find(|q| q.time >= raised)
+        .expect("a point at the alert");
+    assert!(at.up >= at.threshold, "{at:?}");
+    assert!(
+        plot.points
+            .iter()
+            .filter(|q| q.time < onset)
+            .all(|q| q.up < q.threshold && q.down < q.threshold),
+        "the statistic crossed h before the onset"
+    );
+    // The learning phase (250 measurements) is not drawn: no statistic then.
+    assert!(plot.points.len() < r.evaluations.len() && plot.points.len() > 500);
+
+    let svg = parse(&plot.to_svg(1000, 700).unwrap());
+    let (x_axes, _) = svg.axes();
+    assert_eq!(x_axes.into_iter().filter(|a| a.len() >= 4).count(), 2);
+    assert_eq!(svg.unit_titles(), 4);
+    for label in [
+        "standardized residual",
+        "S⁺ (up)",
+        "−S⁻ (down)",
+        "threshold ±h",
+        "alert raised",
+        "its estimated onset",
+    ] {
+        assert!(svg.has_text(label), "legend lacks {label}");
+    }
+}
