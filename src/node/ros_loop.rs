@@ -356,8 +356,9 @@ impl EventLoop {
         let msg = self.monitor.alarm_msg(self.header());
         let _ = self.pubs.alarm.async_publish(msg).await;
         self.publish_alert().await;
+        let now = self.now();
         if let Some(tr) = &mut self.tracking {
-            tr.publish_initial().await;
+            tr.publish_initial(now).await;
         }
         self.publish_calibration().await;
     }

@@ -1,7 +1,9 @@
 //! The tracked channels over DDS (docs/design.md §Order tracking): per channel a surrogate with its
 //! own rebuild worker, and the topics `~/<channel>/tracked` (the measured vector),
-//! `~/<channel>/prediction` (its band at the block's speed) and `~/<channel>/alarm` (latched). The
-//! logic is [`Tracking`]; this only moves its messages out.
+//! `~/<channel>/prediction` (its band at the block's speed), `~/<channel>/alarm` and
+//! `~/<channel>/alert` (the channel's early warning, as `~/alert` is the measured channel's; both
+//! latched: at start, at each change and when the detector's decision changes). The logic is
+//! [`Tracking`]; this only moves its messages out.
 //!
 //! A calibration of the `measured` channel carries over: the channels rebuild their bands on the
 //! posterior's equivalent boxes (median and 90 % width, as published on `uncertain/*`) — the
@@ -19,7 +21,9 @@ use super::ros::{dds, latched_qos, reliable_qos, topic_name, types, NodeError};
 use crate::config::node::NodeSettings;
 use crate::config::tracking::ChannelExcitation;
 use crate::config::TrackingConfig;
-use crate::msgs::{AlarmState, DiagnosticStatus, Header, OrderTrack, Prediction, Waveform};
+use crate::msgs::{
+    AlarmState, Alert, DiagnosticStatus, Header, OrderTrack, Prediction, Time, Waveform,
+};
 use crate::node::band::{
     Band, BandModel, BandModelBuilder, ParamSetting, UncertainParameter, UncertainParams,
 };
@@ -77,6 +81,9 @@ struct ChannelIo {
     tracked: Publisher<OrderTrack>,
     prediction: Publisher<Prediction>,
     alarm: Publisher<AlarmState>,
+    alert: Publisher<Alert>,
+    /// The early warning's decision last published (`None` before the first).
+    alert_decision: Option<u8>,
     /// The channel's own builder, which its diagnoses run on.
     diagnose_with: Arc<dyn BandModelBuilder>,
 }
@@ -138,6 +145,7 @@ impl TrackingIo {
             let tracked = publisher(node, &full("tracked"), "OrderTrack", reliable_qos(100))?;
             let prediction = publisher(node, &full("prediction"), "Prediction", reliable_qos(100))?;
             let alarm = publisher(node, &full("alarm"), "AlarmState", latched_qos())?;
+            let alert = publisher(node, &full("alert"), "Alert", latched_qos())?;
             channels.push(ChannelIo {
                 rebuilder,
                 calibration,
@@ -145,6 +153,8 @@ impl TrackingIo {
                 tracked,
                 prediction,
                 alarm,
+                alert,
+                alert_decision: None,
                 diagnose_with,
             });
             infos.push(info);
@@ -190,8 +200,38 @@ impl TrackingIo {
                 let msg = self.tracking.alarm_msg(o.channel, header());
                 let _ = c.alarm.async_publish(msg).await;
             }
+            if !o.warnings.is_empty() {
+                self.publish_alert(o.channel, now).await;
+            }
+        }
+        for i in 0..self.channels.len() {
+            self.publish_alert_if_decided(i, now).await;
         }
         out
+    }
+
+    /// The early warning of channel `i` at node time `now` [s], its monitor times turned into
+    /// ROS times against the system clock.
+    fn alert_msg(&self, i: usize, now: f64) -> Alert {
+        let h = header();
+        let stamp = h.stamp.as_nanos();
+        self.tracking.monitors()[i].alert_msg(h, |t| {
+            Time::from_nanos(stamp - ((now - t) * 1e9).round() as i64)
+        })
+    }
+
+    async fn publish_alert(&mut self, i: usize, now: f64) {
+        let msg = self.alert_msg(i, now);
+        self.channels[i].alert_decision = Some(msg.decision);
+        let _ = self.channels[i].alert.async_publish(msg).await;
+    }
+
+    /// Publishes channel `i`'s alert when its decision changed (learning → evaluated, …).
+    async fn publish_alert_if_decided(&mut self, i: usize, now: f64) {
+        let decision = self.alert_msg(i, now).decision;
+        if self.channels[i].alert_decision != Some(decision) {
+            self.publish_alert(i, now).await;
+        }
     }
 
     /// Keyphasor pulses.
@@ -212,11 +252,13 @@ impl TrackingIo {
         }
     }
 
-    /// Every channel's first alarm state (then one at each change: the topics are latched).
-    pub async fn publish_initial(&mut self) {
+    /// Every channel's first alarm state and early warning at node time `now` [s] (then one at
+    /// each change: the topics are latched).
+    pub async fn publish_initial(&mut self, now: f64) {
         for i in 0..self.channels.len() {
             let msg = self.tracking.alarm_msg(i, header());
             let _ = self.channels[i].alarm.async_publish(msg).await;
+            self.publish_alert(i, now).await;
         }
     }
 

@@ -163,4 +163,39 @@ fn waveforms_over_dds_give_each_channel_its_tracked_vector_and_band() {
         );
         assert!(worst < 0.02, "{}: worst amplitude error {worst}", info.name);
     }
+    // Each channel's early warning on its own latched topic: a subscriber that joins now gets
+    // the state in force (still learning the residuals' correlation after ~70 blocks).
+    let latched = ros::latched_qos();
+    for &ch in &[i1, im] {
+        let name = &s.infos[ch].name;
+        let t = node
+            .create_topic(
+                &Name::parse(&format!("/gearbox_monitor/{name}/alert")).unwrap(),
+                types::ours("Alert"),
+                &latched,
+            )
+            .unwrap();
+        let sub: Subscription<Alert> = node.create_subscription(&t, Some(latched.clone())).unwrap();
+        let t0 = Instant::now();
+        let mut got = Vec::new();
+        while got.is_empty() && t0.elapsed() < Duration::from_secs(10) {
+            std::thread::sleep(Duration::from_millis(50));
+            got.extend(drain(&sub));
+        }
+        let a = got
+            .last()
+            .unwrap_or_else(|| panic!("{name}: no ~/{name}/alert"));
+        assert_eq!(&a.channel, name);
+        assert_eq!(a.state, Alert::STATE_NONE, "{a:?}");
+        assert!(
+            [Alert::DECISION_LEARNING, Alert::DECISION_EVALUATED].contains(&a.decision),
+            "{a:?}"
+        );
+        let h = cfg.node.detection.threshold();
+        assert!(
+            (a.threshold - h).abs() < 1e-9,
+            "{} against {h}",
+            a.threshold
+        );
+    }
 }
