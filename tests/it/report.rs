@@ -528,7 +528,23 @@ fn replay_writes_a_report_with_its_alarms() {
         assert!(html.contains(&format!("<td>{t}</td>")), "alarm at {t} s");
     }
     let figs = page_figures(&html);
-    assert_eq!(figs.len(), 2);
+    // Against time, against speed, and the early warning's residuals and statistics.
+    assert_eq!(figs.len(), 3);
+    let names: Vec<&str> = figs[2]["data"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter_map(|t| t["name"].as_str())
+        .collect();
+    for n in [
+        "standardized residual",
+        "S⁺ (up)",
+        "−S⁻ (down)",
+        "threshold h",
+    ] {
+        assert!(names.contains(&n), "{names:?}");
+    }
+    assert!(out.join("residual.svg").exists());
     let count = |name: &str| -> usize {
         figs[0]["data"]
             .as_array()
