@@ -163,9 +163,10 @@ impl Cusum {
         }
     }
 
-    /// The same detector with every whitened residual clipped to ±`limit` [noise σ] before it
-    /// is summed (Huber's CUSUM: a lone outlier cannot raise an alert; under no change the
-    /// increments only shrink, so the run length to a false alert only grows).
+    /// The same detector with every increment capped at `limit` − k [noise σ] (Huber's CUSUM: a
+    /// lone outlier cannot raise an alert; under no change the increments only shrink, so the
+    /// run length to a false alert only grows). The cap is on the increment, after the
+    /// allowance, so that a wide band's allowance does not eat what a real change adds.
     pub fn limited(mut self, limit: f64) -> Self {
         self.limit = limit;
         self
@@ -210,13 +211,15 @@ impl Cusum {
         let x = match self.prev {
             Some(p) => (e - rho * p) / (1.0 - rho * rho).sqrt(),
             None => e * scale,
-        }
-        .clamp(-self.limit, self.limit);
+        };
         self.prev = Some(e);
         let slack = allowance * scale + self.k;
         let was = self.raised();
-        let up = self.up.step(t, x - slack, e, self.h);
-        let down = self.down.step(t, -x - slack, e, self.h);
+        // Each increment is capped at limit − k (Huber): what one measurement can add, whatever
+        // the allowance; decrements are not.
+        let cap = self.limit - self.k;
+        let up = self.up.step(t, (x - slack).min(cap), e, self.h);
+        let down = self.down.step(t, (-x - slack).min(cap), e, self.h);
         let side = |s: &Side, direction| Alert {
             direction,
             time: t,
@@ -339,6 +342,23 @@ mod tests {
             (50_000.0..50_000.0 + 25.0).contains(&seen) && seen - unclipped_shift < 8.0,
             "3 σ shift seen at {seen} with spikes (clean, unclipped: {unclipped_shift})"
         );
+    }
+
+    /// On a wide band the allowance is many σ: a change that exceeds it must still be summed —
+    /// the cap is on the increment, not on the residual (a residual clipped at 6 σ, less an
+    /// allowance of 5.6 σ and k, would add nothing).
+    #[test]
+    fn a_change_beyond_a_wide_allowance_is_still_alerted() {
+        let h = threshold_for_run_length(25.0 * crate::detection::YEAR, 0.5);
+        let mut c = Cusum::new(0.5, h, 0).limited(6.0);
+        let alerted = (0..200).find_map(|i| match c.update(i as f64, -6.5, 5.6) {
+            Event::Raised(a) => Some(a),
+            _ => None,
+        });
+        let a = alerted.expect("a −6.5 σ shift against a 5.6 σ allowance");
+        assert_eq!(a.direction, Direction::Down);
+        // 0.4 per measurement: ⌈19.3 / 0.4⌉ = 49.
+        assert!((45.0..=50.0).contains(&a.time), "{}", a.time);
     }
 
     /// A shift of 3 noise σ up and, in another run, down, starting at sample 1000: alerted within

@@ -54,9 +54,9 @@ pub struct DetectionConfig {
     pub prior_noise: f64,
     /// Measurements over which the residuals' lag-1 autocorrelation is learned on a new band [-].
     pub learn_samples: u32,
-    /// Largest whitened residual one measurement may add to the statistic, in noise σ (Huber's
-    /// clipping): a lone spike then moves it by at most this less the reference, so it takes
-    /// ⌈h / (limit − k)⌉ measurements, not one, to raise an alert [-].
+    /// One measurement adds at most this less the reference to a statistic, in noise σ (Huber's
+    /// clipping of the increment): a lone spike then cannot raise an alert, and any change takes
+    /// at least ⌈h / (limit − k)⌉ measurements [-].
     pub innovation_limit: f64,
 }
 
