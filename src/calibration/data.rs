@@ -266,12 +266,18 @@ impl SpeedBins {
             };
             let lo = i.saturating_sub(HALF_WINDOW);
             let hi = (i + HALF_WINDOW).min(self.held.len() - 1);
-            let mut w: Vec<f64> = (lo..=hi).map(|j| self.held[j].residual).collect();
+            // At most five residuals: sorted on the stack (this runs for every sample the node
+            // learns from).
+            let mut buf = [0.0; 2 * HALF_WINDOW + 1];
+            let w = &mut buf[..=hi - lo];
+            for (k, j) in (lo..=hi).enumerate() {
+                w[k] = self.held[j].residual;
+            }
             w.sort_by(f64::total_cmp);
             let h = self.held[i];
             let outlier = match sigma {
                 Some(s) if w.len() >= 3 => {
-                    (h.residual - median_sorted(&w)).abs() > OUTLIER_SIGMAS * s
+                    (h.residual - median_sorted(w)).abs() > OUTLIER_SIGMAS * s
                 }
                 _ => false,
             };
