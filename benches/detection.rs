@@ -1,7 +1,8 @@
 //! The early warning's cost per measurement: the law of the measurement from the band, the
 //! standardized residual, the whitened two-sided CUSUM step (`EarlyWarning::on_band` +
 //! `on_measurement`), against the threshold alarm's own step (`Alarm::evaluate`) in the same run.
-//! Goal: ≤ 1 µs per measurement. And one diagnosis (crate::diagnosis) on the rotor, off the hot
+//! Goal: ≤ 1 µs per measurement. The vector test's step per tracked block (amplitude and phase on
+//! the model's shape). And one diagnosis (crate::diagnosis) on the rotor, off the hot
 //! path. `cargo bench --no-default-features --bench detection`
 
 use std::hint::black_box;
@@ -111,5 +112,44 @@ fn diagnosis(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(detection, benches, diagnosis);
+/// The vector test's step per tracked block, on the shape of the built-in configuration's 1X
+/// channel (its prior band's grid, 8 corners): interpolating the shape and its corners, the bias
+/// bound and both CUSUM steps, after the baseline was learned. Goal: ≤ 1 µs per block.
+fn vector(c: &mut Criterion) {
+    use gearbox_monitor::detection::VectorTest;
+    use gearbox_monitor::surrogate::RotorBandBuilder;
+    let cfg = gearbox_monitor::config::Config::default_builtin();
+    let ch = &cfg.tracking.channels[0];
+    let rotor = RotorBandBuilder::for_channel(&cfg, ch).unwrap();
+    let params = cfg.node.uncertain_params();
+    let model = rotor.build(&params.intervals()).unwrap();
+    let shape = rotor
+        .vector_shape(&model.parameters, 1.0, model.table.speeds())
+        .unwrap()
+        .unwrap();
+    let mut t = VectorTest::new(DetectionConfig::default());
+    let speed = |i: u64| gearbox_monitor::units::rpm(5600.0 + (i % 500) as f64);
+    let block = |i: u64| {
+        let at = shape.at(speed(i)).unwrap();
+        let e = 1e-3 * (((i * 7919) % 13) as f64 / 6.0 - 1.0);
+        ((at.centre[0] + e).exp(), at.centre[1] + 0.3 + e)
+    };
+    for i in 0..300 {
+        let (a, p) = block(i);
+        t.update(i as f64 * 0.1, speed(i), a, p, &shape);
+    }
+    assert!(!t.learning());
+    let mut i = 300u64;
+    let mut g = c.benchmark_group("detection");
+    g.bench_function("vector_test_per_block", |b| {
+        b.iter(|| {
+            i += 1;
+            let (a, p) = block(i);
+            black_box(t.update(i as f64 * 0.1, speed(i), black_box(a), p, &shape))
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(detection, benches, vector, diagnosis);
 criterion_main!(detection);

@@ -20,6 +20,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/Alert.msg"
   "msg/Diagnosis.msg"
   "msg/DiagnosisHypothesis.msg"
+  "msg/VectorAlert.msg"
   DEPENDENCIES std_msgs builtin_interfaces
 )
 

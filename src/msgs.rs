@@ -208,6 +208,69 @@ pub struct Alert {
     pub order: f64,
 }
 
+/// `gearbox_monitor_msgs/msg/VectorAlert`: the vector test of one tracked order.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct VectorAlert {
+    pub header: Header,
+    pub channel: String,
+    /// [-]
+    pub order: f64,
+    /// [`VectorAlert::DECISION_EVALUATED`], `LEARNING`, `NO_PHASE` or `DISABLED`.
+    pub decision: u8,
+    /// [`VectorAlert::AMPLITUDE_NONE`], `UP` or `DOWN`.
+    pub amplitude_state: u8,
+    /// [`VectorAlert::PHASE_NONE`], `LEAD` or `LAG`.
+    pub phase_state: u8,
+    pub raised_at: Time,
+    pub onset: Time,
+    /// [-]
+    pub amplitude_change: f64,
+    /// [rad]
+    pub phase_change: f64,
+    /// [rad/s]
+    pub reference_speed: f64,
+    /// [m | m/s | m/s²]
+    pub baseline_amplitude: f64,
+    /// [rad]
+    pub baseline_phase: f64,
+    /// [m | m/s | m/s²]
+    pub acceptance_lower: f64,
+    /// [m | m/s | m/s²]
+    pub acceptance_upper: f64,
+    /// [rad]
+    pub acceptance_half_angle: f64,
+    /// [-]
+    pub amplitude_noise: f64,
+    /// [rad]
+    pub phase_noise: f64,
+    /// [-]
+    pub statistic_up: f64,
+    /// [-]
+    pub statistic_down: f64,
+    /// [-]
+    pub statistic_lead: f64,
+    /// [-]
+    pub statistic_lag: f64,
+    /// [-]
+    pub threshold: f64,
+    /// [s]
+    pub false_alarm_interval: f64,
+    pub surrogate_id: u64,
+}
+
+impl VectorAlert {
+    pub const AMPLITUDE_NONE: u8 = 0;
+    pub const AMPLITUDE_UP: u8 = 1;
+    pub const AMPLITUDE_DOWN: u8 = 2;
+    pub const PHASE_NONE: u8 = 0;
+    pub const PHASE_LEAD: u8 = 1;
+    pub const PHASE_LAG: u8 = 2;
+    pub const DECISION_EVALUATED: u8 = 0;
+    pub const DECISION_LEARNING: u8 = 1;
+    pub const DECISION_NO_PHASE: u8 = 2;
+    pub const DECISION_DISABLED: u8 = 3;
+}
+
 /// `gearbox_monitor_msgs/msg/DiagnosisHypothesis`: one cause of a change, weighed.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct DiagnosisHypothesis {

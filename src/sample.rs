@@ -103,6 +103,16 @@ impl Quantity {
         Self::ALL.get(code as usize).copied()
     }
 
+    /// The display unit of its amplitude and the factor from SI to it: µm, mm/s or m/s² (display
+    /// code only) [display unit / SI unit].
+    pub fn display(self) -> (f64, &'static str) {
+        match self {
+            Quantity::Displacement => (crate::units::to_um(1.0), "µm"),
+            Quantity::Velocity => (crate::units::to_mm(1.0), "mm/s"),
+            Quantity::Acceleration => (1.0, "m/s²"),
+        }
+    }
+
     /// The factor ωᵏ from a displacement amplitude to this quantity's amplitude at excitation
     /// frequency `omega`: 1, ω or ω² [1 | 1/s | 1/s²].
     pub fn factor(self, omega: f64) -> f64 {

@@ -40,6 +40,10 @@ pub struct RawArgs {
     /// (0.6 = 60 % more) [-].
     #[arg(long, default_value_t = 0.0)]
     pub mesh_wear: f64,
+    /// At the fault the 1X load turns by this angle, its magnitude unchanged (an unbalance that
+    /// moved on the shaft: the amplitude alone cannot see it; the vector test can) [deg].
+    #[arg(long, default_value_t = 0.0)]
+    pub unbalance_turn_deg: f64,
 }
 
 impl RawArgs {
@@ -55,6 +59,10 @@ impl RawArgs {
         }
         if !(self.mesh_wear.is_finite() && (0.0..=10.0).contains(&self.mesh_wear)) {
             bail!("--mesh-wear {}: must be in [0, 10]", self.mesh_wear);
+        }
+        let t = self.unbalance_turn_deg;
+        if !(t.is_finite() && (-180.0..=180.0).contains(&t)) {
+            bail!("--unbalance-turn-deg {t}: must be in [−180, 180] deg");
         }
         Ok(())
     }
@@ -123,6 +131,11 @@ pub fn simulate_raw(
             healthy,
             faulty,
             phase: 0.3 * sensors.len() as f64,
+            turn: if ch.order == 1.0 {
+                units::deg(raw.unbalance_turn_deg)
+            } else {
+                0.0
+            },
         };
         match sensors.iter_mut().find(|s| s.name == sensor.name) {
             Some(s) => s.components.push(component),
@@ -140,8 +153,8 @@ pub fn simulate_raw(
             }),
         }
     }
-    // Tooth damage alone (no bearing fault) sets in at --fault-at too.
-    let wear_time = (raw.mesh_wear > 0.0)
+    // Tooth damage or a turned unbalance alone (no bearing fault) sets in at --fault-at too.
+    let wear_time = (raw.mesh_wear > 0.0 || raw.unbalance_turn_deg != 0.0)
         .then(|| plant.fault_at.unwrap_or(defaults.fault_at) * pc.profile.duration);
     let run = WaveformRun {
         profile: pc.profile,
@@ -258,8 +271,36 @@ pub fn replay_raw(cfg: &Config, rec: &RawRecording, dir: &Path) -> anyhow::Resul
                 raised.iter().map(|t| format!("at {t:.2} s")).collect::<Vec<_>>().join(", ")
             }
         );
+        let alerts: Vec<String> = outs
+            .iter()
+            .flat_map(|b| &b.output.warnings)
+            .filter_map(|w| match w {
+                crate::node::early_warning::Warning::Raised(c) => Some(format!(
+                    "{} {:+.1} % at {:.2} s (onset {:.2} s)",
+                    c.direction.name(),
+                    100.0 * c.relative,
+                    c.raised_at,
+                    c.onset
+                )),
+                _ => None,
+            })
+            .collect();
+        if !alerts.is_empty() {
+            say!("  early warning (band): {}", alerts.join("; "));
+        }
+        if let Some(line) = vector_summary(&r, i, &models[i]) {
+            say!("  {line}");
+        }
     }
     say!("wrote {}", path.display());
+    let d = super::common::write_file(dir, "detections.csv", &r.detections_csv())?;
+    say!("wrote {}", d.display());
+    for (i, (name, _, _)) in names.iter().enumerate() {
+        if let Some(svg) = polar_svg(&r, i, name, &models[i]) {
+            let p = super::common::write_file(dir, &format!("polar_{name}.svg"), &svg)?;
+            say!("wrote {}", p.display());
+        }
+    }
     if r.all_waveforms_refused() {
         bail!(
             "every one of the {} waveform messages was refused ({}): nothing was tracked",
@@ -274,6 +315,118 @@ pub fn replay_raw(cfg: &Config, rec: &RawRecording, dir: &Path) -> anyhow::Resul
         );
     }
     Ok(r)
+}
+
+/// The vector test's line of channel `i`: its baseline and what it raised; None without a phase.
+fn vector_summary(r: &WaveformReplay, i: usize, model: &Arc<dyn BandModel>) -> Option<String> {
+    let test = r.vectors.get(i)?.as_ref()?;
+    let Some(b) = test.baseline() else {
+        let phased = r
+            .outputs
+            .iter()
+            .filter(|o| o.output.channel == i && o.output.track.has_phase)
+            .count();
+        return (phased > 0).then(|| {
+            format!("vector test: still learning its baseline after {phased} blocks with a phase")
+        });
+    };
+    let shape = model.vector_shape()?;
+    let [lo, hi, centre, half] = test.acceptance_region(shape, test.config().coverage_z())?;
+    let quantity = r
+        .outputs
+        .iter()
+        .find(|o| o.output.channel == i)
+        .and_then(|o| crate::sample::Quantity::from_code(o.output.track.quantity))?;
+    let (f, unit) = quantity.display();
+    let mut line = format!(
+        "vector test: baseline {:.4} {unit} ∠ {:.2}° at {:.0} r/min (learned on {} blocks; noise {:.3} %, {:.3}°), \
+         acceptance {:.4}–{:.4} {unit}, {:.2}° ± {:.2}°",
+        f * (lo * hi).sqrt(),
+        units::to_deg(centre),
+        units::to_rpm(b.reference_speed),
+        b.samples,
+        100.0 * b.noise[0],
+        units::to_deg(b.noise[1]),
+        f * lo,
+        f * hi,
+        units::to_deg(centre),
+        units::to_deg(half)
+    );
+    let raised: Vec<String> = r
+        .outputs
+        .iter()
+        .filter(|o| o.output.channel == i)
+        .flat_map(|o| &o.output.vector)
+        .filter_map(|e| match e {
+            crate::detection::VectorEvent::Raised(c) => Some(format!(
+                "{} {} at {:.2} s (onset {:.2} s)",
+                c.component.direction_name(c.direction),
+                match c.component {
+                    crate::detection::Component::Amplitude => format!("{:+.2} %", 100.0 * c.size),
+                    crate::detection::Component::Phase => format!("{:+.2}°", units::to_deg(c.size)),
+                },
+                c.raised_at,
+                c.onset
+            )),
+            _ => None,
+        })
+        .collect();
+    let _ = write!(
+        line,
+        "; raised {}",
+        if raised.is_empty() {
+            "nothing".to_string()
+        } else {
+            raised.join(", ")
+        }
+    );
+    Some(line)
+}
+
+/// The polar plot of channel `i` (its compensated vectors and acceptance region); None without a
+/// learned baseline.
+fn polar_svg(
+    r: &WaveformReplay,
+    i: usize,
+    name: &str,
+    model: &Arc<dyn BandModel>,
+) -> Option<String> {
+    let test = r.vectors.get(i)?.as_ref()?;
+    let b = test.baseline()?;
+    let region = test.acceptance_region(model.vector_shape()?, test.config().coverage_z())?;
+    let points = r
+        .outputs
+        .iter()
+        .filter(|o| o.output.channel == i)
+        .filter_map(|o| o.output.compensated.map(|(a, p)| (o.available, a, p)))
+        .collect();
+    let alerts = r
+        .outputs
+        .iter()
+        .filter(|o| o.output.channel == i)
+        .flat_map(|o| &o.output.vector)
+        .filter_map(|e| match e {
+            crate::detection::VectorEvent::Raised(c) => Some(c.raised_at),
+            _ => None,
+        })
+        .collect();
+    let unit = r
+        .outputs
+        .iter()
+        .find(|o| o.output.channel == i)
+        .and_then(|o| crate::sample::Quantity::from_code(o.output.track.quantity))?;
+    crate::plot::polar::PolarPlot {
+        title: format!(
+            "channel {name}: the vector at {:.0} r/min and its acceptance region",
+            units::to_rpm(b.reference_speed)
+        ),
+        quantity: unit,
+        points,
+        region,
+        alerts,
+    }
+    .svg()
+    .ok()
 }
 
 /// `tracked.csv`: one row per block and channel; times in seconds since the recording's first log

@@ -163,6 +163,18 @@ impl Cusum {
         }
     }
 
+    /// A detector with reference `k` and threshold `h` on residuals whose lag-1 autocorrelation
+    /// `rho` is known (learned elsewhere), clamped to [0, 0.95].
+    pub fn whitened(k: f64, h: f64, rho: f64) -> Self {
+        let mut c = Cusum::new(k, h, 0);
+        c.rho = Some(if rho.is_finite() {
+            rho.clamp(0.0, 0.95)
+        } else {
+            0.0
+        });
+        c
+    }
+
     /// The same detector with every increment capped at `limit` − k [noise σ] (Huber's CUSUM: a
     /// lone outlier cannot raise an alert; under no change the increments only shrink, so the
     /// run length to a false alert only grows). The cap is on the increment, after the
@@ -237,7 +249,7 @@ impl Cusum {
 }
 
 /// The lag-1 autocorrelation of `x` about its mean [-]; 0 for fewer than 3 values.
-fn lag1_autocorrelation(x: &[f64]) -> f64 {
+pub(crate) fn lag1_autocorrelation(x: &[f64]) -> f64 {
     if x.len() < 3 {
         return 0.0;
     }

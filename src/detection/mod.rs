@@ -20,15 +20,22 @@
 //!   load): the lag-1 autocorrelation is learned over the first measurements on each band and the
 //!   residuals are whitened (AR(1) innovations) before they are summed.
 //!
+//! With a keyphasor, a tracked order is also tested as a vector, amplitude and phase together,
+//! against a baseline learned on the model's shape ([`vector`]).
+//!
 //! Pure: no clock, files or randomness; the caller passes the time of each measurement.
 
 mod cusum;
 mod predictive;
+pub mod shape;
+pub mod vector;
 
 pub use cusum::{
     siegmund_run_length, threshold_for_run_length, Alert, Cusum, Direction, Event, Statistic,
 };
 pub use predictive::Predictive;
+pub use shape::{ShapeAt, VectorShape};
+pub use vector::{Baseline, Component, VectorChange, VectorEvent, VectorResidual, VectorTest};
 
 use crate::uq::law::inverse_normal_cdf;
 

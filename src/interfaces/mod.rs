@@ -76,6 +76,7 @@ pub const SOURCES: &[&[Source]] = &[
         "Prediction",
         "ShaftSpeed",
         "UncertainParameter",
+        "VectorAlert",
         "Waveform",
     ),
     standard!(

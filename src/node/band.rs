@@ -49,6 +49,11 @@ pub trait BandModel: Send + Sync {
     fn operating_point(&self) -> [f64; 3] {
         [1.0; 3]
     }
+    /// The model's complex response along speed at the operating point, for the vector test of
+    /// a channel with a keyphasor; None where the band has none.
+    fn vector_shape(&self) -> Option<&crate::detection::VectorShape> {
+        None
+    }
 }
 
 /// The errors between a calibrated band and a measurement (docs/design.md, "Detection").

@@ -5,6 +5,7 @@
 //! The decisions are the monitor's (crate::node::early_warning); this only moves them out.
 
 use super::ros_loop::EventLoop;
+use crate::detection::{Component, VectorEvent};
 use crate::msgs::{Alert, Time};
 use crate::node::diagnosis::{diagnosis_msg, Diagnosed};
 use crate::node::early_warning::Warning;
@@ -77,6 +78,44 @@ impl EventLoop {
             Warning::Cleared(d, _) => (d.name(), "none"),
         };
         self.journal_note(EntryKind::Alert, channel, from, to, &text);
+    }
+
+    /// Logs what a channel's vector test raised (WARN) or cleared (INFO) on /rosout, and
+    /// journals it (kind `alert`, the transition named `vector <direction>`).
+    pub(crate) fn log_vector(&mut self, channel: &str, e: &VectorEvent) {
+        let now = self.now();
+        let (level, text, from, to) = match e {
+            VectorEvent::Raised(c) => {
+                let name = c.component.direction_name(c.direction);
+                let size = match c.component {
+                    Component::Amplitude => format!("{:+.2} %", 100.0 * c.size),
+                    Component::Phase => format!("{:+.2}°", crate::units::to_deg(c.size)),
+                };
+                (
+                    LogLevel::Warn,
+                    format!(
+                        "vector test, channel {channel}: the {} moved {name} by {size} ({:+.1} noise σ) since {:.1} s ago, against its learned baseline",
+                        c.component.name(),
+                        c.shift,
+                        now - c.onset
+                    ),
+                    "none".to_string(),
+                    format!("vector {name}"),
+                )
+            }
+            VectorEvent::Cleared(k, d, _) => {
+                let name = k.direction_name(*d);
+                (
+                    LogLevel::Info,
+                    format!("vector test, channel {channel}: the change {name} is over"),
+                    format!("vector {name}"),
+                    "none".to_string(),
+                )
+            }
+        };
+        let stamp = self.stamp();
+        self.log.log(level, stamp, &text);
+        self.journal_note(EntryKind::Alert, channel, &from, &to, &text);
     }
 }
 

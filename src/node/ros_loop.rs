@@ -482,6 +482,9 @@ impl EventLoop {
                     for (channel, w) in &out.warnings {
                         self.log_warning(channel, w);
                     }
+                    for (channel, e) in &out.vector {
+                        self.log_vector(channel, e);
+                    }
                     for (builder, r) in out.diagnoses {
                         self.diagnoser.submit(builder, r);
                     }

@@ -1,7 +1,8 @@
 //! The tracked channels over DDS (docs/design.md §Order tracking): per channel a surrogate with its
 //! own rebuild worker, and the topics `~/<channel>/tracked` (the measured vector),
 //! `~/<channel>/prediction` (its band at the block's speed), `~/<channel>/alarm` and
-//! `~/<channel>/alert` (the channel's early warning, as `~/alert` is the measured channel's; both
+//! `~/<channel>/alert` (the channel's early warning, as `~/alert` is the measured channel's) and
+//! `~/<channel>/vector_alert` (the vector test of amplitude and phase, with a keyphasor; both
 //! latched: at start, at each change and when the detector's decision changes). The logic is
 //! [`Tracking`]; this only moves its messages out.
 //!
@@ -21,8 +22,10 @@ use super::ros::{dds, latched_qos, reliable_qos, topic_name, types, NodeError};
 use crate::config::node::NodeSettings;
 use crate::config::tracking::ChannelExcitation;
 use crate::config::TrackingConfig;
+use crate::detection::VectorEvent;
 use crate::msgs::{
-    AlarmState, Alert, DiagnosticStatus, Header, OrderTrack, Prediction, Time, Waveform,
+    AlarmState, Alert, DiagnosticStatus, Header, OrderTrack, Prediction, Time, VectorAlert,
+    Waveform,
 };
 use crate::node::band::{
     Band, BandModel, BandModelBuilder, ParamSetting, UncertainParameter, UncertainParams,
@@ -30,6 +33,7 @@ use crate::node::band::{
 use crate::node::early_warning::Warning;
 use crate::node::monitor::ChannelInfo;
 use crate::node::tracked::Tracking;
+use crate::node::vector_alert::vector_alert_msg;
 use crate::node::worker::Rebuilder;
 use crate::ros_args::NameResolver;
 
@@ -51,6 +55,12 @@ impl BandModel for Tagged {
     }
     fn measurement_error(&self) -> Option<crate::node::band::MeasurementError> {
         self.inner.measurement_error()
+    }
+    fn operating_point(&self) -> [f64; 3] {
+        self.inner.operating_point()
+    }
+    fn vector_shape(&self) -> Option<&crate::detection::VectorShape> {
+        self.inner.vector_shape()
     }
 }
 
@@ -84,6 +94,9 @@ struct ChannelIo {
     alert: Publisher<Alert>,
     /// The early warning's decision last published (`None` before the first).
     alert_decision: Option<u8>,
+    vector_alert: Publisher<VectorAlert>,
+    /// The vector test's decision last published (`None` before the first).
+    vector_decision: Option<u8>,
     /// The channel's own builder, which its diagnoses run on.
     diagnose_with: Arc<dyn BandModelBuilder>,
 }
@@ -93,6 +106,8 @@ struct ChannelIo {
 #[derive(Default)]
 pub struct TrackedWarnings {
     pub warnings: Vec<(String, Warning)>,
+    /// What the vector tests raised and cleared, by channel name.
+    pub vector: Vec<(String, VectorEvent)>,
     pub diagnoses: Vec<(Arc<dyn BandModelBuilder>, DiagnosisRequest)>,
 }
 
@@ -146,6 +161,8 @@ impl TrackingIo {
             let prediction = publisher(node, &full("prediction"), "Prediction", reliable_qos(100))?;
             let alarm = publisher(node, &full("alarm"), "AlarmState", latched_qos())?;
             let alert = publisher(node, &full("alert"), "Alert", latched_qos())?;
+            let vector_alert =
+                publisher(node, &full("vector_alert"), "VectorAlert", latched_qos())?;
             channels.push(ChannelIo {
                 rebuilder,
                 calibration,
@@ -155,6 +172,8 @@ impl TrackingIo {
                 alarm,
                 alert,
                 alert_decision: None,
+                vector_alert,
+                vector_decision: None,
                 diagnose_with,
             });
             infos.push(info);
@@ -188,6 +207,8 @@ impl TrackingIo {
             let name = &self.tracking.monitors()[o.channel].channel().name;
             out.warnings
                 .extend(o.warnings.iter().map(|w| (name.clone(), *w)));
+            out.vector
+                .extend(o.vector.iter().map(|e| (name.clone(), *e)));
             let c = &mut self.channels[o.channel];
             out.diagnoses.extend(
                 o.diagnoses
@@ -203,11 +224,45 @@ impl TrackingIo {
             if !o.warnings.is_empty() {
                 self.publish_alert(o.channel, now).await;
             }
+            if !o.vector.is_empty() {
+                self.publish_vector(o.channel, now).await;
+            }
         }
         for i in 0..self.channels.len() {
             self.publish_alert_if_decided(i, now).await;
+            self.publish_vector_if_decided(i, now).await;
         }
         out
+    }
+
+    /// The vector test of channel `i` at node time `now` [s].
+    fn vector_msg(&self, i: usize, now: f64) -> Option<VectorAlert> {
+        let h = header();
+        let stamp = h.stamp.as_nanos();
+        let m = &self.tracking.monitors()[i];
+        let model = self.channels[i].rebuilder.slot().snapshot();
+        Some(vector_alert_msg(
+            self.tracking.vector(i)?,
+            &*model,
+            (&m.channel().name, m.channel().order),
+            h,
+            |t| Time::from_nanos(stamp - ((now - t) * 1e9).round() as i64),
+        ))
+    }
+
+    async fn publish_vector(&mut self, i: usize, now: f64) {
+        if let Some(msg) = self.vector_msg(i, now) {
+            self.channels[i].vector_decision = Some(msg.decision);
+            let _ = self.channels[i].vector_alert.async_publish(msg).await;
+        }
+    }
+
+    /// Publishes channel `i`'s vector test when its decision changed (learning → evaluated, …).
+    async fn publish_vector_if_decided(&mut self, i: usize, now: f64) {
+        let decision = self.vector_msg(i, now).map(|m| m.decision);
+        if decision.is_some() && self.channels[i].vector_decision != decision {
+            self.publish_vector(i, now).await;
+        }
     }
 
     /// The early warning of channel `i` at node time `now` [s], its monitor times turned into
@@ -259,6 +314,7 @@ impl TrackingIo {
             let msg = self.tracking.alarm_msg(i, header());
             let _ = self.channels[i].alarm.async_publish(msg).await;
             self.publish_alert(i, now).await;
+            self.publish_vector(i, now).await;
         }
     }
 

@@ -8,6 +8,7 @@ use std::time::Instant;
 
 use crate::calibration::band::PredictiveTable;
 use crate::calibration::{CalibrationOptions, RotorCalibrator, StoredCalibration};
+use crate::detection::VectorShape;
 use crate::diagnosis::{Diagnosis, DiagnosisConfig, Sensitivity, Window};
 use crate::node::band::{
     Band, BandModel, BandModelBuilder, CalibrationJob, CalibrationReport, MeasurementError,
@@ -23,6 +24,9 @@ use crate::uq::BoundKind;
 pub struct IdentifiedSurrogate {
     pub id: u64,
     pub surrogate: SpeedSurrogate,
+    /// The complex response along speed at the band's operating point and its spread over the
+    /// box, for the vector test (docs/design.md §Detection); None if it could not be formed.
+    pub shape: Option<Arc<VectorShape>>,
 }
 
 /// The band of a table at `speed`: NaN and flagged outside the grid, never extrapolated.
@@ -97,6 +101,10 @@ impl BandModel for IdentifiedSurrogate {
     fn operating_point(&self) -> [f64; 3] {
         self.surrogate.parameters.map(|p| p.nominal)
     }
+
+    fn vector_shape(&self) -> Option<&VectorShape> {
+        self.shape.as_deref()
+    }
 }
 
 /// ln |X| of a channel at factorized speeds: the rotor's answer to the diagnosis.
@@ -161,7 +169,21 @@ impl BandModelBuilder for RotorBandBuilder {
         let surrogate = self
             .build_with_excitation(&params.intervals(), &params.excitation_interval())
             .map_err(|e| e.to_string())?;
-        Ok(Arc::new(IdentifiedSurrogate { id, surrogate }))
+        // On the band's own grid: its points are factorized already.
+        let shape = self
+            .vector_shape(
+                &surrogate.parameters,
+                surrogate.excitation.nominal,
+                surrogate.table.speeds(),
+            )
+            .ok()
+            .flatten()
+            .map(Arc::new);
+        Ok(Arc::new(IdentifiedSurrogate {
+            id,
+            surrogate,
+            shape,
+        }))
     }
 
     fn diagnose(&self, window: &Window, config: &DiagnosisConfig) -> Result<Diagnosis, String> {

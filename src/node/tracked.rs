@@ -21,6 +21,7 @@ use std::collections::BTreeMap;
 
 use crate::config::node::{Direction, NodeSettings};
 use crate::config::tracking::{AngleReference, SensorDirection, TrackingConfig};
+use crate::detection::{DetectionConfig, VectorEvent, VectorTest};
 use crate::msgs::{
     AlarmState, DiagnosticStatus, Header, KeyValue, OrderTrack, Prediction, Time, Waveform,
 };
@@ -187,12 +188,58 @@ pub struct TrackedOutput {
     pub warnings: Vec<crate::node::early_warning::Warning>,
     /// The diagnoses of its changes due on this block.
     pub diagnoses: Vec<crate::node::diagnosis::DiagnosisRequest>,
+    /// What the channel's vector test (with a keyphasor) raised and cleared on this block.
+    pub vector: Vec<VectorEvent>,
+    /// The block's vector carried to the vector test's reference speed (amplitude, phase), once
+    /// its baseline is learned [m | m/s | m/s², rad].
+    pub compensated: Option<(f64, f64)>,
+}
+
+/// The vector test of one channel on the band it was learned on.
+#[derive(Debug, Clone)]
+pub struct ChannelVector {
+    /// The band: (surrogate id, calibration id).
+    key: (u64, u64),
+    pub test: VectorTest,
+}
+
+impl ChannelVector {
+    /// The block's vector at time `t` [s] on `model`'s shape; a new band restarts the test (its
+    /// changes end at `t`).
+    fn on_block(
+        &mut self,
+        t: f64,
+        e: &crate::signal::OrderEstimate,
+        phase: f64,
+        model: &dyn BandModel,
+        config: DetectionConfig,
+    ) -> Vec<VectorEvent> {
+        let key = (model.id(), model.calibration_id());
+        let mut out = Vec::new();
+        if key != self.key || *self.test.config() != config {
+            out.extend(
+                self.test
+                    .changes()
+                    .map(|c| VectorEvent::Cleared(c.component, c.direction, t)),
+            );
+            *self = ChannelVector {
+                key,
+                test: VectorTest::new(config),
+            };
+        }
+        if let Some(shape) = model.vector_shape() {
+            out.extend(self.test.update(t, e.speed, e.amplitude, phase, shape));
+        }
+        out
+    }
 }
 
 /// Every tracked channel's tracker input, monitor and counters.
 pub struct Tracking {
     sensors: Vec<Sensor>,
     monitors: Vec<Monitor>,
+    /// Each channel's vector test (used when its blocks have a phase).
+    vectors: Vec<ChannelVector>,
     counters: TrackingCounters,
     last_rejection: Option<String>,
     last_notice: Option<String>,
@@ -248,13 +295,20 @@ impl Tracking {
                 channels: on,
             });
         }
-        let monitors = channels
+        let monitors: Vec<Monitor> = channels
             .into_iter()
             .map(|info| Monitor::new(settings.clone(), now).with_channel(info))
+            .collect();
+        let vectors = (0..monitors.len())
+            .map(|_| ChannelVector {
+                key: (0, 0),
+                test: VectorTest::new(settings.detection),
+            })
             .collect();
         Ok(Tracking {
             sensors,
             monitors,
+            vectors,
             counters: TrackingCounters::default(),
             last_rejection: None,
             last_notice: None,
@@ -268,6 +322,11 @@ impl Tracking {
     /// The channels' monitors, in configuration order.
     pub fn monitors(&self) -> &[Monitor] {
         &self.monitors
+    }
+
+    /// Channel `i`'s vector test (meaningful when its blocks carry a phase).
+    pub fn vector(&self, i: usize) -> Option<&VectorTest> {
+        self.vectors.get(i).map(|v| &v.test)
     }
 
     pub fn counters(&self) -> TrackingCounters {
@@ -419,6 +478,14 @@ impl Tracking {
             };
             let b = m.on_measurement(now, e.amplitude).unwrap_or(false);
             self.counters.estimates += 1;
+            let (mut vector, mut compensated) = (Vec::new(), None);
+            if let (Some(phase), true) = (e.phase, m.armed()) {
+                let v = &mut self.vectors[ch];
+                vector = v.on_block(now, &e, phase, &**model, m.settings().detection);
+                compensated = model
+                    .vector_shape()
+                    .and_then(|s| v.test.compensated(s, e.speed, e.amplitude, phase));
+            }
             out.push(TrackedOutput {
                 channel: ch,
                 track: OrderTrack {
@@ -439,6 +506,8 @@ impl Tracking {
                 alarm_changed: a || b,
                 warnings: m.take_warnings(),
                 diagnoses: m.take_diagnosis_requests(),
+                vector,
+                compensated,
             });
         }
         Ok(out)

@@ -6,5 +6,6 @@ pub mod calibration;
 pub mod campbell;
 pub mod canvas;
 pub mod labels;
+pub mod polar;
 pub mod replay;
 pub mod residual;

@@ -98,7 +98,7 @@ pub use angle::{jitter_gain, PulseScatter, Reference, SCATTER_WINDOW};
 pub use config::{TrackerConfig, Window};
 pub use order::{OrderEstimate, OrderTracker, TrackerStats};
 pub use resample::Interpolation;
-pub use synth::{Amplitude, Component, Record, SpeedProfile, Synth};
+pub use synth::{Amplitude, Component, Record, SpeedProfile, Synth, VectorCurve};
 
 /// The highest sample rate accepted; anything above is taken for a unit error [Hz].
 pub const MAX_SAMPLE_RATE: f64 = 1.0e7;

@@ -18,6 +18,9 @@ use super::{SignalError, MAX_SAMPLE_RATE};
 /// A function of time or of speed, e.g. Ω(t) [rad/s] or A(Ω) [any unit].
 pub type Curve = Box<dyn Fn(f64) -> f64 + Send + Sync>;
 
+/// A vector of speed: Ω [rad/s] ↦ (amplitude [any unit], phase added to the component's [rad]).
+pub type VectorCurve = Box<dyn Fn(f64) -> (f64, f64) + Send + Sync>;
+
 /// The most samples, pulses or speed samples a record may hold [-].
 pub const MAX_RECORD: usize = 100_000_000;
 
@@ -38,6 +41,9 @@ pub enum Amplitude {
     Constant(f64),
     /// A(Ω), Ω in [rad/s] [any unit].
     OfSpeed(Curve),
+    /// A(Ω) and a phase ψ(Ω) added to φ: a component whose phase turns with speed, as a
+    /// response does through a resonance [any unit, rad].
+    VectorOfSpeed(VectorCurve),
 }
 
 /// One order component: A·cos(k·θ + φ).
@@ -103,6 +109,7 @@ impl fmt::Debug for Amplitude {
         match self {
             Amplitude::Constant(a) => f.debug_tuple("Constant").field(a).finish(),
             Amplitude::OfSpeed(_) => f.write_str("OfSpeed(..)"),
+            Amplitude::VectorOfSpeed(_) => f.write_str("VectorOfSpeed(..)"),
         }
     }
 }
@@ -258,6 +265,7 @@ impl Synth {
         Some(match &self.components.get(c)?.amplitude {
             Amplitude::Constant(a) => *a,
             Amplitude::OfSpeed(f) => f(self.speed_at(t)),
+            Amplitude::VectorOfSpeed(f) => f(self.speed_at(t)).0,
         })
     }
 
@@ -345,11 +353,12 @@ impl Synth {
         let mut samples = vec![0.0; n];
         for c in &self.components {
             for (i, x) in samples.iter_mut().enumerate() {
-                let a = match &c.amplitude {
-                    Amplitude::Constant(a) => *a,
-                    Amplitude::OfSpeed(g) => g(speed[i]),
+                let (a, p) = match &c.amplitude {
+                    Amplitude::Constant(a) => (*a, 0.0),
+                    Amplitude::OfSpeed(g) => (g(speed[i]), 0.0),
+                    Amplitude::VectorOfSpeed(g) => g(speed[i]),
                 };
-                *x += a * (c.order * theta[i] + c.phase).cos();
+                *x += a * (c.order * theta[i] + c.phase + p).cos();
             }
         }
         let signal_power = samples.iter().map(|x| x * x).sum::<f64>() / n as f64;

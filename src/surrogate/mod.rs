@@ -5,12 +5,14 @@
 //! - [`table`]: the band at sorted speeds, interpolated (monotone cubic in log-amplitude);
 //! - [`grid`]: adaptive bisection of the speed grid where interpolation would err;
 //! - [`bands`]: the PCE band at a batch of speeds, with the LOO-triggered remedy;
-//! - [`builder`]: [`RotorBandBuilder`], per-speed PCE bands of the configured rotor.
+//! - [`builder`]: [`RotorBandBuilder`], per-speed PCE bands of the configured rotor;
+//! - [`shape`]: the complex response along speed and its spread over the box, for the vector test.
 
 pub mod bands;
 pub mod builder;
 pub mod grid;
 pub mod rotor_model;
+pub mod shape;
 pub mod table;
 
 pub use bands::{FitReport, PointsModel, RemedyOptions};

@@ -99,6 +99,9 @@ pub struct AmplitudeTable {
     pub speeds: Vec<f64>,
     /// Amplitudes at those speeds [m].
     pub amplitudes: Vec<f64>,
+    /// Phases at those speeds, unwrapped along speed: arg of the complex amplitude, so that
+    /// x = A·cos(ωt + phase) [rad].
+    pub phases: Vec<f64>,
 }
 
 impl AmplitudeTable {
@@ -131,9 +134,18 @@ impl AmplitudeTable {
                 *acc += p.solve(scales)[output] * *f;
             }
         }
+        let mut phases: Vec<f64> = Vec::with_capacity(sum.len());
+        for z in &sum {
+            let p = z.arg();
+            phases.push(match phases.last() {
+                Some(&prev) => prev + crate::detection::shape::wrap(p - prev),
+                None => p,
+            });
+        }
         Ok(AmplitudeTable {
             speeds,
             amplitudes: sum.iter().map(|z| z.norm()).collect(),
+            phases,
         })
     }
 
@@ -291,6 +303,7 @@ mod tests {
         AmplitudeTable {
             speeds: vec![100.0, 200.0],
             amplitudes: vec![level, 2.0 * level],
+            phases: vec![0.0, 0.0],
         }
     }
 

@@ -15,6 +15,7 @@ use super::plant::{interpolate, AmplitudeTable, SpeedProfile};
 use super::waveform_bag::{RawMessage, RawRecording};
 use crate::config::node::NodeSettings;
 use crate::config::TrackingConfig;
+use crate::detection::VectorTest;
 use crate::msgs::{nanos_to_secs, Header, Time, Waveform};
 use crate::node::band::BandModel;
 use crate::node::monitor::ChannelInfo;
@@ -29,8 +30,12 @@ pub struct PlantComponent {
     pub healthy: AmplitudeTable,
     /// And with the fault [m].
     pub faulty: AmplitudeTable,
-    /// Phase at θ = 0 [rad].
+    /// Phase at θ = 0 added to the response's own phase (the load's angle against the
+    /// keyphasor mark) [rad].
     pub phase: f64,
+    /// At the fault the load's vector turns by this angle, its magnitude unchanged (an
+    /// unbalance that moved) [rad].
+    pub turn: f64,
 }
 
 /// One sensor of the plant.
@@ -84,12 +89,16 @@ fn record_of(
         .map(|c| {
             let table = if faulty { &c.faulty } else { &c.healthy };
             let (speeds, amps, order) = (table.speeds.clone(), table.amplitudes.clone(), c.order);
+            let phases = table.phases.clone();
             Component {
                 order,
-                amplitude: Amplitude::OfSpeed(Box::new(move |w| {
-                    interpolate(&speeds, &amps, w) * q.factor(order * w)
+                amplitude: Amplitude::VectorOfSpeed(Box::new(move |w| {
+                    (
+                        interpolate(&speeds, &amps, w) * q.factor(order * w),
+                        interpolate(&speeds, &phases, w),
+                    )
                 })),
-                phase: c.phase,
+                phase: c.phase + if faulty { c.turn } else { 0.0 },
             }
         })
         .collect();
@@ -218,6 +227,8 @@ pub struct WaveformReplay {
     pub scatter: Option<PulseScatter>,
     /// Set when that scatter biases the highest tracked order by more than 1 %.
     pub jitter: Option<JitterWarning>,
+    /// Each channel's vector test at the end (its baseline, if learned).
+    pub vectors: Vec<Option<VectorTest>>,
 }
 
 impl WaveformReplay {
@@ -225,6 +236,50 @@ impl WaveformReplay {
     pub fn all_waveforms_refused(&self) -> bool {
         let c = self.counters;
         c.waveforms > 0 && c.refused_waveforms == c.waveforms
+    }
+
+    /// `detections.csv` of a raw replay: one row per change raised on a tracked channel, by the
+    /// band's scalar test (`cusum`; `size` relative) or the vector test (`vector`; direction
+    /// `up`/`down` of the amplitude, `size` relative, or `lead`/`lag` of the phase, `size` in
+    /// rad); times are log times since the start [s].
+    pub fn detections_csv(&self) -> String {
+        use crate::node::early_warning::Warning;
+        use std::fmt::Write as _;
+        let mut s =
+            String::from("time_s,channel,detector,direction,onset_s,size,shift_sigma,component\n");
+        for b in &self.outputs {
+            let o = &b.output;
+            for w in &o.warnings {
+                if let Warning::Raised(c) = w {
+                    let _ = writeln!(
+                        s,
+                        "{},{},cusum,{},{},{:.5},{:.3},amplitude",
+                        c.raised_at,
+                        o.track.channel,
+                        c.direction.name(),
+                        c.onset,
+                        c.relative,
+                        c.shift
+                    );
+                }
+            }
+            for v in &o.vector {
+                if let crate::detection::VectorEvent::Raised(c) = v {
+                    let _ = writeln!(
+                        s,
+                        "{},{},vector,{},{},{:.5},{:.3},{}",
+                        c.raised_at,
+                        o.track.channel,
+                        c.component.direction_name(c.direction),
+                        c.onset,
+                        c.size,
+                        c.shift,
+                        c.component.name()
+                    );
+                }
+            }
+        }
+        s
     }
 }
 
@@ -250,6 +305,7 @@ pub fn replay(
         notices: Tally::default(),
         scatter: None,
         jitter: None,
+        vectors: Vec::new(),
     };
     let mut asserted = vec![false; n];
     for (t, m) in &rec.messages {
@@ -283,5 +339,6 @@ pub fn replay(
     out.notices = tracking.notices().clone();
     out.scatter = tracking.pulse_scatter();
     out.jitter = tracking.jitter_warning();
+    out.vectors = (0..n).map(|i| tracking.vector(i).cloned()).collect();
     Ok(out)
 }

@@ -14,7 +14,7 @@ const LAYERS: &[(&str, &[&str])] = &[
     ("detection", &["uq"]),
     ("diagnosis", &["uq"]),
     ("ros_args", &[]),
-    ("sample", &[]),
+    ("sample", &["units"]),
     ("signal", &[]),
     ("msgs", &[]),
     ("interfaces", &[]),

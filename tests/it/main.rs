@@ -29,3 +29,4 @@ mod signal;
 mod study;
 mod surrogate;
 mod tracking;
+mod vector;

@@ -730,6 +730,7 @@ fn rotor_surrogate_rebuilds_on_update_and_refuses_bad_messages() {
     let e = IdentifiedSurrogate {
         id: 2,
         surrogate: b.build(&params.intervals()).unwrap(),
+        shape: None,
     }
     .predict(w);
     let last = &got.last().unwrap().2;

@@ -197,5 +197,46 @@ fn waveforms_over_dds_give_each_channel_its_tracked_vector_and_band() {
             "{} against {h}",
             a.threshold
         );
+        // The vector test (the blocks have a phase) on its own latched topic: still learning its
+        // baseline after ~70 of its 250 blocks, nothing raised, no baseline yet; each component's
+        // threshold is the one for twice the interval.
+        let t = node
+            .create_topic(
+                &Name::parse(&format!("/gearbox_monitor/{name}/vector_alert")).unwrap(),
+                types::ours("VectorAlert"),
+                &latched,
+            )
+            .unwrap();
+        let sub: Subscription<VectorAlert> =
+            node.create_subscription(&t, Some(latched.clone())).unwrap();
+        let t0 = Instant::now();
+        let mut got = Vec::new();
+        while got.is_empty() && t0.elapsed() < Duration::from_secs(10) {
+            std::thread::sleep(Duration::from_millis(50));
+            got.extend(drain(&sub));
+        }
+        let v = got
+            .last()
+            .unwrap_or_else(|| panic!("{name}: no ~/{name}/vector_alert"));
+        assert_eq!(&v.channel, name);
+        assert_eq!(v.decision, VectorAlert::DECISION_LEARNING, "{v:?}");
+        assert_eq!(
+            (v.amplitude_state, v.phase_state),
+            (VectorAlert::AMPLITUDE_NONE, VectorAlert::PHASE_NONE)
+        );
+        assert!(
+            v.baseline_amplitude.is_nan() && v.amplitude_change.is_nan(),
+            "{v:?}"
+        );
+        let d = cfg.node.detection;
+        let h2 = gearbox_monitor::detection::threshold_for_run_length(
+            2.0 * d.false_alarm_interval * d.sample_rate,
+            d.reference(),
+        );
+        assert!(
+            (v.threshold - h2).abs() < 1e-9 && h2 > h,
+            "{} against {h2}",
+            v.threshold
+        );
     }
 }

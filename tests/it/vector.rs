@@ -1,0 +1,150 @@
+//! The vector test of the tracked channels with a keyphasor (`detection::vector`, docs/design.md
+//! §Detection, "The vector test"), end to end on raw-signal recordings of the default model's
+//! plant (`simulate --waveforms`: 40 s up and down 5600–6100 r/min, 25.6 kHz, 30 dB SNR, the
+//! change at 22 s) replayed by `gearbox_monitor replay`: a turned unbalance that leaves the
+//! amplitude as it was, and a small growth of the mesh-order transmission error, are alerted by
+//! the vector test and by nothing else; healthy plants raise nothing. No DDS.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_gearbox_monitor"))
+}
+
+/// When the simulated change sets in [s].
+const FAULT: f64 = 22.0;
+
+/// One row of `detections.csv`.
+#[derive(Debug, Clone)]
+struct Row {
+    channel: String,
+    detector: String,
+    direction: String,
+    onset: f64,
+    size: f64,
+}
+
+/// Simulates the raw plant with `args` (seed `seed`) and replays it; the replay's directory and
+/// its detections.
+fn replayed(name: &str, seed: u64, args: &[&str]) -> (PathBuf, Vec<Row>) {
+    let dir = std::env::temp_dir().join(format!("gm-vector-{}-{name}-{seed}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let rec = dir.join("raw.mcap");
+    let out = bin()
+        .args([
+            "simulate",
+            "--waveforms",
+            "--seed",
+            &seed.to_string(),
+            "--out",
+        ])
+        .arg(&rec)
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let out = bin()
+        .args(["replay", "--input"])
+        .arg(&rec)
+        .arg("--out")
+        .arg(dir.join("out"))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    (dir.join("out"), detections(&dir.join("out")))
+}
+
+fn detections(dir: &Path) -> Vec<Row> {
+    let text = std::fs::read_to_string(dir.join("detections.csv")).unwrap();
+    let mut lines = text.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |n: &str| head.iter().position(|h| *h == n).unwrap();
+    let (c, d, r, o, s) = (
+        col("channel"),
+        col("detector"),
+        col("direction"),
+        col("onset_s"),
+        col("size"),
+    );
+    lines
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            Row {
+                channel: f[c].into(),
+                detector: f[d].into(),
+                direction: f[r].into(),
+                onset: f[o].parse().unwrap(),
+                size: f[s].parse().unwrap(),
+            }
+        })
+        .collect()
+}
+
+#[test]
+fn healthy_plants_raise_no_vector_alert() {
+    for seed in [3, 8, 21] {
+        let (_, rows) = replayed("healthy", seed, &["--damping-loss", "0"]);
+        assert!(rows.is_empty(), "seed {seed}: {rows:?}");
+    }
+}
+
+/// An unbalance that moved by 2° on the shaft: the 1X amplitude does not change, so neither the
+/// band's test nor the alarm can see it; the vector test says `lead` by about 2°, from 22 s, on
+/// 1X only. The polar plot shows the region and the blocks that left it.
+#[test]
+fn a_moved_unbalance_is_seen_in_the_phase_and_only_there() {
+    let (dir, rows) = replayed(
+        "turn",
+        5,
+        &["--damping-loss", "0", "--unbalance-turn-deg", "2"],
+    );
+    assert_eq!(rows.len(), 1, "{rows:?}");
+    let r = &rows[0];
+    assert_eq!(
+        (
+            r.channel.as_str(),
+            r.detector.as_str(),
+            r.direction.as_str()
+        ),
+        ("order1_x", "vector", "lead")
+    );
+    assert!((r.onset - FAULT).abs() < 0.5, "onset {}", r.onset);
+    let deg = r.size.to_degrees();
+    assert!((1.4..=2.4).contains(&deg), "{deg}°");
+    let svg = std::fs::read_to_string(dir.join("polar_order1_x.svg")).unwrap();
+    for text in [
+        "acceptance region",
+        "[µm]",
+        "blocks from the first vector alert",
+    ] {
+        assert!(svg.contains(text), "the polar plot lacks `{text}`");
+    }
+}
+
+/// A 5 % growth of the mesh-order transmission error (early tooth damage): the mesh channel's
+/// band test on its prior band cannot see it (its allowance is the band's spread); the vector
+/// test on its learned baseline says `up` by about 5 %, on the mesh channel only.
+#[test]
+fn a_small_growth_of_the_mesh_order_is_alerted_with_its_size() {
+    let (_, rows) = replayed("wear", 5, &["--damping-loss", "0", "--mesh-wear", "0.05"]);
+    assert!(
+        rows.iter()
+            .all(|r| r.channel == "mesh_x" && r.detector == "vector"),
+        "{rows:?}"
+    );
+    let up = rows
+        .iter()
+        .find(|r| r.direction == "up")
+        .unwrap_or_else(|| panic!("no rise: {rows:?}"));
+    assert!((up.onset - FAULT).abs() < 0.5, "onset {}", up.onset);
+    assert!((0.035..=0.065).contains(&up.size), "size {}", up.size);
+}
