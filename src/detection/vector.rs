@@ -187,7 +187,8 @@ impl VectorTest {
         self.changes.iter().flatten()
     }
 
-    /// The residual of the last measurement, if one was tested.
+    /// The residual of the last measurement, if it was tested (not while learning, not outside
+    /// the shape).
     pub fn last(&self) -> Option<VectorResidual> {
         self.last
     }
@@ -229,6 +230,7 @@ impl VectorTest {
         phase: f64,
         shape: &VectorShape,
     ) -> Vec<VectorEvent> {
+        self.last = None;
         if !(amplitude > 0.0 && amplitude.is_finite() && phase.is_finite()) {
             return Vec::new();
         }

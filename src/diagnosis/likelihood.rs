@@ -46,7 +46,7 @@ struct Sums {
 
 /// The noise model of the window: AR(1) whitening and the bias prior.
 #[derive(Debug, Clone, Copy)]
-struct Noise {
+pub(crate) struct Noise {
     rho: f64,
     /// σ² of the innovations [-].
     s2: f64,
@@ -56,17 +56,29 @@ struct Noise {
 
 impl Noise {
     fn of(w: &Window) -> Self {
-        let rho = if w.rho.is_finite() {
-            w.rho.clamp(-0.95, 0.95)
+        Self::new(w.noise, w.rho, w.bias)
+    }
+
+    /// Noise σ `noise` with lag-1 correlation `rho` and a static bias of σ `bias` [-].
+    pub(crate) fn new(noise: f64, rho: f64, bias: f64) -> Self {
+        let rho = if rho.is_finite() {
+            rho.clamp(-0.95, 0.95)
         } else {
             0.0
         };
-        let sigma = w.noise.max(1e-12);
+        let sigma = noise.max(1e-12);
         Noise {
             rho,
             s2: sigma * sigma * (1.0 - rho * rho),
-            tau2: w.bias.max(1e-9).powi(2),
+            tau2: bias.max(1e-9).powi(2),
         }
+    }
+
+    /// ln p of residuals `x`, b integrated out, and their whitened sum of squares over σ² (the χ²
+    /// of the innovations) [-].
+    pub(crate) fn evaluate(&self, x: impl Iterator<Item = f64>) -> (f64, f64) {
+        let s = self.sums(x);
+        (self.log_likelihood(&s), s.ww / self.s2)
     }
 
     fn sums(&self, x: impl Iterator<Item = f64>) -> Sums {
@@ -177,7 +189,7 @@ impl<'a> Shift<'a> {
 }
 
 /// Where `speed` lies between the ascending `speeds`: (index, weight of the next) [-].
-fn locate(speeds: &[f64], speed: f64) -> (usize, f64) {
+pub(crate) fn locate(speeds: &[f64], speed: f64) -> (usize, f64) {
     if speeds.len() < 2 {
         return (0, 0.0);
     }
@@ -187,6 +199,95 @@ fn locate(speeds: &[f64], speed: f64) -> (usize, f64) {
         - 1;
     let f = ((speed - speeds[k]) / (speeds[k + 1] - speeds[k])).clamp(0.0, 1.0);
     (k, f)
+}
+
+/// A one-parameter likelihood integrated over its uniform prior on ±`half`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Integrated {
+    /// ln of the marginal likelihood [-].
+    pub log_evidence: f64,
+    /// The best u [-].
+    pub best: f64,
+    /// ln of the likelihood there [-].
+    pub max_log_likelihood: f64,
+    /// u's posterior quantiles (lower, median, upper) at `interval` [-].
+    pub quantiles: (f64, f64, f64),
+}
+
+impl Integrated {
+    /// The fit of `hypothesis` this integration is, with the χ² and degrees of freedom at its
+    /// best size.
+    pub(crate) fn fit(self, hypothesis: Hypothesis, chi2: f64, dof: f64) -> Fit {
+        Fit {
+            hypothesis,
+            log_evidence: self.log_evidence,
+            max_log_likelihood: self.max_log_likelihood,
+            best: self.best,
+            quantiles: self.quantiles,
+            chi2,
+            dof,
+        }
+    }
+}
+
+/// Integrates the log-likelihood `ll(u)` over u uniform on ±`half` on an adaptively refined
+/// grid, with u's posterior quantiles at `interval`.
+pub(crate) fn integrate(half: f64, interval: f64, mut ll: impl FnMut(f64) -> f64) -> Integrated {
+    // The grid: a coarse pass over the prior, then passes each uniform over where the
+    // likelihood is within e^-MASS of its maximum (one step of the pass before either side);
+    // the last one, which holds all but e^-MASS of the mass on a uniform grid, is integrated.
+    let uniform = |lo: f64, hi: f64, k: usize| -> Vec<f64> {
+        (0..k)
+            .map(|j| lo + (hi - lo) * j as f64 / (k - 1) as f64)
+            .collect()
+    };
+    let mut grid: Vec<(f64, f64)> = uniform(-half, half, COARSE)
+        .into_iter()
+        .map(|u| (u, ll(u)))
+        .collect();
+    let mut max_ll = grid.iter().map(|g| g.1).fold(f64::NEG_INFINITY, f64::max);
+    let mut best = grid.iter().find(|g| g.1 == max_ll).map_or(0.0, |g| g.0);
+    for _ in 0..REFINEMENTS {
+        let step = grid[1].0 - grid[0].0;
+        let (lo, hi) = grid
+            .iter()
+            .filter(|g| g.1 > max_ll - MASS)
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), g| {
+                (lo.min(g.0), hi.max(g.0))
+            });
+        let (lo, hi) = if lo.is_finite() {
+            ((lo - step).max(-half), (hi + step).min(half))
+        } else {
+            (-half, half)
+        };
+        grid = uniform(lo, hi, FINE)
+            .into_iter()
+            .map(|u| (u, ll(u)))
+            .collect();
+        for g in &grid {
+            if g.1 > max_ll {
+                (best, max_ll) = *g;
+            }
+        }
+    }
+    // Trapezoid weights in ln; the prior density is 1/(2·half).
+    let n = grid.len();
+    let h = grid[1].0 - grid[0].0;
+    let log_w: Vec<f64> = (0..n)
+        .map(|i| {
+            let end = i == 0 || i + 1 == n;
+            (if end { 0.5 * h } else { h }).ln() + grid[i].1
+        })
+        .collect();
+    let log_z = log_sum_exp(log_w.iter().copied());
+    let log_evidence = log_z - (2.0 * half).ln();
+    let quantiles = posterior_quantiles(&grid, &log_w, log_z, interval);
+    Integrated {
+        log_evidence,
+        best,
+        max_log_likelihood: max_ll,
+        quantiles,
+    }
 }
 
 /// ln Σ exp(aᵢ) without overflow.
@@ -222,55 +323,9 @@ pub fn fit(
         let sums = noise.sums(e.iter().zip(&d).map(|(e, d)| e - d));
         (noise.log_likelihood(&sums), sums)
     };
-    // The grid: a coarse pass over the prior, then passes each uniform over where the
-    // likelihood is within e^-MASS of its maximum (one step of the pass before either side);
-    // the last one, which holds all but e^-MASS of the mass on a uniform grid, is integrated.
-    let uniform = |lo: f64, hi: f64, k: usize| -> Vec<f64> {
-        (0..k)
-            .map(|j| lo + (hi - lo) * j as f64 / (k - 1) as f64)
-            .collect()
-    };
-    let mut grid: Vec<(f64, f64)> = uniform(-half, half, COARSE)
-        .into_iter()
-        .map(|u| (u, eval(u).0))
-        .collect();
-    let mut max_ll = grid.iter().map(|g| g.1).fold(f64::NEG_INFINITY, f64::max);
-    let mut best = grid.iter().find(|g| g.1 == max_ll).map_or(0.0, |g| g.0);
-    for _ in 0..REFINEMENTS {
-        let step = grid[1].0 - grid[0].0;
-        let (lo, hi) = grid
-            .iter()
-            .filter(|g| g.1 > max_ll - MASS)
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), g| {
-                (lo.min(g.0), hi.max(g.0))
-            });
-        let (lo, hi) = if lo.is_finite() {
-            ((lo - step).max(-half), (hi + step).min(half))
-        } else {
-            (-half, half)
-        };
-        grid = uniform(lo, hi, FINE)
-            .into_iter()
-            .map(|u| (u, eval(u).0))
-            .collect();
-        for g in &grid {
-            if g.1 > max_ll {
-                (best, max_ll) = *g;
-            }
-        }
-    }
-    // Trapezoid weights in ln; the prior density is 1/(2·half).
-    let n = grid.len();
-    let h = grid[1].0 - grid[0].0;
-    let log_w: Vec<f64> = (0..n)
-        .map(|i| {
-            let end = i == 0 || i + 1 == n;
-            (if end { 0.5 * h } else { h }).ln() + grid[i].1
-        })
-        .collect();
-    let log_z = log_sum_exp(log_w.iter().copied());
-    let log_evidence = log_z - (2.0 * half).ln();
-    let quantiles = posterior_quantiles(&grid, &log_w, log_z, config.interval);
+    let g = integrate(half, config.interval, |u| eval(u).0);
+    let (best, max_ll, log_evidence, quantiles) =
+        (g.best, g.max_log_likelihood, g.log_evidence, g.quantiles);
     // The fit after the onset at the best size.
     let (_, sums) = eval(best);
     let b = noise.bias(&sums);

@@ -28,6 +28,7 @@
 
 pub mod likelihood;
 mod report;
+pub mod vector;
 
 pub use report::{Assessment, Diagnosis, Estimate};
 
@@ -50,6 +51,9 @@ pub enum Hypothesis {
     SensorDrift,
     /// The sensor reading a constant (a flat line).
     SensorFlat,
+    /// The 1X (or nX) load's vector changed in magnitude and angle: an unbalance added or moved
+    /// (two numbers; weighed only by the vector diagnosis, with a keyphasor).
+    Unbalance,
 }
 
 impl Hypothesis {
@@ -63,6 +67,16 @@ impl Hypothesis {
         Hypothesis::SensorFlat,
     ];
 
+    /// What the vector diagnosis weighs (amplitude and phase, [`vector`]).
+    pub const VECTOR: [Hypothesis; 6] = [
+        Hypothesis::BearingDamping,
+        Hypothesis::BearingStiffness,
+        Hypothesis::MeshStiffness,
+        Hypothesis::Excitation,
+        Hypothesis::SensorGain,
+        Hypothesis::Unbalance,
+    ];
+
     /// The machine-readable name (diagnosis.json, the message).
     pub fn name(self) -> &'static str {
         match self {
@@ -73,6 +87,7 @@ impl Hypothesis {
             Hypothesis::SensorGain => "sensor_gain",
             Hypothesis::SensorDrift => "sensor_drift",
             Hypothesis::SensorFlat => "sensor_flat",
+            Hypothesis::Unbalance => "unbalance",
         }
     }
 
@@ -86,6 +101,7 @@ impl Hypothesis {
             Hypothesis::SensorGain => "sensor gain step",
             Hypothesis::SensorDrift => "sensor gain drift",
             Hypothesis::SensorFlat => "sensor flat line",
+            Hypothesis::Unbalance => "unbalance (vector)",
         }
     }
 
@@ -168,23 +184,31 @@ impl Window {
     /// The speeds the sensitivity is needed at: `bins` points evenly over the speeds seen after
     /// the onset (one where they are all the same) [rad/s].
     pub fn profile_speeds(&self, bins: usize) -> Vec<f64> {
-        let (lo, hi) = self
-            .observations
-            .iter()
-            .filter(|o| o.t >= self.onset)
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), o| {
-                (lo.min(o.speed), hi.max(o.speed))
-            });
-        if !(lo.is_finite() && hi.is_finite()) {
-            return Vec::new();
-        }
-        if hi - lo <= 1e-9 * hi.abs().max(1.0) || bins < 2 {
-            return vec![0.5 * (lo + hi)];
-        }
-        (0..bins)
-            .map(|k| lo + (hi - lo) * k as f64 / (bins - 1) as f64)
-            .collect()
+        profile_speeds(
+            self.observations
+                .iter()
+                .filter(|o| o.t >= self.onset)
+                .map(|o| o.speed),
+            bins,
+        )
     }
+}
+
+/// `bins` speeds evenly over `speeds` (one where they are all the same; none without any)
+/// [rad/s].
+pub fn profile_speeds(speeds: impl Iterator<Item = f64>, bins: usize) -> Vec<f64> {
+    let (lo, hi) = speeds.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), s| {
+        (lo.min(s), hi.max(s))
+    });
+    if !(lo.is_finite() && hi.is_finite()) {
+        return Vec::new();
+    }
+    if hi - lo <= 1e-9 * hi.abs().max(1.0) || bins < 2 {
+        return vec![0.5 * (lo + hi)];
+    }
+    (0..bins)
+        .map(|k| lo + (hi - lo) * k as f64 / (bins - 1) as f64)
+        .collect()
 }
 
 /// Settings of the diagnosis (the `node.diagnosis` config section; absent keys take the

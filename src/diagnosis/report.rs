@@ -74,8 +74,9 @@ pub struct Diagnosis {
     pub chi2_limit: f64,
 }
 
-/// Weighs the fits.
-pub fn assess(window: &Window, fits: &[Fit], config: &DiagnosisConfig) -> Diagnosis {
+/// The fits weighed: every hypothesis most probable first, and the top one's χ², its degrees of
+/// freedom and its limit at the fit level.
+pub(crate) fn weigh(fits: &[Fit], config: &DiagnosisConfig) -> (Vec<Assessment>, f64, f64, f64) {
     let log_total = log_sum_exp(fits.iter().map(|f| f.log_evidence));
     let best_ll = fits
         .iter()
@@ -110,6 +111,12 @@ pub fn assess(window: &Window, fits: &[Fit], config: &DiagnosisConfig) -> Diagno
     } else {
         f64::INFINITY
     };
+    (assessments, chi2, dof, chi2_limit)
+}
+
+/// Weighs the fits.
+pub fn assess(window: &Window, fits: &[Fit], config: &DiagnosisConfig) -> Diagnosis {
+    let (assessments, chi2, dof, chi2_limit) = weigh(fits, config);
     let after: Vec<&super::Observation> = window
         .observations
         .iter()

@@ -9,6 +9,7 @@ use std::time::Instant;
 use crate::calibration::band::PredictiveTable;
 use crate::calibration::{CalibrationOptions, RotorCalibrator, StoredCalibration};
 use crate::detection::VectorShape;
+use crate::diagnosis::vector::{diagnose_vector, VectorDiagnosis, VectorSensitivity, VectorWindow};
 use crate::diagnosis::{Diagnosis, DiagnosisConfig, Sensitivity, Window};
 use crate::node::band::{
     Band, BandModel, BandModelBuilder, CalibrationJob, CalibrationReport, MeasurementError,
@@ -123,6 +124,61 @@ impl Sensitivity for RotorSensitivity {
             *o = p.solve_uniform(s[0], s[1], s[2], 0).norm().ln();
         }
     }
+}
+
+/// (ln|X|, arg X) of a channel at factorized speeds: the rotor's answer to the vector diagnosis
+/// (the sensor's factor iω or −ω² is the same before and after a change and left out).
+struct RotorVectorSensitivity {
+    speeds: Vec<f64>,
+    points: Vec<Arc<crate::response::LowRankPoint>>,
+    /// The second load's points (an unbalance beside the configured load), if any.
+    extra: Option<Vec<Arc<crate::response::LowRankPoint>>>,
+    /// The factor on the first load [-].
+    excitation: f64,
+}
+
+impl VectorSensitivity for RotorVectorSensitivity {
+    fn speeds(&self) -> &[f64] {
+        &self.speeds
+    }
+
+    fn log_response(&self, s: [f64; 3], out: &mut [[f64; 2]]) {
+        for (i, o) in out.iter_mut().enumerate() {
+            let mut z = self.points[i].solve_uniform(s[0], s[1], s[2], 0) * self.excitation;
+            if let Some(e) = &self.extra {
+                z += e[i].solve_uniform(s[0], s[1], s[2], 0);
+            }
+            *o = [z.norm().ln(), z.arg()];
+        }
+    }
+}
+
+/// The vector diagnosis of `window` on `builder`'s rotor, its first load at the factor
+/// `excitation` [-].
+pub fn diagnose_vector_on(
+    builder: &RotorBandBuilder,
+    window: &VectorWindow,
+    excitation: f64,
+    config: &DiagnosisConfig,
+) -> Result<VectorDiagnosis, String> {
+    let speeds = window.profile_speeds(config.profile_speeds as usize);
+    if speeds.is_empty() {
+        return Err("no tested block after the onset".into());
+    }
+    let points = builder.points_at(&speeds).map_err(|e| e.to_string())?;
+    let extra = builder
+        .extra_points_at(&speeds)
+        .map_err(|e| e.to_string())?;
+    Ok(diagnose_vector(
+        window,
+        &RotorVectorSensitivity {
+            speeds,
+            points,
+            extra,
+            excitation,
+        },
+        config,
+    ))
 }
 
 /// The diagnosis of `window` on `builder`'s rotor (its channel's load and output).

@@ -193,6 +193,8 @@ pub struct TrackedOutput {
     /// The block's vector carried to the vector test's reference speed (amplitude, phase), once
     /// its baseline is learned [m | m/s | m/s², rad].
     pub compensated: Option<(f64, f64)>,
+    /// The vector test's residual of this block, if it was tested.
+    pub vector_residual: Option<crate::detection::VectorResidual>,
 }
 
 /// The vector test of one channel on the band it was learned on.
@@ -478,10 +480,11 @@ impl Tracking {
             };
             let b = m.on_measurement(now, e.amplitude).unwrap_or(false);
             self.counters.estimates += 1;
-            let (mut vector, mut compensated) = (Vec::new(), None);
+            let (mut vector, mut compensated, mut vector_residual) = (Vec::new(), None, None);
             if let (Some(phase), true) = (e.phase, m.armed()) {
                 let v = &mut self.vectors[ch];
                 vector = v.on_block(now, &e, phase, &**model, m.settings().detection);
+                vector_residual = v.test.last();
                 compensated = model
                     .vector_shape()
                     .and_then(|s| v.test.compensated(s, e.speed, e.amplitude, phase));
@@ -508,6 +511,7 @@ impl Tracking {
                 diagnoses: m.take_diagnosis_requests(),
                 vector,
                 compensated,
+                vector_residual,
             });
         }
         Ok(out)

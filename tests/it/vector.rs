@@ -63,6 +63,26 @@ fn replayed(name: &str, seed: u64, args: &[&str]) -> (PathBuf, Vec<Row>) {
     (dir.join("out"), detections(&dir.join("out")))
 }
 
+/// The head of `diagnosis.json`: (name, probability, change, in_set) of each cause, most probable
+/// first.
+fn diagnosis(dir: &Path) -> Vec<(String, f64, f64, bool)> {
+    let text = std::fs::read_to_string(dir.join("diagnosis.json")).unwrap();
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    v["hypotheses"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|h| {
+            (
+                h["name"].as_str().unwrap().to_string(),
+                h["probability"].as_f64().unwrap(),
+                h["change"].as_f64().unwrap(),
+                h["in_set"].as_bool().unwrap(),
+            )
+        })
+        .collect()
+}
+
 fn detections(dir: &Path) -> Vec<Row> {
     let text = std::fs::read_to_string(dir.join("detections.csv")).unwrap();
     let mut lines = text.lines();
@@ -120,6 +140,12 @@ fn a_moved_unbalance_is_seen_in_the_phase_and_only_there() {
     assert!((r.onset - FAULT).abs() < 0.5, "onset {}", r.onset);
     let deg = r.size.to_degrees();
     assert!((1.4..=2.4).contains(&deg), "{deg}°");
+    // Diagnosed from amplitude and phase: an unbalance, the load vector changed by
+    // |e^{i·2°} − 1| = 2 sin 1° ≈ 3.5 %, alone in its set.
+    let d = diagnosis(&dir);
+    assert_eq!(d[0].0, "unbalance", "{d:?}");
+    assert!(d[0].1 > 0.9 && (d[0].2 - 0.0349).abs() < 0.003, "{d:?}");
+    assert!(d[1..].iter().all(|h| !h.3), "{d:?}");
     let svg = std::fs::read_to_string(dir.join("polar_order1_x.svg")).unwrap();
     for text in [
         "acceptance region",
@@ -147,4 +173,46 @@ fn a_small_growth_of_the_mesh_order_is_alerted_with_its_size() {
         .unwrap_or_else(|| panic!("no rise: {rows:?}"));
     assert!((up.onset - FAULT).abs() < 0.5, "onset {}", up.onset);
     assert!((0.035..=0.065).contains(&up.size), "size {}", up.size);
+}
+
+/// Bearing damping −5 % and bearing stiffness ±5 %, over the paper's narrow run-up where the
+/// amplitude alone cannot tell a bearing from the level (the scalar diagnosis names a set): the
+/// vector test alerts each, and the vector diagnosis names the cause with its size, because the
+/// rotor fixes how far each turns the 1X vector for how much it grows it.
+#[test]
+fn the_phase_tells_a_bearing_change_from_the_level_on_the_narrow_run_up() {
+    for (args, name, size) in [
+        (
+            ["--damping-loss", "0.05", "--stiffness-change", "0"],
+            "bearing_damping",
+            -0.05,
+        ),
+        (
+            ["--damping-loss", "0", "--stiffness-change", "-0.05"],
+            "bearing_stiffness",
+            -0.05,
+        ),
+        (
+            ["--damping-loss", "0", "--stiffness-change", "0.05"],
+            "bearing_stiffness",
+            0.05,
+        ),
+    ] {
+        let (dir, rows) = replayed(name, 1, &args);
+        assert!(
+            rows.iter()
+                .any(|r| r.channel == "order1_x" && r.detector == "vector"),
+            "{args:?}: {rows:?}"
+        );
+        assert!(
+            rows.iter().all(|r| r.detector == "vector"),
+            "{args:?}: the band's test raised too: {rows:?}"
+        );
+        let d = diagnosis(&dir);
+        assert_eq!(d[0].0, name, "{args:?}: {d:?}");
+        assert!(d[0].1 > 0.75, "{args:?}: {d:?}");
+        assert!((d[0].2 - size).abs() < 0.006, "{args:?}: {d:?}");
+        let level = d.iter().find(|h| h.0 == "excitation").unwrap();
+        assert!(!level.3 && level.1 < 0.01, "{args:?}: {d:?}");
+    }
 }
