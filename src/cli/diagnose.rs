@@ -152,12 +152,15 @@ pub fn print_diagnoses(diagnosed: &[Diagnosed], interval: f64, detail: Detail) {
     say!("diagnoses of the changes: {}", diagnosed.len());
     let shown: Vec<&Diagnosed> = match detail {
         Detail::Full => diagnosed.iter().collect(),
+        // The last of each change: no later diagnosis of the same channel and onset (the
+        // channels of a raw replay interleave).
         Detail::Summary => diagnosed
             .iter()
             .enumerate()
             .filter(|(i, d)| {
-                let next = diagnosed.get(i + 1);
-                next.is_none_or(|n| n.channel != d.channel || onset(n) != onset(d))
+                !diagnosed[i + 1..]
+                    .iter()
+                    .any(|n| n.channel == d.channel && onset(n) == onset(d))
             })
             .map(|(_, d)| d)
             .collect(),
@@ -167,9 +170,14 @@ pub fn print_diagnoses(diagnosed: &[Diagnosed], interval: f64, detail: Detail) {
             Err(e) => say!("  diagnosis of channel {} could not run: {e}", d.channel),
             Ok(x) => {
                 say!(
-                    "  diagnosis at {:.2} s of the change since {:.2} s ({} measurements at {:.0}–{:.0} r/min, {:.0} ms): {}",
+                    "  diagnosis at {:.2} s of the change since {:.2} s{} ({} measurements at {:.0}–{:.0} r/min, {:.0} ms): {}",
                     x.time,
                     x.onset,
+                    if d.channel == "measured" || d.channel.is_empty() {
+                        String::new()
+                    } else {
+                        format!(" on {}", d.channel)
+                    },
                     x.samples,
                     units::to_rpm(x.speed_range.0),
                     units::to_rpm(x.speed_range.1),

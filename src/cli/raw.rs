@@ -307,10 +307,10 @@ pub fn replay_raw(cfg: &Config, rec: &RawRecording, dir: &Path) -> anyhow::Resul
             say!("wrote {}", p.display());
         }
     }
-    let diagnosed = vector_diagnoses(cfg, &r, &names, &models, &builders);
+    let diagnosed = tracked_diagnoses(&r, &builders);
     if !diagnosed.is_empty() {
         let interval = cfg.node.diagnosis.interval;
-        super::diagnose::print_diagnoses(&diagnosed, interval, super::diagnose::Detail::Full);
+        super::diagnose::print_diagnoses(&diagnosed, interval, super::diagnose::Detail::Summary);
         let text = super::diagnose::diagnosis_json(&diagnosed, interval)?;
         let p = super::common::write_file(dir, "diagnosis.json", &text)?;
         say!("wrote {}", p.display());
@@ -397,96 +397,22 @@ fn vector_summary(r: &WaveformReplay, i: usize, model: &Arc<dyn BandModel>) -> O
     Some(line)
 }
 
-/// Blocks after a change's onset that are left out of its vector diagnosis: with half-overlapping
-/// blocks, those that straddle the change [-].
-const STRADDLING_BLOCKS: f64 = 2.0;
-
-/// The vector diagnosis of every channel whose vector test raised a change: on the blocks tested
-/// from the earliest raised change's onset (less the blocks straddling it) to the end of the
-/// recording (at most
-/// `diagnosis.max_samples`, the latest), with the noise the test learned.
-fn vector_diagnoses(
-    cfg: &Config,
+/// Every diagnosis the tracked channels asked for during the replay (the band's test's, and the
+/// vector test's on `<channel>/vector`), run in order on each channel's own rotor: the node's
+/// logic and schedule, offline.
+fn tracked_diagnoses(
     r: &WaveformReplay,
-    names: &[(String, f64, &str)],
-    models: &[Arc<dyn BandModel>],
     builders: &[Arc<crate::surrogate::RotorBandBuilder>],
 ) -> Vec<crate::node::diagnosis::Diagnosed> {
-    use crate::diagnosis::vector::{VectorObservation, VectorWindow};
-    let config = cfg.node.diagnosis;
-    let mut out = Vec::new();
-    for (i, (name, _, _)) in names.iter().enumerate() {
-        let Some(Some(test)) = r.vectors.get(i) else {
-            continue;
-        };
-        let Some(b) = test.baseline() else {
-            continue;
-        };
-        let onset = r
-            .outputs
-            .iter()
-            .filter(|o| o.output.channel == i)
-            .flat_map(|o| &o.output.vector)
-            .filter_map(|e| match e {
-                crate::detection::VectorEvent::Raised(c) => Some(c.onset),
-                _ => None,
-            })
-            .fold(f64::INFINITY, f64::min);
-        if !onset.is_finite() {
-            continue;
-        }
-        // Blocks overlap by half: the two after the onset straddle the change and carry part of
-        // it; they are left out (a step would not fit them).
-        let mut times: Vec<f64> = r
-            .outputs
-            .iter()
-            .filter(|o| o.output.channel == i)
-            .map(|o| o.available)
-            .collect();
-        times.dedup();
-        let mut gaps: Vec<f64> = times.windows(2).map(|w| w[1] - w[0]).collect();
-        gaps.sort_by(f64::total_cmp);
-        let period = gaps.get(gaps.len() / 2).copied().unwrap_or(0.0);
-        let from = onset + STRADDLING_BLOCKS * period;
-        let mut observations: Vec<VectorObservation> = r
-            .outputs
-            .iter()
-            .filter(|o| o.output.channel == i && o.available >= from)
-            .filter_map(|o| {
-                o.output.vector_residual.map(|v| VectorObservation {
-                    t: o.available,
-                    speed: v.speed,
-                    residual: v.residual,
-                })
-            })
-            .collect();
-        let keep = config.max_samples as usize;
-        if observations.len() > keep {
-            observations.drain(..observations.len() - keep);
-        }
-        let window = VectorWindow {
-            observations,
-            onset,
-            noise: b.noise,
-            rho: b.rho,
-            scales: models[i].operating_point(),
-        };
-        let excitation = match cfg.tracking.channels.get(i).map(|c| &c.excitation) {
-            Some(ChannelExcitation::TransmissionError { .. }) => 1.0,
-            _ => cfg.node.uncertain_params().excitation.scale,
-        };
-        let t0 = std::time::Instant::now();
-        let result =
-            crate::node::rotor::diagnose_vector_on(&builders[i], &window, excitation, &config)
-                .map(|v| v.diagnosis);
-        out.push(crate::node::diagnosis::Diagnosed {
-            channel: format!("{name} (vector)"),
-            key: (models[i].id(), models[i].calibration_id()),
-            result,
-            seconds: t0.elapsed().as_secs_f64(),
-        });
-    }
-    out
+    r.outputs
+        .iter()
+        .flat_map(|b| {
+            b.output
+                .diagnoses
+                .iter()
+                .map(move |q| crate::node::diagnosis::run_request(&*builders[b.output.channel], q))
+        })
+        .collect()
 }
 
 /// The polar plot of channel `i` (its compensated vectors and acceptance region); None without a

@@ -26,6 +26,9 @@ pub struct VectorShape {
     /// The error of interpolating `centre` linearly between grid speeds, bounded from its second
     /// differences: per grid interval (ln|X|, phase) [-, rad].
     interpolation: Vec<[f64; 2]>,
+    /// The factor on the channel's first load the shape was formed at (it matters when a second
+    /// load adds to it) [-].
+    excitation: f64,
 }
 
 /// The shape at one speed.
@@ -109,7 +112,19 @@ impl VectorShape {
             centre: c,
             corners,
             interpolation,
+            excitation: 1.0,
         })
+    }
+
+    /// The same shape, said to be formed at the factor `excitation` on the first load [-].
+    pub fn at_excitation(mut self, excitation: f64) -> Self {
+        self.excitation = excitation;
+        self
+    }
+
+    /// The factor on the first load it was formed at [-].
+    pub fn excitation(&self) -> f64 {
+        self.excitation
     }
 
     /// The speed range it covers [rad/s].

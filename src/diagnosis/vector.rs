@@ -67,6 +67,27 @@ impl VectorWindow {
     }
 }
 
+/// Tested blocks after a change's onset left out of its window: with half-overlapping blocks,
+/// those that straddle the change carry part of it, which a step does not fit [-].
+pub const STRADDLING_BLOCKS: usize = 2;
+
+/// The window of a change since `onset` [s] from a channel's tested blocks `history` (in time
+/// order): those at or after it less the first [`STRADDLING_BLOCKS`], at most `keep`, the latest.
+pub fn since_onset(
+    history: &[VectorObservation],
+    onset: f64,
+    keep: usize,
+) -> Vec<VectorObservation> {
+    let after: Vec<VectorObservation> = history
+        .iter()
+        .filter(|o| o.t >= onset)
+        .skip(STRADDLING_BLOCKS)
+        .copied()
+        .collect();
+    let drop = after.len().saturating_sub(keep);
+    after[drop..].to_vec()
+}
+
 /// The unbalance hypothesis's two numbers, for the summary.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct VectorChangeEstimate {

@@ -130,6 +130,18 @@ pub trait BandModelBuilder: Send + Sync {
         Err("this band model cannot diagnose".into())
     }
 
+    /// Diagnoses the vector test's change of `window` (amplitude and phase) with this channel's
+    /// rotor model, its first load at the factor `excitation` (crate::diagnosis::vector).
+    fn diagnose_vector(
+        &self,
+        window: &crate::diagnosis::vector::VectorWindow,
+        excitation: f64,
+        config: &crate::diagnosis::DiagnosisConfig,
+    ) -> Result<crate::diagnosis::Diagnosis, String> {
+        let _ = (window, excitation, config);
+        Err("this band model cannot diagnose a vector".into())
+    }
+
     /// The tracked channels' band builders, each with what its predictions say it is for, in
     /// configuration order (docs/design.md §Order tracking); none by default.
     fn channels(&self) -> Vec<(crate::node::monitor::ChannelInfo, Arc<dyn BandModelBuilder>)> {

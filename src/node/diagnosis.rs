@@ -21,7 +21,11 @@ pub struct DiagnosisRequest {
     pub channel: String,
     /// The band it was gathered on: (surrogate id, calibration id).
     pub key: (u64, u64),
+    /// The amplitude's window (empty for a vector request).
     pub window: Window,
+    /// A request of the vector test's change instead (amplitude and phase): its window and the
+    /// factor on the channel's first load.
+    pub vector: Option<(crate::diagnosis::vector::VectorWindow, f64)>,
     pub config: DiagnosisConfig,
 }
 
@@ -132,6 +136,7 @@ impl Diagnoser {
                 rho,
                 scales: self.scales,
             },
+            vector: None,
             config: self.config,
         })
     }
@@ -140,8 +145,9 @@ impl Diagnoser {
 /// Runs `request` with the channel's `builder` (which knows its rotor model).
 pub fn run_request(builder: &dyn BandModelBuilder, request: &DiagnosisRequest) -> Diagnosed {
     let t0 = std::time::Instant::now();
-    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        builder.diagnose(&request.window, &request.config)
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| match &request.vector {
+        Some((window, excitation)) => builder.diagnose_vector(window, *excitation, &request.config),
+        None => builder.diagnose(&request.window, &request.config),
     }))
     .unwrap_or_else(|_| Err("the diagnosis panicked".into()));
     Diagnosed {

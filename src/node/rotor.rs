@@ -245,6 +245,15 @@ impl BandModelBuilder for RotorBandBuilder {
     fn diagnose(&self, window: &Window, config: &DiagnosisConfig) -> Result<Diagnosis, String> {
         diagnose_on(self, window, config)
     }
+
+    fn diagnose_vector(
+        &self,
+        window: &VectorWindow,
+        excitation: f64,
+        config: &DiagnosisConfig,
+    ) -> Result<Diagnosis, String> {
+        diagnose_vector_on(self, window, excitation, config).map(|v| v.diagnosis)
+    }
 }
 
 /// The rotor surrogate with the calibration settings: everything the node's worker builds.
@@ -364,6 +373,15 @@ impl BandModelBuilder for RotorNodeBuilder {
 
     fn diagnose(&self, window: &Window, config: &DiagnosisConfig) -> Result<Diagnosis, String> {
         diagnose_on(&self.builder, window, config)
+    }
+
+    fn diagnose_vector(
+        &self,
+        window: &VectorWindow,
+        excitation: f64,
+        config: &DiagnosisConfig,
+    ) -> Result<Diagnosis, String> {
+        diagnose_vector_on(&self.builder, window, excitation, config).map(|v| v.diagnosis)
     }
 
     fn channels(&self) -> Vec<(ChannelInfo, Arc<dyn BandModelBuilder>)> {

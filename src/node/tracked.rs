@@ -22,10 +22,13 @@ use std::collections::BTreeMap;
 use crate::config::node::{Direction, NodeSettings};
 use crate::config::tracking::{AngleReference, SensorDirection, TrackingConfig};
 use crate::detection::{DetectionConfig, VectorEvent, VectorTest};
+use crate::diagnosis::vector::{since_onset, VectorObservation, VectorWindow};
+use crate::diagnosis::{DiagnosisConfig, Window};
 use crate::msgs::{
     AlarmState, DiagnosticStatus, Header, KeyValue, OrderTrack, Prediction, Time, Waveform,
 };
 use crate::node::band::BandModel;
+use crate::node::diagnosis::DiagnosisRequest;
 use crate::node::monitor::{ChannelInfo, Monitor};
 use crate::signal::{OrderTracker, PulseScatter, Reference, SignalError, TrackerConfig};
 
@@ -186,8 +189,9 @@ pub struct TrackedOutput {
     pub alarm_changed: bool,
     /// What the channel's early warning raised and cleared on this block.
     pub warnings: Vec<crate::node::early_warning::Warning>,
-    /// The diagnoses of its changes due on this block.
-    pub diagnoses: Vec<crate::node::diagnosis::DiagnosisRequest>,
+    /// The diagnoses of its changes due on this block (the band's test's, and the vector test's
+    /// on the channel `<name>/vector`).
+    pub diagnoses: Vec<DiagnosisRequest>,
     /// What the channel's vector test (with a keyphasor) raised and cleared on this block.
     pub vector: Vec<VectorEvent>,
     /// The block's vector carried to the vector test's reference speed (amplitude, phase), once
@@ -197,12 +201,17 @@ pub struct TrackedOutput {
     pub vector_residual: Option<crate::detection::VectorResidual>,
 }
 
-/// The vector test of one channel on the band it was learned on.
+/// The vector test of one channel on the band it was learned on, and the schedule of the vector
+/// diagnoses of its changes.
 #[derive(Debug, Clone)]
 pub struct ChannelVector {
     /// The band: (surrogate id, calibration id).
     key: (u64, u64),
     pub test: VectorTest,
+    /// The tested blocks kept for a diagnosis (at most `diagnosis.max_samples`).
+    history: std::collections::VecDeque<VectorObservation>,
+    /// The change in force: (its onset, when its next diagnosis is due) [s].
+    due: Option<(f64, f64)>,
 }
 
 impl ChannelVector {
@@ -224,15 +233,89 @@ impl ChannelVector {
                     .changes()
                     .map(|c| VectorEvent::Cleared(c.component, c.direction, t)),
             );
-            *self = ChannelVector {
-                key,
-                test: VectorTest::new(config),
-            };
+            *self = ChannelVector::new(key, config);
         }
         if let Some(shape) = model.vector_shape() {
             out.extend(self.test.update(t, e.speed, e.amplitude, phase, shape));
         }
         out
+    }
+
+    fn new(key: (u64, u64), config: DetectionConfig) -> Self {
+        ChannelVector {
+            key,
+            test: VectorTest::new(config),
+            history: Default::default(),
+            due: None,
+        }
+    }
+
+    /// After a block at `t` [s]: keeps its residual and, while a change is in force, asks for
+    /// its diagnosis once `min_samples` blocks followed the onset (less those straddling it),
+    /// then every `update_interval` (docs/design.md §With the phase).
+    fn diagnosis_due(
+        &mut self,
+        t: f64,
+        events: &[VectorEvent],
+        config: &DiagnosisConfig,
+        excitation: f64,
+        scales: [f64; 3],
+    ) -> Option<DiagnosisRequest> {
+        if let Some(r) = self.test.last() {
+            self.history.push_back(VectorObservation {
+                t,
+                speed: r.speed,
+                residual: r.residual,
+            });
+            while self.history.len() > config.max_samples as usize {
+                self.history.pop_front();
+            }
+        }
+        let onset = self
+            .test
+            .changes()
+            .map(|c| c.onset)
+            .fold(f64::INFINITY, f64::min);
+        if !onset.is_finite() {
+            self.due = None;
+            return None;
+        }
+        if events.iter().any(|e| matches!(e, VectorEvent::Raised(_)))
+            && self.due.is_none_or(|(o, _)| o != onset)
+        {
+            self.due = Some((onset, t));
+        }
+        let (onset, next) = self.due?;
+        let b = self.test.baseline()?;
+        let history: Vec<VectorObservation> = self.history.iter().copied().collect();
+        let observations = since_onset(&history, onset, config.max_samples as usize);
+        if !config.enabled || t < next || observations.len() < config.min_samples as usize {
+            return None;
+        }
+        self.due = Some((onset, t + config.update_interval));
+        Some(DiagnosisRequest {
+            channel: String::new(),
+            key: self.key,
+            window: Window {
+                observations: Vec::new(),
+                onset,
+                noise: f64::NAN,
+                bias: 0.0,
+                rho: 0.0,
+                scales,
+            },
+            vector: Some((
+                VectorWindow {
+                    observations,
+                    onset,
+                    noise: b.noise,
+                    rho: b.rho,
+                    scales,
+                },
+                excitation,
+            )),
+            config: *config,
+        })
     }
 }
 
@@ -302,10 +385,7 @@ impl Tracking {
             .map(|info| Monitor::new(settings.clone(), now).with_channel(info))
             .collect();
         let vectors = (0..monitors.len())
-            .map(|_| ChannelVector {
-                key: (0, 0),
-                test: VectorTest::new(settings.detection),
-            })
+            .map(|_| ChannelVector::new((0, 0), settings.detection))
             .collect();
         Ok(Tracking {
             sensors,
@@ -481,10 +561,23 @@ impl Tracking {
             let b = m.on_measurement(now, e.amplitude).unwrap_or(false);
             self.counters.estimates += 1;
             let (mut vector, mut compensated, mut vector_residual) = (Vec::new(), None, None);
+            let mut vector_diagnosis = None;
             if let (Some(phase), true) = (e.phase, m.armed()) {
                 let v = &mut self.vectors[ch];
                 vector = v.on_block(now, &e, phase, &**model, m.settings().detection);
                 vector_residual = v.test.last();
+                let excitation = model.vector_shape().map_or(1.0, |s| s.excitation());
+                let due = v.diagnosis_due(
+                    now,
+                    &vector,
+                    &m.settings().diagnosis,
+                    excitation,
+                    model.operating_point(),
+                );
+                vector_diagnosis = due.map(|r| DiagnosisRequest {
+                    channel: format!("{}/vector", m.channel().name),
+                    ..r
+                });
                 compensated = model
                     .vector_shape()
                     .and_then(|s| v.test.compensated(s, e.speed, e.amplitude, phase));
@@ -508,7 +601,11 @@ impl Tracking {
                 prediction,
                 alarm_changed: a || b,
                 warnings: m.take_warnings(),
-                diagnoses: m.take_diagnosis_requests(),
+                diagnoses: m
+                    .take_diagnosis_requests()
+                    .into_iter()
+                    .chain(vector_diagnosis)
+                    .collect(),
                 vector,
                 compensated,
                 vector_residual,

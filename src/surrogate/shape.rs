@@ -58,6 +58,7 @@ impl RotorBandBuilder {
                 response(s)
             })
             .collect();
-        Ok(VectorShape::from_responses(speeds, &centre, &corners))
+        Ok(VectorShape::from_responses(speeds, &centre, &corners)
+            .map(|s| s.at_excitation(excitation)))
     }
 }

@@ -208,9 +208,11 @@ fn the_phase_tells_a_bearing_change_from_the_level_on_the_narrow_run_up() {
             rows.iter().all(|r| r.detector == "vector"),
             "{args:?}: the band's test raised too: {rows:?}"
         );
+        // The truth first; an unbalance (two numbers) may fit the model's small shape error as
+        // well, the level may not.
         let d = diagnosis(&dir);
         assert_eq!(d[0].0, name, "{args:?}: {d:?}");
-        assert!(d[0].1 > 0.75, "{args:?}: {d:?}");
+        assert!(d[0].1 > 0.6, "{args:?}: {d:?}");
         assert!((d[0].2 - size).abs() < 0.006, "{args:?}: {d:?}");
         let level = d.iter().find(|h| h.0 == "excitation").unwrap();
         assert!(!level.3 && level.1 < 0.01, "{args:?}: {d:?}");
