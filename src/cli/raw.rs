@@ -425,12 +425,18 @@ fn polar_svg(
 ) -> Option<String> {
     let test = r.vectors.get(i)?.as_ref()?;
     let b = test.baseline()?;
-    let region = test.acceptance_region(model.vector_shape()?, test.config().coverage_z())?;
+    let shape = model.vector_shape()?;
+    let region = test.acceptance_region(shape, test.config().coverage_z())?;
+    // The blocks the test judged, carried to its reference speed.
     let points = r
         .outputs
         .iter()
-        .filter(|o| o.output.channel == i)
-        .filter_map(|o| o.output.compensated.map(|(a, p)| (o.available, a, p)))
+        .filter(|o| o.output.channel == i && o.output.vector_residual.is_some())
+        .filter_map(|o| {
+            let t = &o.output.track;
+            test.compensated(shape, t.shaft_speed, t.amplitude, t.phase)
+                .map(|(a, p)| (o.available, a, p))
+        })
         .collect();
     let alerts = r
         .outputs

@@ -442,19 +442,8 @@ mod tests {
         }
     }
 
-    /// Healthy vectors of the centre model at speeds sweeping `lo..hi`, load `g` = 2∠40°, noise
+    /// Healthy vectors of the centre model of `s` at speeds sweeping 70–90 rad/s, load 2∠40°, noise
     /// `sigma` on each component; from `change_at` on the load is multiplied by `change`.
-    fn run(
-        test: &mut VectorTest,
-        n: usize,
-        sigma: f64,
-        change_at: usize,
-        change: c64,
-        seed: u64,
-    ) -> Vec<(usize, VectorEvent)> {
-        run_on(&shape(), test, n, sigma, change_at, change, seed)
-    }
-
     fn run_on(
         s: &VectorShape,
         test: &mut VectorTest,
@@ -487,7 +476,7 @@ mod tests {
     #[test]
     fn the_baseline_is_the_load_and_its_angle() {
         let mut t = VectorTest::new(config(1e6));
-        run(&mut t, 300, 0.001, usize::MAX, c64::ONE, 1);
+        run_on(&shape(), &mut t, 300, 0.001, usize::MAX, c64::ONE, 1);
         let b = t.baseline().unwrap();
         assert!((b.level - 2f64.ln()).abs() < 3e-4, "{}", b.level);
         assert!((b.angle - 40f64.to_radians()).abs() < 3e-4, "{}", b.angle);
@@ -503,7 +492,7 @@ mod tests {
     fn a_turn_of_the_vector_that_keeps_its_amplitude_is_seen_by_the_phase() {
         let mut t = VectorTest::new(config(1e6));
         let turn = c64::from_polar(1.0, 3f64.to_radians());
-        let events = run(&mut t, 1500, 0.01, 600, turn, 2);
+        let events = run_on(&shape(), &mut t, 1500, 0.01, 600, turn, 2);
         let raised: Vec<_> = events
             .iter()
             .filter_map(|(i, e)| match e {
@@ -559,7 +548,7 @@ mod tests {
     #[test]
     fn the_compensated_vector_of_a_healthy_machine_sits_in_its_acceptance_region() {
         let mut t = VectorTest::new(config(1e6));
-        run(&mut t, 300, 0.002, usize::MAX, c64::ONE, 4);
+        run_on(&shape(), &mut t, 300, 0.002, usize::MAX, c64::ONE, 4);
         let s = shape();
         let [lo, hi, centre, half] = t.acceptance_region(&s, 3.0).unwrap();
         let g = c64::from_polar(2.0, 40f64.to_radians());

@@ -114,6 +114,11 @@ pub(crate) fn weigh(fits: &[Fit], config: &DiagnosisConfig) -> (Vec<Assessment>,
     (assessments, chi2, dof, chi2_limit)
 }
 
+/// (lowest, highest) of `speeds`; NaN without any [rad/s].
+pub(crate) fn speed_range(speeds: impl Iterator<Item = f64>) -> (f64, f64) {
+    speeds.fold((f64::NAN, f64::NAN), |(lo, hi), s| (lo.min(s), hi.max(s)))
+}
+
 /// Weighs the fits.
 pub fn assess(window: &Window, fits: &[Fit], config: &DiagnosisConfig) -> Diagnosis {
     let (assessments, chi2, dof, chi2_limit) = weigh(fits, config);
@@ -122,9 +127,7 @@ pub fn assess(window: &Window, fits: &[Fit], config: &DiagnosisConfig) -> Diagno
         .iter()
         .filter(|o| o.t >= window.onset)
         .collect();
-    let speed_range = after.iter().fold((f64::NAN, f64::NAN), |(lo, hi), o| {
-        (lo.min(o.speed), hi.max(o.speed))
-    });
+    let speed_range = speed_range(after.iter().map(|o| o.speed));
     Diagnosis {
         onset: window.onset,
         time: window.observations.last().map_or(window.onset, |o| o.t),

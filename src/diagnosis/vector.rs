@@ -22,7 +22,7 @@
 //! Pure: the caller supplies the residuals and the rotor's complex response.
 
 use super::likelihood::{integrate, locate, Fit, Noise};
-use super::report::{weigh, Diagnosis, Estimate};
+use super::report::{speed_range, weigh, Diagnosis, Estimate};
 use super::{DiagnosisConfig, Hypothesis};
 
 /// ln X of the channel at a set of speeds for factors on (mesh stiffness, bearing stiffness,
@@ -256,12 +256,7 @@ pub fn diagnose_vector(
         fits.push(fit);
     }
     let (assessments, chi2, dof, chi2_limit) = weigh(&fits, config);
-    let speed_range = window
-        .observations
-        .iter()
-        .fold((f64::NAN, f64::NAN), |(lo, hi), o| {
-            (lo.min(o.speed), hi.max(o.speed))
-        });
+    let speed_range = speed_range(window.observations.iter().map(|o| o.speed));
     let nan = Estimate {
         value: f64::NAN,
         lower: f64::NAN,

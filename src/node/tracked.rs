@@ -194,9 +194,6 @@ pub struct TrackedOutput {
     pub diagnoses: Vec<DiagnosisRequest>,
     /// What the channel's vector test (with a keyphasor) raised and cleared on this block.
     pub vector: Vec<VectorEvent>,
-    /// The block's vector carried to the vector test's reference speed (amplitude, phase), once
-    /// its baseline is learned [m | m/s | m/s², rad].
-    pub compensated: Option<(f64, f64)>,
     /// The vector test's residual of this block, if it was tested.
     pub vector_residual: Option<crate::detection::VectorResidual>,
 }
@@ -286,10 +283,13 @@ impl ChannelVector {
             self.due = Some((onset, t));
         }
         let (onset, next) = self.due?;
+        if !config.enabled || t < next {
+            return None;
+        }
         let b = self.test.baseline()?;
         let history: Vec<VectorObservation> = self.history.iter().copied().collect();
         let observations = since_onset(&history, onset, config.max_samples as usize);
-        if !config.enabled || t < next || observations.len() < config.min_samples as usize {
+        if observations.len() < config.min_samples as usize {
             return None;
         }
         self.due = Some((onset, t + config.update_interval));
@@ -560,7 +560,7 @@ impl Tracking {
             };
             let b = m.on_measurement(now, e.amplitude).unwrap_or(false);
             self.counters.estimates += 1;
-            let (mut vector, mut compensated, mut vector_residual) = (Vec::new(), None, None);
+            let (mut vector, mut vector_residual) = (Vec::new(), None);
             let mut vector_diagnosis = None;
             if let (Some(phase), true) = (e.phase, m.armed()) {
                 let v = &mut self.vectors[ch];
@@ -578,9 +578,6 @@ impl Tracking {
                     channel: format!("{}/vector", m.channel().name),
                     ..r
                 });
-                compensated = model
-                    .vector_shape()
-                    .and_then(|s| v.test.compensated(s, e.speed, e.amplitude, phase));
             }
             out.push(TrackedOutput {
                 channel: ch,
@@ -607,7 +604,6 @@ impl Tracking {
                     .chain(vector_diagnosis)
                     .collect(),
                 vector,
-                compensated,
                 vector_residual,
             });
         }
