@@ -159,6 +159,7 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
                 sample_rate: 25_600.0,
                 snr_db: 30.0,
                 mesh_wear: args.mesh_wear,
+                sensor_gain: None,
                 unbalance_turn_deg: 0.0,
             },
             0.0,

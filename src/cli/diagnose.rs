@@ -45,6 +45,9 @@ struct Cause {
     name: &'static str,
     #[serde(skip_serializing_if = "Option::is_none")]
     kind: Option<&'static str>,
+    /// What it is of, in a diagnosis across channels: the sensor, or the order ("46X").
+    #[serde(skip_serializing_if = "Option::is_none")]
+    subject: Option<String>,
     /// [-]
     probability: f64,
     /// Relative change of the parameter (posterior median) [-].
@@ -77,6 +80,7 @@ fn causes(d: &Diagnosis) -> Vec<Cause> {
     let cause = |a: &crate::diagnosis::Assessment, name, kind| Cause {
         name,
         kind,
+        subject: a.subject.clone(),
         probability: a.probability,
         change: a.size.value,
         low: a.size.lower,
@@ -187,8 +191,8 @@ pub fn print_diagnoses(diagnosed: &[Diagnosed], interval: f64, detail: Detail) {
                 if detail == Detail::Full {
                     for a in &x.assessments {
                         say!(
-                            "    {:<20} probability {:.3}  size {:+7.2} % ({:+.2} to {:+.2} %){}",
-                            a.hypothesis.label(),
+                            "    {:<28} probability {:.3}  size {:+7.2} % ({:+.2} to {:+.2} %){}",
+                            a.label(),
                             a.probability,
                             100.0 * a.size.value,
                             100.0 * a.size.lower,

@@ -44,6 +44,10 @@ pub struct RawArgs {
     /// moved on the shaft: the amplitude alone cannot see it; the vector test can) [deg].
     #[arg(long, default_value_t = 0.0)]
     pub unbalance_turn_deg: f64,
+    /// At the fault this sensor's gain steps by the factor: `SENSOR=FACTOR` (`probe_x=1.05`: a
+    /// probe reading 5 % high, every order it carries; the machine unchanged) [-].
+    #[arg(long, value_name = "SENSOR=FACTOR")]
+    pub sensor_gain: Option<String>,
 }
 
 impl RawArgs {
@@ -64,7 +68,25 @@ impl RawArgs {
         if !(t.is_finite() && (-180.0..=180.0).contains(&t)) {
             bail!("--unbalance-turn-deg {t}: must be in [−180, 180] deg");
         }
+        self.sensor_gain()?;
         Ok(())
+    }
+
+    /// `--sensor-gain` parsed: (sensor, factor).
+    fn sensor_gain(&self) -> anyhow::Result<Option<(&str, f64)>> {
+        let Some(text) = &self.sensor_gain else {
+            return Ok(None);
+        };
+        let (name, factor) = text
+            .split_once('=')
+            .with_context(|| format!("--sensor-gain {text:?}: expected SENSOR=FACTOR"))?;
+        let g: f64 = factor.trim().parse().with_context(|| {
+            format!("--sensor-gain {text:?}: the factor {factor:?} is not a number")
+        })?;
+        if !(g.is_finite() && g > 0.0 && g <= 10.0) {
+            bail!("--sensor-gain {text:?}: the factor {g} must be in (0, 10]");
+        }
+        Ok(Some((name.trim(), g)))
     }
 }
 
@@ -87,6 +109,12 @@ pub fn simulate_raw(
     let speeds: Vec<f64> = (0..SWEEP_POINTS)
         .map(|k| lo + (hi - lo) * k as f64 / (SWEEP_POINTS - 1) as f64)
         .collect();
+    let gain = raw.sensor_gain()?;
+    if let Some((name, _)) = gain {
+        if cfg.tracking.sensor(name).is_none() {
+            bail!("--sensor-gain: no sensor {name:?} in tracking.sensors");
+        }
+    }
     let mut sensors: Vec<PlantSensor> = Vec::new();
     for ch in &cfg.tracking.channels {
         let c = RotorSetup::for_channel(&cfg, ch)?;
@@ -150,11 +178,16 @@ pub fn simulate_raw(
                 ),
                 name: sensor.name.clone(),
                 components: vec![component],
+                gain: match gain {
+                    Some((name, g)) if name == sensor.name => g,
+                    _ => 1.0,
+                },
             }),
         }
     }
-    // Tooth damage or a turned unbalance alone (no bearing fault) sets in at --fault-at too.
-    let wear_time = (raw.mesh_wear > 0.0 || raw.unbalance_turn_deg != 0.0)
+    // Tooth damage, a turned unbalance or a sensor's gain alone (no bearing fault) sets in at
+    // --fault-at too.
+    let wear_time = (raw.mesh_wear > 0.0 || raw.unbalance_turn_deg != 0.0 || gain.is_some())
         .then(|| plant.fault_at.unwrap_or(defaults.fault_at) * pc.profile.duration);
     let run = WaveformRun {
         profile: pc.profile,
@@ -184,6 +217,9 @@ pub fn simulate_raw(
             s.info.quantity.name(),
             orders.join(", ")
         );
+    }
+    if let (Some(t), Some((name, g))) = (run.fault_time, gain) {
+        let _ = write!(about, "; {name}'s gain × {g} from {t:.2} s");
     }
     if let (Some(t), true) = (run.fault_time, raw.mesh_wear > 0.0) {
         let _ = write!(
@@ -407,10 +443,17 @@ fn tracked_diagnoses(
     r.outputs
         .iter()
         .flat_map(|b| {
-            b.output
-                .diagnoses
-                .iter()
-                .map(move |q| crate::node::diagnosis::run_request(&*builders[b.output.channel], q))
+            b.output.diagnoses.iter().map(move |q| {
+                // The channel's own rotor, or each part's across channels.
+                let on: Vec<&dyn BandModelBuilder> = match q.channels() {
+                    v if v.is_empty() => vec![&*builders[b.output.channel]],
+                    v => v
+                        .iter()
+                        .map(|&i| &*builders[i] as &dyn BandModelBuilder)
+                        .collect(),
+                };
+                crate::node::diagnosis::run_request(&on, q)
+            })
         })
         .collect()
 }

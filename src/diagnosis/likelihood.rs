@@ -22,6 +22,9 @@ const MASS: f64 = 40.0;
 #[derive(Debug, Clone, PartialEq)]
 pub struct Fit {
     pub hypothesis: Hypothesis,
+    /// What it is of, where a diagnosis across channels weighs it for several (a sensor's name,
+    /// an order's "46X").
+    pub subject: Option<String>,
     /// ln of the marginal likelihood (evidence) [-].
     pub log_evidence: f64,
     /// ln of the likelihood at the best size (b integrated out) [-].
@@ -220,6 +223,7 @@ impl Integrated {
     pub(crate) fn fit(self, hypothesis: Hypothesis, chi2: f64, dof: f64) -> Fit {
         Fit {
             hypothesis,
+            subject: None,
             log_evidence: self.log_evidence,
             max_log_likelihood: self.max_log_likelihood,
             best: self.best,
@@ -333,6 +337,7 @@ pub fn fit(
     let (chi2, dof) = after_onset_chi2(window, &e, &d, b, &noise);
     Fit {
         hypothesis,
+        subject: None,
         log_evidence,
         max_log_likelihood: max_ll,
         best,
@@ -401,6 +406,7 @@ fn flat(window: &Window, noise: &Noise, config: &DiagnosisConfig) -> Fit {
     if n == 0 {
         return Fit {
             hypothesis: Hypothesis::SensorFlat,
+            subject: None,
             log_evidence: pre_ll,
             max_log_likelihood: pre_ll,
             best: 0.0,
@@ -433,6 +439,7 @@ fn flat(window: &Window, noise: &Noise, config: &DiagnosisConfig) -> Fit {
     let u = mean - centre;
     Fit {
         hypothesis: Hypothesis::SensorFlat,
+        subject: None,
         log_evidence,
         max_log_likelihood: max_ll,
         best: u,

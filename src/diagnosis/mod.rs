@@ -26,6 +26,7 @@
 //!
 //! Pure: the caller gathers the window and supplies the model's sensitivity; no clock or files.
 
+pub mod isolation;
 pub mod likelihood;
 mod report;
 pub mod vector;

@@ -27,10 +27,14 @@ impl Estimate {
 }
 
 /// One hypothesis, weighed.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Assessment {
     #[serde(serialize_with = "by_name")]
     pub hypothesis: Hypothesis,
+    /// What it is of, where a diagnosis across channels weighs it for several: the sensor
+    /// (`sensor_gain`), the order (`excitation`, `unbalance`: "46X").
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub subject: Option<String>,
     /// Posterior probability among the hypotheses (equal priors) [-].
     pub probability: f64,
     /// The change it would be: a relative change of its parameter (sensor drift: of the gain at
@@ -87,6 +91,7 @@ pub(crate) fn weigh(fits: &[Fit], config: &DiagnosisConfig) -> (Vec<Assessment>,
         .iter()
         .map(|f| Assessment {
             hypothesis: f.hypothesis,
+            subject: f.subject.clone(),
             probability: if log_total.is_finite() {
                 (f.log_evidence - log_total).exp()
             } else {
@@ -103,8 +108,12 @@ pub(crate) fn weigh(fits: &[Fit], config: &DiagnosisConfig) -> (Vec<Assessment>,
             .total_cmp(&a.probability)
             .then(b.max_log_likelihood.total_cmp(&a.max_log_likelihood))
     });
-    let top = assessments.first().map(|a| a.hypothesis);
-    let top_fit = fits.iter().find(|f| Some(f.hypothesis) == top);
+    let top = assessments
+        .first()
+        .map(|a| (a.hypothesis, a.subject.as_deref()));
+    let top_fit = fits
+        .iter()
+        .find(|f| Some((f.hypothesis, f.subject.as_deref())) == top);
     let (chi2, dof) = top_fit.map_or((0.0, 0.0), |f| (f.chi2, f.dof));
     let chi2_limit = if dof > 0.0 {
         crate::uq::law::chi2_quantile(dof, config.fit_level)
@@ -139,6 +148,16 @@ pub fn assess(window: &Window, fits: &[Fit], config: &DiagnosisConfig) -> Diagno
         chi2,
         dof,
         chi2_limit,
+    }
+}
+
+impl Assessment {
+    /// What an operator reads: the hypothesis's label, and what it is of.
+    pub fn label(&self) -> String {
+        match &self.subject {
+            Some(s) => format!("{} of {s}", self.hypothesis.label()),
+            None => self.hypothesis.label().into(),
+        }
     }
 }
 
@@ -180,7 +199,7 @@ impl Diagnosis {
         let one = |a: &Assessment| {
             format!(
                 "{} {} ({:.0} %: {} to {}), probability {:.2}",
-                a.hypothesis.label(),
+                a.label(),
                 pct(a.size.value),
                 100.0 * interval,
                 pct(a.size.lower),
@@ -194,14 +213,7 @@ impl Diagnosis {
             .iter()
             .skip(1)
             .filter(|a| a.in_set)
-            .map(|a| {
-                format!(
-                    "{} {} ({:.2})",
-                    a.hypothesis.label(),
-                    pct(a.size.value),
-                    a.probability
-                )
-            })
+            .map(|a| format!("{} {} ({:.2})", a.label(), pct(a.size.value), a.probability))
             .collect();
         if !others.is_empty() {
             s.push_str(&format!(

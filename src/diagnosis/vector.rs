@@ -21,9 +21,9 @@
 //!
 //! Pure: the caller supplies the residuals and the rotor's complex response.
 
-use super::likelihood::{integrate, locate, Fit, Noise};
-use super::report::{speed_range, weigh, Diagnosis, Estimate};
-use super::{DiagnosisConfig, Hypothesis};
+use super::likelihood::{locate, Noise};
+use super::report::{Diagnosis, Estimate};
+use super::DiagnosisConfig;
 
 /// ln X of the channel at a set of speeds for factors on (mesh stiffness, bearing stiffness,
 /// bearing damping): what the rotor tells the vector diagnosis.
@@ -106,7 +106,7 @@ pub struct VectorDiagnosis {
 }
 
 /// An angle in (−π, π] [rad].
-fn wrap(a: f64) -> f64 {
+pub(crate) fn wrap(a: f64) -> f64 {
     use std::f64::consts::{PI, TAU};
     let r = a.rem_euclid(TAU);
     if r > PI {
@@ -116,175 +116,105 @@ fn wrap(a: f64) -> f64 {
     }
 }
 
-/// The window's two noise models and its residual columns.
-struct Data<'a> {
+/// One channel's window on its rotor: the likelihood of its residuals under each kind of change
+/// (both components Gaussian AR(1) about the change, whitened).
+pub(crate) struct ChannelLikelihood<'a> {
     window: &'a VectorWindow,
+    sensitivity: &'a dyn VectorSensitivity,
     noise: [Noise; 2],
+    /// Each block's place among the sensitivity's speeds.
     at: Vec<(usize, f64)>,
+    /// ln X at the band's operating point, at the sensitivity's speeds [ln m, rad].
+    base: Vec<[f64; 2]>,
 }
 
-impl Data<'_> {
-    /// ln p and χ² of both components with the shift `d(i, k)` of observation i, component k.
-    fn evaluate(&self, d: impl Fn(usize, usize) -> f64) -> (f64, f64) {
-        let obs = &self.window.observations;
-        let mut out = (0.0, 0.0);
-        for k in 0..2 {
-            let (ll, chi2) =
-                self.noise[k].evaluate((0..obs.len()).map(|i| obs[i].residual[k] - d(i, k)));
-            out.0 += ll;
-            out.1 += chi2;
+impl<'a> ChannelLikelihood<'a> {
+    pub(crate) fn new(window: &'a VectorWindow, sensitivity: &'a dyn VectorSensitivity) -> Self {
+        let speeds = sensitivity.speeds();
+        let mut base = vec![[0.0; 2]; speeds.len()];
+        sensitivity.log_response(window.scales, &mut base);
+        ChannelLikelihood {
+            window,
+            sensitivity,
+            noise: std::array::from_fn(|k| Noise::new(window.noise[k], window.rho[k], 0.0)),
+            at: window
+                .observations
+                .iter()
+                .map(|o| locate(speeds, o.speed))
+                .collect(),
+            base,
         }
-        out
+    }
+
+    /// Tested blocks [-].
+    pub(crate) fn blocks(&self) -> usize {
+        self.window.observations.len()
+    }
+
+    /// ln p and χ² of component `k` with the shift `d(i)` of observation i.
+    fn component_with(&self, k: usize, d: impl Fn(usize) -> f64) -> (f64, f64) {
+        let obs = &self.window.observations;
+        self.noise[k].evaluate((0..obs.len()).map(|i| obs[i].residual[k] - d(i)))
+    }
+
+    /// ln p and χ² of component `k` (0 amplitude, 1 phase) shifted by the constant `c`.
+    pub(crate) fn component(&self, k: usize, c: f64) -> (f64, f64) {
+        self.component_with(k, |_| c)
+    }
+
+    /// ln p and χ² of both components with the constant shift (`a`, `p`) [-, rad].
+    pub(crate) fn constant(&self, a: f64, p: f64) -> (f64, f64) {
+        let (x, y) = (self.component(0, a), self.component(1, p));
+        (x.0 + y.0, x.1 + y.1)
+    }
+
+    /// ln p and χ² under a factor e^u on model parameter `p` (0 mesh stiffness, 1 bearing
+    /// stiffness, 2 bearing damping): the rotor's complex ln X change, interpolated to each block.
+    pub(crate) fn parameter(&self, p: usize, u: f64) -> (f64, f64) {
+        let mut s = self.window.scales;
+        s[p] *= u.exp();
+        let mut delta = vec![[0.0; 2]; self.base.len()];
+        self.sensitivity.log_response(s, &mut delta);
+        for (d, b) in delta.iter_mut().zip(&self.base) {
+            *d = [d[0] - b[0], wrap(d[1] - b[1])];
+        }
+        let shift = |i: usize, k: usize| {
+            let (j, f) = self.at[i];
+            let a = delta[j][k];
+            let b = delta.get(j + 1).map_or(a, |d| d[k]);
+            a + f * (b - a)
+        };
+        let (x, y) = (
+            self.component_with(0, |i| shift(i, 0)),
+            self.component_with(1, |i| shift(i, 1)),
+        );
+        (x.0 + y.0, x.1 + y.1)
     }
 }
 
-/// Diagnoses the change of `window` with the rotor's `sensitivity`.
+/// Diagnoses the change of `window` with the rotor's `sensitivity`: the diagnosis across
+/// channels ([`super::isolation`]) of one channel, whose level and gain are one set.
 pub fn diagnose_vector(
     window: &VectorWindow,
     sensitivity: &dyn VectorSensitivity,
     config: &DiagnosisConfig,
 ) -> VectorDiagnosis {
-    let speeds = sensitivity.speeds();
-    let data = Data {
-        window,
-        noise: std::array::from_fn(|k| Noise::new(window.noise[k], window.rho[k], 0.0)),
-        at: window
-            .observations
-            .iter()
-            .map(|o| locate(speeds, o.speed))
-            .collect(),
-    };
-    let n = window.observations.len() as f64;
-    let half = config.max_log_change();
-    let mut base = vec![[0.0; 2]; speeds.len()];
-    sensitivity.log_response(window.scales, &mut base);
-    let mut scratch = vec![[0.0; 2]; speeds.len()];
-    let mut fits = Vec::new();
-    let mut unbalance = None;
-    for h in Hypothesis::VECTOR {
-        let fit = match (h, h.parameter()) {
-            (_, Some(p)) => {
-                // Δ(Ω; u) of the rotor at the profile speeds, interpolated to each block.
-                let mut profile = |u: f64, out: &mut Vec<[f64; 2]>| {
-                    let mut s = window.scales;
-                    s[p] *= u.exp();
-                    sensitivity.log_response(s, &mut scratch);
-                    out.clear();
-                    out.extend(
-                        scratch
-                            .iter()
-                            .zip(&base)
-                            .map(|(a, b)| [a[0] - b[0], wrap(a[1] - b[1])]),
-                    );
-                };
-                let mut delta = Vec::new();
-                let mut eval = |u: f64| {
-                    profile(u, &mut delta);
-                    data.evaluate(|i, k| {
-                        let (j, f) = data.at[i];
-                        let a = delta[j][k];
-                        let b = delta.get(j + 1).map_or(a, |d| d[k]);
-                        a + f * (b - a)
-                    })
-                };
-                let g = integrate(half, config.interval, |u| eval(u).0);
-                g.fit(h, eval(g.best).1, 2.0 * n - 1.0)
-            }
-            (Hypothesis::Unbalance, None) => {
-                // Independent components given (a, p): the evidence is the product of each
-                // component's integral.
-                let ga = integrate(half, config.interval, |a| {
-                    data.noise[0]
-                        .evaluate(window.observations.iter().map(|o| o.residual[0] - a))
-                        .0
-                });
-                let gp = integrate(std::f64::consts::PI, config.interval, |p| {
-                    data.noise[1]
-                        .evaluate(window.observations.iter().map(|o| o.residual[1] - p))
-                        .0
-                });
-                let chi2 = data
-                    .evaluate(|_, k| if k == 0 { ga.best } else { gp.best })
-                    .1;
-                let magnitude = |a: f64, p: f64| (a.exp() * p.cos() - 1.0).hypot(a.exp() * p.sin());
-                let (a, p) = (ga.quantiles, gp.quantiles);
-                let corners = [(a.0, p.0), (a.0, p.2), (a.2, p.0), (a.2, p.2)];
-                let hi = corners
-                    .iter()
-                    .map(|&(x, y)| magnitude(x, y))
-                    .fold(0.0, f64::max);
-                let contains_zero = a.0 <= 0.0 && a.2 >= 0.0 && p.0 <= 0.0 && p.2 >= 0.0;
-                let lo = if contains_zero {
-                    0.0
-                } else {
-                    corners
-                        .iter()
-                        .map(|&(x, y)| magnitude(x, y))
-                        .fold(f64::INFINITY, f64::min)
-                };
-                let mid = magnitude(a.1, p.1);
-                unbalance = Some(VectorChangeEstimate {
-                    amplitude: Estimate {
-                        value: a.1.exp_m1(),
-                        lower: a.0.exp_m1(),
-                        upper: a.2.exp_m1(),
-                    },
-                    phase: Estimate {
-                        value: p.1,
-                        lower: p.0,
-                        upper: p.2,
-                    },
-                });
-                Fit {
-                    hypothesis: h,
-                    log_evidence: ga.log_evidence + gp.log_evidence,
-                    max_log_likelihood: ga.max_log_likelihood + gp.max_log_likelihood,
-                    best: mid.ln_1p(),
-                    // The size of an unbalance: the relative change of the load vector.
-                    quantiles: (lo.min(mid).ln_1p(), mid.ln_1p(), hi.max(mid).ln_1p()),
-                    chi2,
-                    dof: 2.0 * n - 2.0,
-                }
-            }
-            // The level alone: Δ = (u, 0).
-            _ => {
-                let eval = |u: f64| data.evaluate(|_, k| if k == 0 { u } else { 0.0 });
-                let g = integrate(half, config.interval, |u| eval(u).0);
-                g.fit(h, eval(g.best).1, 2.0 * n - 1.0)
-            }
-        };
-        fits.push(fit);
-    }
-    let (assessments, chi2, dof, chi2_limit) = weigh(&fits, config);
-    let speed_range = speed_range(window.observations.iter().map(|o| o.speed));
-    let nan = Estimate {
-        value: f64::NAN,
-        lower: f64::NAN,
-        upper: f64::NAN,
-    };
-    VectorDiagnosis {
-        diagnosis: Diagnosis {
-            onset: window.onset,
-            time: window.observations.last().map_or(window.onset, |o| o.t),
-            samples: window.observations.len(),
-            reference_samples: 0,
-            speed_range,
-            assessments,
-            explained: chi2 <= chi2_limit,
-            chi2,
-            dof,
-            chi2_limit,
-        },
-        unbalance: unbalance.unwrap_or(VectorChangeEstimate {
-            amplitude: nan,
-            phase: nan,
-        }),
-    }
+    super::isolation::isolate(
+        &[super::isolation::Part {
+            channel: "",
+            sensor: "",
+            order: 1.0,
+            window,
+            sensitivity,
+        }],
+        config,
+    )
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::diagnosis::Hypothesis;
     use rand::rngs::StdRng;
     use rand::SeedableRng;
     use rand_distr::{Distribution, StandardNormal};

@@ -131,15 +131,29 @@ pub trait BandModelBuilder: Send + Sync {
     }
 
     /// Diagnoses the vector test's change of `window` (amplitude and phase) with this channel's
-    /// rotor model, its first load at the factor `excitation` (crate::diagnosis::vector).
+    /// rotor model, its first load at the factor `excitation` (crate::diagnosis::vector), on
+    /// [`Self::vector_sensitivity`].
     fn diagnose_vector(
         &self,
         window: &crate::diagnosis::vector::VectorWindow,
         excitation: f64,
         config: &crate::diagnosis::DiagnosisConfig,
     ) -> Result<crate::diagnosis::Diagnosis, String> {
+        let rotor = self.vector_sensitivity(window, excitation, config)?;
+        Ok(crate::diagnosis::vector::diagnose_vector(window, &*rotor, config).diagnosis)
+    }
+
+    /// The rotor's complex response for the vector diagnosis of `window`, its first load at the
+    /// factor `excitation` (a part of a diagnosis across channels). Builders without a rotor
+    /// model have none.
+    fn vector_sensitivity(
+        &self,
+        window: &crate::diagnosis::vector::VectorWindow,
+        excitation: f64,
+        config: &crate::diagnosis::DiagnosisConfig,
+    ) -> Result<Box<dyn crate::diagnosis::vector::VectorSensitivity>, String> {
         let _ = (window, excitation, config);
-        Err("this band model cannot diagnose a vector".into())
+        Err("this band model has no rotor for a vector diagnosis".into())
     }
 
     /// The tracked channels' band builders, each with what its predictions say it is for, in

@@ -17,16 +17,63 @@ use crate::node::early_warning::Warning;
 /// A diagnosis to run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DiagnosisRequest {
-    /// The channel it is of.
+    /// The channel it is of (`<channel>/vector` for a vector test's change, [`ACROSS_CHANNELS`]
+    /// for one across channels).
     pub channel: String,
-    /// The band it was gathered on: (surrogate id, calibration id).
+    /// The band it was gathered on: (surrogate id, calibration id) (across channels: the
+    /// leading channel's).
     pub key: (u64, u64),
-    /// The amplitude's window (empty for a vector request).
-    pub window: Window,
-    /// A request of the vector test's change instead (amplitude and phase): its window and the
-    /// factor on the channel's first load.
-    pub vector: Option<(crate::diagnosis::vector::VectorWindow, f64)>,
+    /// What it is asked on.
+    pub asked: Asked,
     pub config: DiagnosisConfig,
+}
+
+/// The channel name of a diagnosis across every vector channel.
+pub const ACROSS_CHANNELS: &str = "all/vector";
+
+/// What a diagnosis is asked on.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Asked {
+    /// The amplitude's window (the band's early warning).
+    Amplitude(Window),
+    /// The vector test's change of one channel (amplitude and phase), and the factor on the
+    /// channel's first load [-].
+    Vector(crate::diagnosis::vector::VectorWindow, f64),
+    /// A change across every vector channel, one part per channel (docs/design.md §Diagnosis,
+    /// "Across channels").
+    Channels(Vec<ChannelPart>),
+}
+
+/// One channel of a diagnosis across channels.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ChannelPart {
+    /// Its index among the tracked channels (which builder it runs on).
+    pub channel: usize,
+    pub sensor: String,
+    /// [-]
+    pub order: f64,
+    pub window: crate::diagnosis::vector::VectorWindow,
+    /// The factor on its first load [-].
+    pub excitation: f64,
+}
+
+impl DiagnosisRequest {
+    /// The change's estimated onset [s].
+    pub fn onset(&self) -> f64 {
+        match &self.asked {
+            Asked::Amplitude(w) => w.onset,
+            Asked::Vector(w, _) => w.onset,
+            Asked::Channels(parts) => parts.first().map_or(f64::NAN, |p| p.window.onset),
+        }
+    }
+
+    /// The tracked channels whose builders it runs on, in order (none: the channel's own).
+    pub fn channels(&self) -> Vec<usize> {
+        match &self.asked {
+            Asked::Channels(parts) => parts.iter().map(|p| p.channel).collect(),
+            _ => Vec::new(),
+        }
+    }
 }
 
 /// A diagnosis that ran.
@@ -128,26 +175,30 @@ impl Diagnoser {
         Some(DiagnosisRequest {
             channel: String::new(),
             key: self.key,
-            window: Window {
+            asked: Asked::Amplitude(Window {
                 observations,
                 onset,
                 noise: p.noise_sigma,
                 bias: p.model_sigma,
                 rho,
                 scales: self.scales,
-            },
-            vector: None,
+            }),
             config: self.config,
         })
     }
 }
 
-/// Runs `request` with the channel's `builder` (which knows its rotor model).
-pub fn run_request(builder: &dyn BandModelBuilder, request: &DiagnosisRequest) -> Diagnosed {
+/// Runs `request` with `builders`: the channel's own (which knows its rotor model), or one per
+/// part of a diagnosis across channels.
+pub fn run_request(builders: &[&dyn BandModelBuilder], request: &DiagnosisRequest) -> Diagnosed {
     let t0 = std::time::Instant::now();
-    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| match &request.vector {
-        Some((window, excitation)) => builder.diagnose_vector(window, *excitation, &request.config),
-        None => builder.diagnose(&request.window, &request.config),
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        let own = builders.first().ok_or("no band model to diagnose on")?;
+        match &request.asked {
+            Asked::Amplitude(w) => own.diagnose(w, &request.config),
+            Asked::Vector(w, excitation) => own.diagnose_vector(w, *excitation, &request.config),
+            Asked::Channels(parts) => across_channels(builders, parts, &request.config),
+        }
     }))
     .unwrap_or_else(|_| Err("the diagnosis panicked".into()));
     Diagnosed {
@@ -158,11 +209,43 @@ pub fn run_request(builder: &dyn BandModelBuilder, request: &DiagnosisRequest) -
     }
 }
 
+/// The diagnosis across the channels of `parts`, each on its builder in `builders`.
+fn across_channels(
+    builders: &[&dyn BandModelBuilder],
+    parts: &[ChannelPart],
+    config: &DiagnosisConfig,
+) -> Result<Diagnosis, String> {
+    if builders.len() != parts.len() {
+        return Err(format!(
+            "{} band models for {} channels",
+            builders.len(),
+            parts.len()
+        ));
+    }
+    let rotors = parts
+        .iter()
+        .zip(builders)
+        .map(|(p, b)| b.vector_sensitivity(&p.window, p.excitation, config))
+        .collect::<Result<Vec<_>, String>>()?;
+    let isolated: Vec<crate::diagnosis::isolation::Part> = parts
+        .iter()
+        .zip(&rotors)
+        .map(|(p, r)| crate::diagnosis::isolation::Part {
+            channel: "",
+            sensor: &p.sensor,
+            order: p.order,
+            window: &p.window,
+            sensitivity: &**r,
+        })
+        .collect();
+    Ok(crate::diagnosis::isolation::isolate(&isolated, config).diagnosis)
+}
+
 /// Receives what the worker diagnosed (on its thread: keep it short).
 pub type OnDiagnosed = Box<dyn Fn(Diagnosed) + Send + Sync>;
 
 struct Queue {
-    jobs: VecDeque<(Arc<dyn BandModelBuilder>, DiagnosisRequest)>,
+    jobs: VecDeque<(Vec<Arc<dyn BandModelBuilder>>, DiagnosisRequest)>,
     stop: bool,
 }
 
@@ -196,8 +279,10 @@ impl DiagnosisWorker {
                     }
                     q.jobs.pop_front()
                 };
-                if let Some((builder, request)) = job {
-                    notify(run_request(builder.as_ref(), &request));
+                if let Some((builders, request)) = job {
+                    let builders: Vec<&dyn BandModelBuilder> =
+                        builders.iter().map(|b| &**b).collect();
+                    notify(run_request(&builders, &request));
                 }
             })
             .map_err(|e| format!("cannot start the diagnosis thread: {e}"))?;
@@ -207,12 +292,13 @@ impl DiagnosisWorker {
         })
     }
 
-    /// Queues `request` for `builder`; a request of the same channel still waiting is replaced.
-    pub fn submit(&self, builder: Arc<dyn BandModelBuilder>, request: DiagnosisRequest) {
+    /// Queues `request` for `builders` ([`run_request`]); a request of the same channel still
+    /// waiting is replaced.
+    pub fn submit(&self, builders: Vec<Arc<dyn BandModelBuilder>>, request: DiagnosisRequest) {
         let (m, cv) = &*self.shared;
         let mut q = m.lock().unwrap_or_else(|e| e.into_inner());
         q.jobs.retain(|(_, r)| r.channel != request.channel);
-        q.jobs.push_back((builder, request));
+        q.jobs.push_back((builders, request));
         cv.notify_all();
     }
 }
@@ -254,7 +340,7 @@ pub fn diagnosis_msg(
             .iter()
             .map(|a| crate::msgs::DiagnosisHypothesis {
                 name: a.hypothesis.name().into(),
-                label: a.hypothesis.label().into(),
+                label: a.label(),
                 probability: a.probability,
                 size: a.size.value,
                 size_lower: a.size.lower,

@@ -14,6 +14,7 @@ pub mod lifecycle;
 pub mod monitor;
 pub mod rotor;
 pub mod tracked;
+pub mod tracked_vector;
 pub mod vector_alert;
 pub mod worker;
 

@@ -485,8 +485,8 @@ impl EventLoop {
                     for (channel, e) in &out.vector {
                         self.log_vector(channel, e);
                     }
-                    for (builder, r) in out.diagnoses {
-                        self.diagnoser.submit(builder, r);
+                    for (builders, r) in out.diagnoses {
+                        self.diagnoser.submit(builders, r);
                     }
                 }
             }
@@ -547,7 +547,7 @@ impl EventLoop {
         }
         self.publish_warnings().await;
         for r in self.monitor.take_diagnosis_requests() {
-            self.diagnoser.submit(self.builder.clone(), r);
+            self.diagnoser.submit(vec![self.builder.clone()], r);
         }
     }
 

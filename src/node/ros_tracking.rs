@@ -108,7 +108,7 @@ pub struct TrackedWarnings {
     pub warnings: Vec<(String, Warning)>,
     /// What the vector tests raised and cleared, by channel name.
     pub vector: Vec<(String, VectorEvent)>,
-    pub diagnoses: Vec<(Arc<dyn BandModelBuilder>, DiagnosisRequest)>,
+    pub diagnoses: Vec<(Vec<Arc<dyn BandModelBuilder>>, DiagnosisRequest)>,
 }
 
 /// The tracked channels of a running node.
@@ -209,12 +209,19 @@ impl TrackingIo {
                 .extend(o.warnings.iter().map(|w| (name.clone(), *w)));
             out.vector
                 .extend(o.vector.iter().map(|e| (name.clone(), *e)));
+            for r in o.diagnoses {
+                // The channel's own builder, or each part's across channels.
+                let on: Vec<usize> = match r.channels() {
+                    v if v.is_empty() => vec![o.channel],
+                    v => v,
+                };
+                let builders = on
+                    .iter()
+                    .map(|&i| self.channels[i].diagnose_with.clone())
+                    .collect();
+                out.diagnoses.push((builders, r));
+            }
             let c = &mut self.channels[o.channel];
-            out.diagnoses.extend(
-                o.diagnoses
-                    .into_iter()
-                    .map(|r| (c.diagnose_with.clone(), r)),
-            );
             let _ = c.tracked.async_publish(o.track).await;
             let _ = c.prediction.async_publish(o.prediction).await;
             if o.alarm_changed {

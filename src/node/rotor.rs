@@ -9,7 +9,7 @@ use std::time::Instant;
 use crate::calibration::band::PredictiveTable;
 use crate::calibration::{CalibrationOptions, RotorCalibrator, StoredCalibration};
 use crate::detection::VectorShape;
-use crate::diagnosis::vector::{diagnose_vector, VectorDiagnosis, VectorSensitivity, VectorWindow};
+use crate::diagnosis::vector::{VectorSensitivity, VectorWindow};
 use crate::diagnosis::{Diagnosis, DiagnosisConfig, Sensitivity, Window};
 use crate::node::band::{
     Band, BandModel, BandModelBuilder, CalibrationJob, CalibrationReport, MeasurementError,
@@ -153,14 +153,14 @@ impl VectorSensitivity for RotorVectorSensitivity {
     }
 }
 
-/// The vector diagnosis of `window` on `builder`'s rotor, its first load at the factor
-/// `excitation` [-].
-pub fn diagnose_vector_on(
+/// The rotor's complex response on `builder` at the profile speeds of `window`, its first load
+/// at the factor `excitation` [-].
+pub fn vector_sensitivity_on(
     builder: &RotorBandBuilder,
     window: &VectorWindow,
     excitation: f64,
     config: &DiagnosisConfig,
-) -> Result<VectorDiagnosis, String> {
+) -> Result<Box<dyn VectorSensitivity>, String> {
     let speeds = window.profile_speeds(config.profile_speeds as usize);
     if speeds.is_empty() {
         return Err("no tested block after the onset".into());
@@ -169,16 +169,12 @@ pub fn diagnose_vector_on(
     let extra = builder
         .extra_points_at(&speeds)
         .map_err(|e| e.to_string())?;
-    Ok(diagnose_vector(
-        window,
-        &RotorVectorSensitivity {
-            speeds,
-            points,
-            extra,
-            excitation,
-        },
-        config,
-    ))
+    Ok(Box::new(RotorVectorSensitivity {
+        speeds,
+        points,
+        extra,
+        excitation,
+    }))
 }
 
 /// The diagnosis of `window` on `builder`'s rotor (its channel's load and output).
@@ -246,13 +242,13 @@ impl BandModelBuilder for RotorBandBuilder {
         diagnose_on(self, window, config)
     }
 
-    fn diagnose_vector(
+    fn vector_sensitivity(
         &self,
         window: &VectorWindow,
         excitation: f64,
         config: &DiagnosisConfig,
-    ) -> Result<Diagnosis, String> {
-        diagnose_vector_on(self, window, excitation, config).map(|v| v.diagnosis)
+    ) -> Result<Box<dyn VectorSensitivity>, String> {
+        vector_sensitivity_on(self, window, excitation, config)
     }
 }
 
@@ -375,13 +371,13 @@ impl BandModelBuilder for RotorNodeBuilder {
         diagnose_on(&self.builder, window, config)
     }
 
-    fn diagnose_vector(
+    fn vector_sensitivity(
         &self,
         window: &VectorWindow,
         excitation: f64,
         config: &DiagnosisConfig,
-    ) -> Result<Diagnosis, String> {
-        diagnose_vector_on(&self.builder, window, excitation, config).map(|v| v.diagnosis)
+    ) -> Result<Box<dyn VectorSensitivity>, String> {
+        vector_sensitivity_on(&self.builder, window, excitation, config)
     }
 
     fn channels(&self) -> Vec<(ChannelInfo, Arc<dyn BandModelBuilder>)> {

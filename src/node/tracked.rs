@@ -21,15 +21,15 @@ use std::collections::BTreeMap;
 
 use crate::config::node::{Direction, NodeSettings};
 use crate::config::tracking::{AngleReference, SensorDirection, TrackingConfig};
-use crate::detection::{DetectionConfig, VectorEvent, VectorTest};
-use crate::diagnosis::vector::{since_onset, VectorObservation, VectorWindow};
-use crate::diagnosis::{DiagnosisConfig, Window};
+use crate::detection::{VectorEvent, VectorTest};
+use crate::diagnosis::DiagnosisConfig;
 use crate::msgs::{
     AlarmState, DiagnosticStatus, Header, KeyValue, OrderTrack, Prediction, Time, Waveform,
 };
 use crate::node::band::BandModel;
-use crate::node::diagnosis::DiagnosisRequest;
+use crate::node::diagnosis::{Asked, ChannelPart, DiagnosisRequest, ACROSS_CHANNELS};
 use crate::node::monitor::{ChannelInfo, Monitor};
+pub use crate::node::tracked_vector::ChannelVector;
 use crate::signal::{OrderTracker, PulseScatter, Reference, SignalError, TrackerConfig};
 
 /// The expected amplitude bias from keyphasor jitter at a channel's order above which the
@@ -198,133 +198,14 @@ pub struct TrackedOutput {
     pub vector_residual: Option<crate::detection::VectorResidual>,
 }
 
-/// The vector test of one channel on the band it was learned on, and the schedule of the vector
-/// diagnoses of its changes.
-#[derive(Debug, Clone)]
-pub struct ChannelVector {
-    /// The band: (surrogate id, calibration id).
-    key: (u64, u64),
-    pub test: VectorTest,
-    /// The tested blocks kept for a diagnosis (at most `diagnosis.max_samples`).
-    history: std::collections::VecDeque<VectorObservation>,
-    /// The change in force: (its onset, when its next diagnosis is due) [s].
-    due: Option<(f64, f64)>,
-}
-
-impl ChannelVector {
-    /// The block's vector at time `t` [s] on `model`'s shape; a new band restarts the test (its
-    /// changes end at `t`).
-    fn on_block(
-        &mut self,
-        t: f64,
-        e: &crate::signal::OrderEstimate,
-        phase: f64,
-        model: &dyn BandModel,
-        config: DetectionConfig,
-    ) -> Vec<VectorEvent> {
-        let key = (model.id(), model.calibration_id());
-        let mut out = Vec::new();
-        if key != self.key || *self.test.config() != config {
-            out.extend(
-                self.test
-                    .changes()
-                    .map(|c| VectorEvent::Cleared(c.component, c.direction, t)),
-            );
-            *self = ChannelVector::new(key, config);
-        }
-        if let Some(shape) = model.vector_shape() {
-            out.extend(self.test.update(t, e.speed, e.amplitude, phase, shape));
-        }
-        out
-    }
-
-    fn new(key: (u64, u64), config: DetectionConfig) -> Self {
-        ChannelVector {
-            key,
-            test: VectorTest::new(config),
-            history: Default::default(),
-            due: None,
-        }
-    }
-
-    /// After a block at `t` [s]: keeps its residual and, while a change is in force, asks for
-    /// its diagnosis once `min_samples` blocks followed the onset (less those straddling it),
-    /// then every `update_interval` (docs/design.md §With the phase).
-    fn diagnosis_due(
-        &mut self,
-        t: f64,
-        events: &[VectorEvent],
-        config: &DiagnosisConfig,
-        excitation: f64,
-        scales: [f64; 3],
-    ) -> Option<DiagnosisRequest> {
-        if let Some(r) = self.test.last() {
-            self.history.push_back(VectorObservation {
-                t,
-                speed: r.speed,
-                residual: r.residual,
-            });
-            while self.history.len() > config.max_samples as usize {
-                self.history.pop_front();
-            }
-        }
-        let onset = self
-            .test
-            .changes()
-            .map(|c| c.onset)
-            .fold(f64::INFINITY, f64::min);
-        if !onset.is_finite() {
-            self.due = None;
-            return None;
-        }
-        if events.iter().any(|e| matches!(e, VectorEvent::Raised(_)))
-            && self.due.is_none_or(|(o, _)| o != onset)
-        {
-            self.due = Some((onset, t));
-        }
-        let (onset, next) = self.due?;
-        if !config.enabled || t < next {
-            return None;
-        }
-        let b = self.test.baseline()?;
-        let history: Vec<VectorObservation> = self.history.iter().copied().collect();
-        let observations = since_onset(&history, onset, config.max_samples as usize);
-        if observations.len() < config.min_samples as usize {
-            return None;
-        }
-        self.due = Some((onset, t + config.update_interval));
-        Some(DiagnosisRequest {
-            channel: String::new(),
-            key: self.key,
-            window: Window {
-                observations: Vec::new(),
-                onset,
-                noise: f64::NAN,
-                bias: 0.0,
-                rho: 0.0,
-                scales,
-            },
-            vector: Some((
-                VectorWindow {
-                    observations,
-                    onset,
-                    noise: b.noise,
-                    rho: b.rho,
-                    scales,
-                },
-                excitation,
-            )),
-            config: *config,
-        })
-    }
-}
-
 /// Every tracked channel's tracker input, monitor and counters.
 pub struct Tracking {
     sensors: Vec<Sensor>,
     monitors: Vec<Monitor>,
     /// Each channel's vector test (used when its blocks have a phase).
     vectors: Vec<ChannelVector>,
+    /// The change across channels in force: (its onset, when its next diagnosis is due) [s].
+    across: Option<(f64, f64)>,
     counters: TrackingCounters,
     last_rejection: Option<String>,
     last_notice: Option<String>,
@@ -391,6 +272,7 @@ impl Tracking {
             sensors,
             monitors,
             vectors,
+            across: None,
             counters: TrackingCounters::default(),
             last_rejection: None,
             last_notice: None,
@@ -606,8 +488,83 @@ impl Tracking {
                 vector,
                 vector_residual,
             });
+            if e.phase.is_some() {
+                let config = self.monitors[ch].settings().diagnosis;
+                let across = self.across_due(now, models, &config);
+                if let Some(o) = out.last_mut() {
+                    o.diagnoses.extend(across);
+                }
+            }
         }
         Ok(out)
+    }
+
+    /// While a vector test's change is in force on any channel and two or more channels have a
+    /// baseline: the diagnosis across channels of the earliest change, each channel's blocks since
+    /// its onset, on the vector diagnosis's schedule (`min_samples` blocks of the channel that
+    /// raised it, then every `update_interval`) (docs/design.md §Diagnosis, "Across channels").
+    fn across_due(
+        &mut self,
+        now: f64,
+        models: &[std::sync::Arc<dyn BandModel>],
+        config: &DiagnosisConfig,
+    ) -> Option<DiagnosisRequest> {
+        let (lead, onset) = self
+            .vectors
+            .iter()
+            .enumerate()
+            .map(|(i, v)| (i, v.onset()))
+            .min_by(|a, b| a.1.total_cmp(&b.1))?;
+        if !onset.is_finite() {
+            self.across = None;
+            return None;
+        }
+        if self.across.is_none_or(|(o, _)| o != onset) {
+            self.across = Some((onset, now));
+        }
+        let (_, next) = self.across?;
+        if !config.enabled || now < next {
+            return None;
+        }
+        let keep = config.max_samples as usize;
+        let mut parts: Vec<ChannelPart> = Vec::new();
+        // The channel that raised it first: the diagnosis's onset is its.
+        let order = std::iter::once(lead).chain((0..self.vectors.len()).filter(|&i| i != lead));
+        for i in order {
+            let Some(model) = models.get(i) else {
+                continue;
+            };
+            let Some(window) = self.vectors[i].window(onset, model.operating_point(), keep) else {
+                continue;
+            };
+            if i == lead && window.observations.len() < config.min_samples as usize {
+                return None;
+            }
+            let Some(sensor) = self
+                .sensors
+                .iter()
+                .find(|s| s.channels.iter().any(|&(c, _)| c == i))
+            else {
+                continue;
+            };
+            parts.push(ChannelPart {
+                channel: i,
+                sensor: sensor.name.clone(),
+                order: self.monitors[i].channel().order,
+                window,
+                excitation: model.vector_shape().map_or(1.0, |s| s.excitation()),
+            });
+        }
+        if parts.len() < 2 || parts[0].channel != lead {
+            return None;
+        }
+        self.across = Some((onset, now + config.update_interval));
+        Some(DiagnosisRequest {
+            channel: ACROSS_CHANNELS.into(),
+            key: self.vectors[lead].key,
+            asked: Asked::Channels(parts),
+            config: *config,
+        })
     }
 
     fn take_notices(&mut self, k: usize) {

@@ -414,7 +414,7 @@ pub fn diagnose_all(
     use rayon::prelude::*;
     requests
         .par_iter()
-        .map(|r| run_request(builder, r))
+        .map(|r| run_request(&[builder], r))
         .collect()
 }
 

@@ -44,6 +44,8 @@ pub struct PlantSensor {
     /// Its name (`Waveform.sensor`).
     pub name: String,
     pub components: Vec<PlantComponent>,
+    /// Its gain from the fault on (1: sound) [-].
+    pub gain: f64,
 }
 
 /// Settings of a raw-signal run.
@@ -130,7 +132,7 @@ pub fn simulate(
                 let faulty = record_of(run, s, true, seed + k as u64)?;
                 let cut = ((tf * run.sample_rate).ceil() as usize).min(healthy.samples.len());
                 let mut v = healthy.samples[..cut].to_vec();
-                v.extend_from_slice(&faulty.samples[cut..]);
+                v.extend(faulty.samples[cut..].iter().map(|x| x * s.gain));
                 v
             }
             None => healthy.samples.clone(),

@@ -203,7 +203,7 @@ pub fn confusion(
                 let asked: Vec<_> = r
                     .diagnosis_requests
                     .iter()
-                    .filter(|q| q.window.onset == d.onset)
+                    .filter(|q| q.onset() == d.onset)
                     .cloned()
                     .collect();
                 let done = diagnose_all(&bench.node, asked.last().map(std::slice::from_ref)?);

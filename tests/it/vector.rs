@@ -28,17 +28,26 @@ struct Row {
 /// Simulates the raw plant with `args` (seed `seed`) and replays it; the replay's directory and
 /// its detections.
 fn replayed(name: &str, seed: u64, args: &[&str]) -> (PathBuf, Vec<Row>) {
+    replayed_on(name, seed, None, args)
+}
+
+/// [`replayed`] with the configuration `config` (YAML text) for the plant and the replay.
+fn replayed_on(name: &str, seed: u64, config: Option<&str>, args: &[&str]) -> (PathBuf, Vec<Row>) {
     let dir = std::env::temp_dir().join(format!("gm-vector-{}-{name}-{seed}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let rec = dir.join("raw.mcap");
-    let out = bin()
-        .args([
-            "simulate",
-            "--waveforms",
-            "--seed",
-            &seed.to_string(),
-            "--out",
-        ])
+    let with_config = |c: &mut Command| {
+        if let Some(text) = config {
+            let path = dir.join("config.yaml");
+            std::fs::write(&path, text).unwrap();
+            c.arg("--config").arg(path);
+        }
+    };
+    let mut simulate = bin();
+    simulate.arg("simulate");
+    with_config(&mut simulate);
+    let out = simulate
+        .args(["--waveforms", "--seed", &seed.to_string(), "--out"])
         .arg(&rec)
         .args(args)
         .output()
@@ -48,8 +57,11 @@ fn replayed(name: &str, seed: u64, args: &[&str]) -> (PathBuf, Vec<Row>) {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let out = bin()
-        .args(["replay", "--input"])
+    let mut replay = bin();
+    replay.arg("replay");
+    with_config(&mut replay);
+    let out = replay
+        .arg("--input")
         .arg(&rec)
         .arg("--out")
         .arg(dir.join("out"))
@@ -217,4 +229,97 @@ fn the_phase_tells_a_bearing_change_from_the_level_on_the_narrow_run_up() {
         let level = d.iter().find(|h| h.0 == "excitation").unwrap();
         assert!(!level.3 && level.1 < 0.01, "{args:?}: {d:?}");
     }
+}
+
+/// The default configuration with a third channel, 1X on the accelerometer: 1X is then read by
+/// two sensors and the accelerometer carries two orders, so a sensor's gain, a load and the
+/// machine each move a different set of channels.
+fn three_channels() -> String {
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/config/default.yaml"))
+        .unwrap();
+    let line = "    - { name: order1_x, sensor: probe_x, order: 1, excitation: configured }\n";
+    assert!(text.contains(line), "the default config's 1X channel moved");
+    text.replace(
+        line,
+        &format!(
+            "{line}    - {{ name: order1_a, sensor: accel_x, order: 1, excitation: configured }}\n"
+        ),
+    )
+}
+
+/// The last diagnosis of `channel` in `diagnosis.json`: (name, subject, probability, change,
+/// in_set) of each cause, most probable first.
+fn last_of(dir: &Path, channel: &str) -> Vec<(String, Option<String>, f64, f64, bool)> {
+    let text = std::fs::read_to_string(dir.join("diagnosis.json")).unwrap();
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let last = v["diagnoses"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .rev()
+        .find(|d| d["channel"] == channel)
+        .unwrap_or_else(|| panic!("no diagnosis of {channel}: {text}"));
+    last["diagnosis"]["assessments"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|a| {
+            (
+                a["hypothesis"].as_str().unwrap().to_string(),
+                a["subject"].as_str().map(String::from),
+                a["probability"].as_f64().unwrap(),
+                a["size"]["value"].as_f64().unwrap(),
+                a["in_set"].as_bool().unwrap(),
+            )
+        })
+        .collect()
+}
+
+/// A probe that reads 5 % high from 22 s: on its own channel that is the level or the gain (one
+/// set); across the channels only the probe's gain moves that channel and no other, so the
+/// diagnosis names the probe alone. A 5 % growth of the mesh-order load is the mesh order's
+/// excitation, not the accelerometer it is read on (whose 1X did not move).
+#[test]
+fn a_sensor_that_disagrees_with_the_others_is_named_and_a_load_is_not_a_sensor() {
+    let config = three_channels();
+    let (dir, _) = replayed_on(
+        "gain",
+        1,
+        Some(&config),
+        &["--damping-loss", "0", "--sensor-gain", "probe_x=1.05"],
+    );
+    let alone = last_of(&dir, "order1_x/vector");
+    let set: Vec<&str> = alone.iter().filter(|a| a.4).map(|a| a.0.as_str()).collect();
+    assert!(
+        set.contains(&"excitation") && set.contains(&"sensor_gain"),
+        "one channel alone: {alone:?}"
+    );
+    let across = last_of(&dir, "all/vector");
+    let top = &across[0];
+    assert_eq!(
+        (top.0.as_str(), top.1.as_deref()),
+        ("sensor_gain", Some("probe_x")),
+        "{across:?}"
+    );
+    assert!(top.2 > 0.9 && (top.3 - 0.05).abs() < 0.005, "{across:?}");
+    assert!(across[1..].iter().all(|a| !a.4), "{across:?}");
+
+    let (dir, _) = replayed_on(
+        "load",
+        1,
+        Some(&config),
+        &["--damping-loss", "0", "--mesh-wear", "0.05"],
+    );
+    let across = last_of(&dir, "all/vector");
+    let top = &across[0];
+    assert_eq!(
+        (top.0.as_str(), top.1.as_deref()),
+        ("excitation", Some("46X")),
+        "{across:?}"
+    );
+    assert!((top.3 - 0.05).abs() < 0.005, "{across:?}");
+    assert!(
+        across.iter().all(|a| !(a.0 == "sensor_gain" && a.4)),
+        "a sensor in the set: {across:?}"
+    );
 }
