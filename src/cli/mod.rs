@@ -29,6 +29,7 @@ pub mod uq;
 pub mod validate;
 pub mod validate_detection;
 pub mod validate_diagnosis;
+pub mod validate_vector;
 
 use clap::{Parser, Subcommand};
 
@@ -72,6 +73,8 @@ pub enum Command {
     ValidateDetection(validate_detection::ValidateDetectionArgs),
     /// Does the diagnosis name the cause? A confusion matrix over seeded faults of every cause.
     ValidateDiagnosis(validate_diagnosis::ValidateDiagnosisArgs),
+    /// The vector test and the diagnoses across channels on seeded raw-signal plants (JSON).
+    ValidateVector(validate_vector::ValidateVectorArgs),
     /// Uncertainty study (paper Figs. 10–16): PCE against Monte Carlo, CSV, SVG and a summary.
     Uq(uq::UqArgs),
     /// Timing figures as JSON (medians over repeats).
@@ -143,5 +146,6 @@ fn dispatch() -> anyhow::Result<()> {
         Command::ValidateCalibration(a) => validate::run(&a),
         Command::ValidateDetection(a) => validate_detection::run(&a),
         Command::ValidateDiagnosis(a) => validate_diagnosis::run(&a),
+        Command::ValidateVector(a) => validate_vector::run(&a),
     }
 }

@@ -232,7 +232,7 @@ pub fn simulate_raw(
 }
 
 /// Each tracked channel's info, band and builder, in configuration order.
-type ChannelBands = (
+pub type ChannelBands = (
     Vec<ChannelInfo>,
     Vec<Arc<dyn BandModel>>,
     Vec<Arc<crate::surrogate::RotorBandBuilder>>,
@@ -263,13 +263,13 @@ pub fn channel_bands(cfg: &Config) -> anyhow::Result<ChannelBands> {
 /// into `dir` and prints a summary per channel, every kind of refusal and notice, and the
 /// keyphasor's jitter. An error (after writing) when every waveform message was refused.
 pub fn replay_raw(cfg: &Config, rec: &RawRecording, dir: &Path) -> anyhow::Result<WaveformReplay> {
-    let (infos, models, builders) = channel_bands(cfg)?;
+    let bands = channel_bands(cfg)?;
+    let (r, diagnosed) = track_raw(cfg, rec, &bands)?;
+    let (infos, models, _) = bands;
     let names: Vec<(String, f64, &str)> = infos
         .iter()
         .map(|i| (i.name.clone(), i.order, i.quantity.unit()))
         .collect();
-    let r = waveforms::replay(rec, &cfg.tracking, infos, &models, &cfg.node)
-        .context("the order tracker")?;
     let path = super::common::write_file(dir, "tracked.csv", &tracked_csv(&r))?;
     let c = r.counters;
     say!(
@@ -337,15 +337,20 @@ pub fn replay_raw(cfg: &Config, rec: &RawRecording, dir: &Path) -> anyhow::Resul
     say!("wrote {}", path.display());
     let d = super::common::write_file(dir, "detections.csv", &r.detections_csv())?;
     say!("wrote {}", d.display());
+    let mut channels = Vec::new();
     for (i, (name, _, _)) in names.iter().enumerate() {
-        if let Some(svg) = polar_svg(&r, i, name, &models[i]) {
+        let polar = polar_plot(&r, i, name, &models[i]);
+        if let Some(svg) = polar.as_ref().and_then(|p| p.svg().ok()) {
             let p = super::common::write_file(dir, &format!("polar_{name}.svg"), &svg)?;
             say!("wrote {}", p.display());
         }
+        channels.push((name.clone(), polar, vector_summary(&r, i, &models[i])));
     }
-    let diagnosed = tracked_diagnoses(&r, &builders);
+    let interval = cfg.node.diagnosis.interval;
+    let report = raw_report("Replay of raw signals", &channels, &diagnosed, interval);
+    let p = super::common::write_file(dir, "report.html", &report.to_html())?;
+    say!("wrote {}", p.display());
     if !diagnosed.is_empty() {
-        let interval = cfg.node.diagnosis.interval;
         super::diagnose::print_diagnoses(&diagnosed, interval, super::diagnose::Detail::Summary);
         let text = super::diagnose::diagnosis_json(&diagnosed, interval)?;
         let p = super::common::write_file(dir, "diagnosis.json", &text)?;
@@ -365,6 +370,20 @@ pub fn replay_raw(cfg: &Config, rec: &RawRecording, dir: &Path) -> anyhow::Resul
         );
     }
     Ok(r)
+}
+
+/// `rec` through the tracked channels of `bands` (`channel_bands(cfg)`), quietly: the replay and
+/// every diagnosis it asked for, run in order on each channel's own rotor.
+pub fn track_raw(
+    cfg: &Config,
+    rec: &RawRecording,
+    bands: &ChannelBands,
+) -> anyhow::Result<(WaveformReplay, Vec<crate::node::diagnosis::Diagnosed>)> {
+    let (infos, models, builders) = bands;
+    let r = waveforms::replay(rec, &cfg.tracking, infos.clone(), models, &cfg.node)
+        .context("the order tracker")?;
+    let diagnosed = tracked_diagnoses(&r, builders);
+    Ok((r, diagnosed))
 }
 
 /// The vector test's line of channel `i`: its baseline and what it raised; None without a phase.
@@ -460,12 +479,12 @@ fn tracked_diagnoses(
 
 /// The polar plot of channel `i` (its compensated vectors and acceptance region); None without a
 /// learned baseline.
-fn polar_svg(
+fn polar_plot(
     r: &WaveformReplay,
     i: usize,
     name: &str,
     model: &Arc<dyn BandModel>,
-) -> Option<String> {
+) -> Option<crate::plot::polar::PolarPlot> {
     let test = r.vectors.get(i)?.as_ref()?;
     let b = test.baseline()?;
     let shape = model.vector_shape()?;
@@ -506,8 +525,69 @@ fn polar_svg(
         region,
         alerts,
     }
-    .svg()
-    .ok()
+    .into()
+}
+
+/// `report.html` of a raw replay: per channel its polar plot beside what the vector test learned
+/// and raised, then every diagnosis.
+fn raw_report(
+    title: &str,
+    channels: &[(
+        String,
+        Option<crate::plot::polar::PolarPlot>,
+        Option<String>,
+    )],
+    diagnosed: &[crate::node::diagnosis::Diagnosed],
+    interval: f64,
+) -> crate::report::Report {
+    use crate::report::{Report, Section, Table};
+    let mut rep = Report::new(title);
+    for (name, polar, summary) in channels {
+        rep.push(Section::Heading(format!("Channel {name}")));
+        let text = Section::Paragraph(summary.clone().unwrap_or_else(|| {
+            "no vector test: no phase (the speed reference) or no learned baseline".into()
+        }));
+        match polar {
+            Some(p) => rep.push(Section::Row(vec![
+                Section::Figure(crate::report::polar::polar_figure(p)),
+                text,
+            ])),
+            None => rep.push(text),
+        };
+    }
+    let rows: Vec<Vec<String>> = diagnosed
+        .iter()
+        .map(|d| match &d.result {
+            Ok(x) => vec![
+                d.channel.clone(),
+                format!("{:.2}", x.time),
+                format!("{:.2}", x.onset),
+                x.samples.to_string(),
+                x.summary(interval),
+            ],
+            Err(e) => vec![
+                d.channel.clone(),
+                "-".into(),
+                "-".into(),
+                "-".into(),
+                e.clone(),
+            ],
+        })
+        .collect();
+    if !rows.is_empty() {
+        rep.table(Table::new(
+            "Diagnoses",
+            &[
+                "channel",
+                "time [s]",
+                "onset [s]",
+                "blocks",
+                "most probable cause; the set",
+            ],
+            rows,
+        ));
+    }
+    rep
 }
 
 /// `tracked.csv`: one row per block and channel; times in seconds since the recording's first log

@@ -40,7 +40,8 @@ pub struct Assessment {
     /// The change it would be: a relative change of its parameter (sensor drift: of the gain at
     /// the last measurement; flat line: of the level against the prediction) [-].
     pub size: Estimate,
-    /// It fits the data as well as the best one within the set level.
+    /// It fits the data as well as the best one within the set level (the most probable one is
+    /// always in the set it is reported with).
     pub in_set: bool,
     /// ln of its evidence [-].
     pub log_evidence: f64,
@@ -108,6 +109,12 @@ pub(crate) fn weigh(fits: &[Fit], config: &DiagnosisConfig) -> (Vec<Assessment>,
             .total_cmp(&a.probability)
             .then(b.max_log_likelihood.total_cmp(&a.max_log_likelihood))
     });
+    // The cause reported first is in the set it is reported with, even where a freer cause fits
+    // better than the level allows (an unbalance's two numbers absorbing the model's shape error
+    // where a one-number bearing change cannot, but paying more for them in evidence).
+    if let Some(top) = assessments.first_mut() {
+        top.in_set = true;
+    }
     let top = assessments
         .first()
         .map(|a| (a.hypothesis, a.subject.as_deref()));

@@ -41,32 +41,42 @@ impl PolarPlot {
         })
     }
 
+    /// The acceptance region's outline in display units: the outer arc, then the inner arc back.
+    pub fn sector(&self) -> Vec<(f64, f64)> {
+        let (f, _) = self.quantity.display();
+        let [lo, hi, centre, half] = self.region;
+        let arc = |r: f64, rev: bool| {
+            let n = 48;
+            (0..=n).map(move |k| {
+                let k = if rev { n - k } else { k };
+                let p = centre - half + 2.0 * half * k as f64 / n as f64;
+                (f * r * p.cos(), f * r * p.sin())
+            })
+        };
+        arc(hi, false).chain(arc(lo, true)).collect()
+    }
+
+    /// (time [s], in phase, quadrature) of every block in display units.
+    pub fn points_xy(&self) -> Vec<(f64, f64, f64)> {
+        let (f, _) = self.quantity.display();
+        self.points
+            .iter()
+            .map(|&(t, a, p)| (t, f * a * p.cos(), f * a * p.sin()))
+            .collect()
+    }
+
+    /// The time of the first vector alert (+∞ without any) [s].
+    pub fn first_alert(&self) -> f64 {
+        self.alerts.iter().copied().fold(f64::INFINITY, f64::min)
+    }
+
     fn draw(&self, root: &canvas::Area<'_>) -> Result<(), String> {
         let e = |e: DrawingAreaErrorKind<_>| e.to_string();
         let (f, unit) = self.quantity.display();
         let xy = |a: f64, p: f64| (f * a * p.cos(), f * a * p.sin());
         let [lo, hi, centre, half] = self.region;
-        // The sector's outline: the outer arc, then the inner arc back.
-        let arc = |r: f64, rev: bool| -> Vec<(f64, f64)> {
-            let n = 48;
-            (0..=n)
-                .map(|k| {
-                    let k = if rev { n - k } else { k };
-                    centre - half + 2.0 * half * k as f64 / n as f64
-                })
-                .map(|p| xy(r, p))
-                .collect()
-        };
-        let mut sector = arc(hi, false);
-        sector.extend(arc(lo, true));
-        let pts: Vec<(f64, f64, f64)> = self
-            .points
-            .iter()
-            .map(|&(t, a, p)| {
-                let (x, y) = xy(a, p);
-                (t, x, y)
-            })
-            .collect();
+        let sector = self.sector();
+        let pts = self.points_xy();
         // A square window around everything, with a margin.
         let all = sector
             .iter()
@@ -115,7 +125,7 @@ impl PolarPlot {
         outline.push(outline[0]);
         c.draw_series(std::iter::once(PathElement::new(outline, stroke(BLUE, 1))))
             .map_err(e)?;
-        let first_alert = self.alerts.iter().copied().fold(f64::INFINITY, f64::min);
+        let first_alert = self.first_alert();
         let (before, after): (Vec<_>, Vec<_>) = pts.iter().partition(|&&(t, _, _)| t < first_alert);
         c.draw_series(
             before

@@ -9,6 +9,7 @@ pub mod calibration;
 pub mod campbell;
 pub mod figure;
 mod page;
+pub mod polar;
 pub mod replay;
 
 pub use figure::Figure;

@@ -10,6 +10,7 @@ pub mod baseline;
 pub mod detector;
 pub mod diagnosis;
 pub mod studies;
+pub mod vector;
 
 use std::sync::Arc;
 

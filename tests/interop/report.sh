@@ -4,6 +4,7 @@
 # opens each in Debian's headless Chromium through Playwright and checks that it loads without
 # console or page errors and without a request off the machine, that every figure drew its traces,
 # that hovering a point shows a label, and that a screenshot (report.png) is not blank.
+# replay of a raw recording (its polar plots) too.
 # Needs /usr/bin/chromium (.ci/run installs it) and playwright + pillow in python3 (setup.sh).
 # REPORT_OUT=DIR keeps the reports and screenshots there.
 set -eu
@@ -32,6 +33,9 @@ run replay replay --input tests/data/sample.mcap --out "$OUT/replay"
 # A healthy run long enough to calibrate on (sample.csv is too short: 301 pairs).
 "$BIN" simulate --duration 20 --damping-loss 0 --out "$OUT/healthy.csv" >/dev/null
 run calibrate calibrate --input "$OUT/healthy.csv" --out "$OUT/calibrate"
+# A raw-signal recording with a keyphasor and a moved unbalance: the polar plots of the vector test.
+"$BIN" simulate --waveforms --damping-loss 0 --unbalance-turn-deg 2 --out "$OUT/raw.mcap" >/dev/null
+run raw replay --input "$OUT/raw.mcap" --out "$OUT/raw"
 python3 tests/interop/report_check.py campbell="$OUT/campbell" response="$OUT/response" uq="$OUT/uq" \
-  replay="$OUT/replay" calibrate="$OUT/calibrate"
+  replay="$OUT/replay" calibrate="$OUT/calibrate" raw="$OUT/raw"
 echo "report.sh: ok"

@@ -10,7 +10,7 @@ checks what a reader would see:
   "r/min", "Hz" and "ζ" in it);
 - a screenshot (report.png beside report.html) is not blank: many distinct colours, not all white.
 
-Usage: report_check.py KIND=DIR ... (KIND: campbell, response, uq, replay, calibrate, demo)
+Usage: report_check.py KIND=DIR ... (KIND: campbell, response, uq, replay, calibrate, demo, raw)
 """
 
 import os
@@ -29,6 +29,7 @@ EXPECTED = {
     "uq": ["PCE interval bounds", "MC min–max*", "PCE mean", "MC mean", "deterministic"],
     "replay": ["predicted band", "alarm threshold", "measured", "alarm raised", "predicted band (surrogate*"],
     "demo": ["predicted band", "alarm threshold", "measured", "alarm raised"],
+    "raw": ["acceptance region*", "blocks, at the reference speed", "blocks from the first vector alert", "the baseline"],
     "calibrate": [
         "prior band (configured boxes)",
         "calibrated band (posterior predictive)",
@@ -46,9 +47,15 @@ HOVER_WORDS = {
     "replay": ["s", "r/min", "µm"],
     "demo": ["s", "r/min", "µm"],
     "calibrate": ["r/min", "µm"],
+    "raw": ["s", "µm", "°"],
 }
 # The trace the mouse goes to, per kind; elsewhere the last trace with data.
-HOVER_TRACE = {"campbell": "critical speed", "replay": "measured", "demo": "measured"}
+HOVER_TRACE = {
+    "campbell": "critical speed",
+    "replay": "measured",
+    "demo": "measured",
+    "raw": "blocks, at the reference speed",
+}
 
 
 def fail(msg):

@@ -323,3 +323,57 @@ fn a_sensor_that_disagrees_with_the_others_is_named_and_a_load_is_not_a_sensor()
         "a sensor in the set: {across:?}"
     );
 }
+
+/// `validate-vector` on one plant (bounded; the full study is `validate-vector --plants 8`): every
+/// change of every class is alerted after it and not before, and the diagnosis across channels
+/// names it (with its sensor or order) first; no sensor change is taken for the machine; the
+/// block-level healthy runs raise no more vector alerts than the configured rate allows.
+#[test]
+fn validate_vector_names_every_change_on_one_plant() {
+    let dir = std::env::temp_dir().join(format!("gm-vector-study-{}", std::process::id()));
+    let out = bin()
+        .args([
+            "validate-vector",
+            "--plants",
+            "1",
+            "--block-hours",
+            "0.5",
+            "--out",
+        ])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(dir.join("vector_validation.json")).unwrap();
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let changes = v["changes"].as_object().unwrap();
+    assert_eq!(changes.len(), 8, "{text}");
+    for (name, t) in changes {
+        let n = |k: &str| t[k].as_u64().unwrap();
+        assert_eq!(n("runs"), 1, "{name}");
+        assert_eq!(n("false_alerts"), 0, "{name}: {t}");
+        assert_eq!(n("sensor_as_machine"), 0, "{name}: {t}");
+        if name == "healthy" {
+            assert_eq!(n("alerted"), 0, "{t}");
+            continue;
+        }
+        assert_eq!(n("alerted"), 1, "{name}: {t}");
+        assert_eq!(n("across_top"), 1, "{name}: {t}");
+        assert_eq!(n("across_set"), 1, "{name}: {t}");
+    }
+    // A probe's gain alone is one set with the 1X load; across channels it is the probe.
+    assert_eq!(changes["first_sensor_gain"]["alone_top"], 0, "{text}");
+    let blocks = &v["healthy_blocks"];
+    assert!(blocks["blocks"].as_u64().unwrap() > 50_000, "{blocks}");
+    for b in blocks["alerts_by_interval_s"].as_array().unwrap() {
+        let (n, allowed) = (
+            b["alerts"].as_f64().unwrap(),
+            b["allowed"].as_f64().unwrap(),
+        );
+        assert!(n <= allowed.max(0.0) * 3.0 + 2.0, "{b}");
+    }
+}
