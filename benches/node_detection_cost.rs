@@ -98,6 +98,7 @@ fn round(on_first: bool, secs: f64, domain: u16) -> [f64; 4] {
     let ctx = ros::context(&RosEnv {
         domain_id: domain,
         discovery_range: DiscoveryRange::Localhost,
+        static_peers: Vec::new(),
     })
     .unwrap();
     let mut node = ctx

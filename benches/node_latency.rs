@@ -128,6 +128,7 @@ fn main() {
     let ctx = ros::context(&RosEnv {
         domain_id: domain,
         discovery_range: DiscoveryRange::Localhost,
+        static_peers: Vec::new(),
     })
     .unwrap();
     let mut node = ctx

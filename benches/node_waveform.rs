@@ -83,6 +83,7 @@ fn main() {
     let ctx = ros::context(&RosEnv {
         domain_id: DOMAIN,
         discovery_range: DiscoveryRange::Localhost,
+        static_peers: Vec::new(),
     })
     .unwrap();
     let mut peer = ctx

@@ -675,11 +675,14 @@ pub enum DiscoveryRange {
 }
 
 /// What the ROS environment variables ask for.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq, Eq)]
 pub struct RosEnv {
     /// DDS domain, 0–232 [-].
     pub domain_id: u16,
     pub discovery_range: DiscoveryRange,
+    /// `ROS_STATIC_PEERS`: the hosts (addresses or names, as given) to announce to by unicast
+    /// besides the automatic discovery, unless that is `OFF`.
+    pub static_peers: Vec<String>,
 }
 
 impl RosEnv {
@@ -724,9 +727,31 @@ impl RosEnv {
             None if localhost_only => DiscoveryRange::Localhost,
             None => DiscoveryRange::SystemDefault,
         };
+        // Semicolon-separated, as rcl splits it; an entry with a space or a port is refused
+        // (an address or a host name only).
+        let mut static_peers = Vec::new();
+        for p in get("ROS_STATIC_PEERS").unwrap_or("").split(';') {
+            let p = p.trim();
+            if p.is_empty() {
+                continue;
+            }
+            let ip_like = p.parse::<std::net::IpAddr>().is_ok();
+            let host_like = p
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '.');
+            if !(ip_like || host_like) {
+                return Err(bad(
+                    "ROS_STATIC_PEERS",
+                    p,
+                    "each entry must be an IP address or a host name (entries separated by ';')",
+                ));
+            }
+            static_peers.push(p.to_string());
+        }
         Ok(RosEnv {
             domain_id,
             discovery_range,
+            static_peers,
         })
     }
 

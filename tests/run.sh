@@ -43,7 +43,7 @@ bash tests/interop/report.sh
 step "the node over DDS, with rclpy and DDS Security, inside a loopback-only network namespace"
 bash tests/interop/node.sh
 
-step "the node across a virtual network (namespaces, a bridge): partitions longer than a lease, loss"
+step "the node across a virtual network (namespaces, a bridge): partitions longer than a lease, loss, no multicast (static peers)"
 bash tests/interop/partition.sh
 
 step "a fleet of 5 node processes, one killed and restarted, inside a loopback-only network namespace"

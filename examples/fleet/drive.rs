@@ -86,6 +86,7 @@ pub fn run(
     let ctx = ros::context(&RosEnv {
         domain_id: domain,
         discovery_range: DiscoveryRange::Localhost,
+        static_peers: Vec::new(),
     })?;
     let mut node = ctx
         .new_node(

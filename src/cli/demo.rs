@@ -200,7 +200,7 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
         .context("node start-up")?
         .with_calibration(cfg.calibration)
         .with_tracking(cfg.tracking.clone());
-    let env = l.env;
+    let env = l.env.clone();
     let names = l.names.clone();
     say!(
         "DDS domain {}, {}",

@@ -68,16 +68,6 @@ impl Hypothesis {
         Hypothesis::SensorFlat,
     ];
 
-    /// What the vector diagnosis weighs (amplitude and phase, [`vector`]).
-    pub const VECTOR: [Hypothesis; 6] = [
-        Hypothesis::BearingDamping,
-        Hypothesis::BearingStiffness,
-        Hypothesis::MeshStiffness,
-        Hypothesis::Excitation,
-        Hypothesis::SensorGain,
-        Hypothesis::Unbalance,
-    ];
-
     /// The machine-readable name (diagnosis.json, the message).
     pub fn name(self) -> &'static str {
         match self {

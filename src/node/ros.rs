@@ -71,8 +71,46 @@ pub(crate) fn dds<E: std::fmt::Debug>(what: &str) -> impl FnOnce(E) -> NodeError
     move |e| NodeError::Dds(format!("{what}: {e:?}"))
 }
 
+/// The addresses of the `ROS_STATIC_PEERS` entries (`peers`), host names resolved; an entry
+/// that does not resolve is refused with its name.
+pub fn static_peer_addresses(peers: &[String]) -> Result<Vec<std::net::IpAddr>, NodeError> {
+    use std::net::ToSocketAddrs;
+    let mut out = Vec::new();
+    for p in peers {
+        let resolved: Vec<std::net::IpAddr> = match p.parse::<std::net::IpAddr>() {
+            Ok(ip) => vec![ip],
+            Err(_) => (p.as_str(), 0)
+                .to_socket_addrs()
+                .map_err(|e| NodeError::Dds(format!("ROS_STATIC_PEERS entry `{p}`: {e}")))?
+                .map(|a| a.ip())
+                .filter(std::net::IpAddr::is_ipv4)
+                .collect(),
+        };
+        if resolved.is_empty() {
+            return Err(NodeError::Dds(format!(
+                "ROS_STATIC_PEERS entry `{p}`: no IPv4 address"
+            )));
+        }
+        out.extend(resolved);
+    }
+    out.sort();
+    out.dedup();
+    Ok(out)
+}
+
+/// The local address this host sends to `peer` from (the route's source; no packet is sent),
+/// unless that is loopback.
+fn source_towards(peer: std::net::IpAddr) -> Option<std::net::IpAddr> {
+    let any: std::net::IpAddr = Ipv4Addr::UNSPECIFIED.into();
+    let s = std::net::UdpSocket::bind((any, 0)).ok()?;
+    s.connect((peer, 7400)).ok()?;
+    let ip = s.local_addr().ok()?.ip();
+    (!ip.is_loopback()).then_some(ip)
+}
+
 /// A Context for the environment: domain id, and loopback only when `ROS_LOCALHOST_ONLY=1` or
-/// `ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST|OFF`. No DDS Security.
+/// `ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST|OFF`; `ROS_STATIC_PEERS` announced to (and, on
+/// LOCALHOST, reachable from) unless OFF. No DDS Security.
 pub fn context(env: &RosEnv) -> Result<Context, NodeError> {
     context_for(env, &Resolved::Off)
 }
@@ -93,8 +131,23 @@ pub fn context_with_types(
     security: &Resolved,
 ) -> Result<(Context, TypesInUse), NodeError> {
     let mut b = DomainParticipantBuilder::new(env.domain_id);
+    // ROS_STATIC_PEERS: announced to by unicast unless discovery is OFF; on LOCALHOST the
+    // participant then also shows the address it reaches each peer from (else the peer would
+    // answer to its own loopback).
+    let peers = if env.discovery_range == crate::ros_args::DiscoveryRange::Off {
+        Vec::new()
+    } else {
+        static_peer_addresses(&env.static_peers)?
+    };
     if env.localhost_only() {
-        b = b.with_only_networks([Ipv4Addr::LOCALHOST]);
+        let mut nets: Vec<std::net::IpAddr> = vec![Ipv4Addr::LOCALHOST.into()];
+        nets.extend(peers.iter().filter_map(|&p| source_towards(p)));
+        nets.sort();
+        nets.dedup();
+        b = b.with_only_networks(nets);
+    }
+    if !peers.is_empty() {
+        b = b.with_static_peers(peers);
     }
     #[cfg(feature = "security")]
     if let Resolved::Secure(e) = security {

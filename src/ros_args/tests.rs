@@ -260,8 +260,29 @@ fn environment() {
         ("ROS_DOMAIN_ID", "x"),
         ("ROS_LOCALHOST_ONLY", "yes"),
         ("ROS_AUTOMATIC_DISCOVERY_RANGE", "LAN"),
+        ("ROS_STATIC_PEERS", "10.0.0.2:7400"),
+        ("ROS_STATIC_PEERS", "a host"),
     ] {
         let e = RosEnv::from_vars(&env(&[(k, v)])).unwrap_err().to_string();
         assert!(e.contains(k) && e.contains(v), "{e}");
     }
+}
+
+/// `ROS_STATIC_PEERS` as rcl splits it: semicolons, blanks around entries and empty entries
+/// ignored, addresses and host names kept as given.
+#[test]
+fn static_peers() {
+    let e = RosEnv::from_vars(&env(&[(
+        "ROS_STATIC_PEERS",
+        " 192.168.0.1; remote.example.com;;fd00::2 ;",
+    )]))
+    .unwrap();
+    assert_eq!(
+        e.static_peers,
+        vec!["192.168.0.1", "remote.example.com", "fd00::2"]
+    );
+    assert!(RosEnv::from_vars(&env(&[]))
+        .unwrap()
+        .static_peers
+        .is_empty());
 }

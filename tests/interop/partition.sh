@@ -6,6 +6,7 @@
 # frames are dropped; after each heal the node must serve again by itself. Twice: a CycloneDDS plant
 # with an rclpy (FastDDS) subscriber, and the other way round, both with a 3 s lease so that the
 # partitions can be short (benches/network.sh runs the DDS defaults with longer ones).
+# Then a network without multicast and ROS_STATIC_PEERS (tests/net/static_peers.py).
 # Needs root, iproute2 and nftables, and the venv of tests/interop/setup.sh (rclpy, cyclonedds).
 set -eu
 cd "$(dirname "$0")/../.."
@@ -17,3 +18,6 @@ for pair in "cyclone rclpy" "rclpy cyclone"; do
   python3 tests/net/partition.py --bin target/release/gearbox_monitor --python "$PY" \
     --plant "$1" --sub "$2" --lease 3 --cut 10 --recover 15 --loss 10 --loss-time 10
 done
+# A bridge that drops every multicast frame: discovery only through ROS_STATIC_PEERS (the node's
+# own unicast announcements, and the peers'), on SUBNET and on LOCALHOST; without them nothing.
+python3 tests/net/static_peers.py --bin target/release/gearbox_monitor --python "$PY"

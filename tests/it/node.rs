@@ -179,6 +179,7 @@ pub fn peer_node_secured(
     let env = RosEnv {
         domain_id: domain,
         discovery_range: gearbox_monitor::ros_args::DiscoveryRange::Localhost,
+        static_peers: Vec::new(),
     };
     let ctx = ros::context_for(&env, security).unwrap();
     let node = ctx

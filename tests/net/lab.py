@@ -139,3 +139,15 @@ def wait_until(pred, timeout, step=0.05):
             return True
         time.sleep(step)
     return pred()
+
+
+def stop_all(node, peers, log):
+    """Stops the peers, then the node (SIGTERM, SIGKILL after 10 s), and closes the node's log."""
+    for p in peers:
+        p.stop()
+    node.terminate()
+    try:
+        node.wait(10)
+    except Exception:
+        node.kill()
+    log.close()

@@ -27,7 +27,7 @@ import threading
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from lab import Lab, wait_until  # noqa: E402
+from lab import Lab, stop_all, wait_until  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 
@@ -155,14 +155,7 @@ def main():
                 ok = ok and r["recovered"]
                 print(f"{sc}: {json.dumps(r)}", file=sys.stderr, flush=True)
         finally:
-            for p in (plant, sub):
-                p.stop()
-            node.terminate()
-            try:
-                node.wait(10)
-            except Exception:
-                node.kill()
-            node_log.close()
+            stop_all(node, (plant, sub), node_log)
     result["passed"] = ok
     print(json.dumps(result, indent=1))
     if not ok:

@@ -73,6 +73,7 @@ impl CalPeer {
         let ctx = ros::context(&RosEnv {
             domain_id: domain,
             discovery_range: DiscoveryRange::Localhost,
+            static_peers: Vec::new(),
         })
         .unwrap();
         let mut node = ctx

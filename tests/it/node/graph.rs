@@ -67,6 +67,7 @@ fn an_incompatible_writer_is_warned_about_as_rclcpp_does() {
     let env = RosEnv {
         domain_id: domain,
         discovery_range: gearbox_monitor::ros_args::DiscoveryRange::Localhost,
+        static_peers: Vec::new(),
     };
     let ctx = ros::context_for(&env, &gearbox_monitor::security::Resolved::Off).unwrap();
     let mut watcher = ctx

@@ -159,6 +159,7 @@ impl ParamPeer {
         let env = RosEnv {
             domain_id: domain,
             discovery_range: DiscoveryRange::Localhost,
+            static_peers: Vec::new(),
         };
         let ctx = ros::context(&env).unwrap();
         let node = ctx

@@ -318,6 +318,7 @@ fn permissions_that_do_not_grant_a_topic_are_enforced() {
     let env = RosEnv {
         domain_id: domain,
         discovery_range: gearbox_monitor::ros_args::DiscoveryRange::Localhost,
+        static_peers: Vec::new(),
     };
     let e = ros::context_for(
         &env,
