@@ -452,9 +452,9 @@ fn vector_summary(r: &WaveformReplay, i: usize, model: &Arc<dyn BandModel>) -> O
     Some(line)
 }
 
-/// Every diagnosis the tracked channels asked for during the replay (the band's test's, and the
-/// vector test's on `<channel>/vector`), run in order on each channel's own rotor: the node's
-/// logic and schedule, offline.
+/// Every diagnosis the tracked channels asked for during the replay (the band's test's, the
+/// vector test's on `<channel>/vector`, and those across channels), run in order on each
+/// channel's own rotor: the node's logic and schedule, offline.
 fn tracked_diagnoses(
     r: &WaveformReplay,
     builders: &[Arc<crate::surrogate::RotorBandBuilder>],
@@ -463,14 +463,11 @@ fn tracked_diagnoses(
         .iter()
         .flat_map(|b| {
             b.output.diagnoses.iter().map(move |q| {
-                // The channel's own rotor, or each part's across channels.
-                let on: Vec<&dyn BandModelBuilder> = match q.channels() {
-                    v if v.is_empty() => vec![&*builders[b.output.channel]],
-                    v => v
-                        .iter()
-                        .map(|&i| &*builders[i] as &dyn BandModelBuilder)
-                        .collect(),
-                };
+                let on: Vec<&dyn BandModelBuilder> = q
+                    .runs_on(b.output.channel)
+                    .into_iter()
+                    .map(|i| &*builders[i] as &dyn BandModelBuilder)
+                    .collect();
                 crate::node::diagnosis::run_request(&on, q)
             })
         })

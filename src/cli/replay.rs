@@ -1,7 +1,9 @@
 //! `gearbox_monitor replay --input FILE --out DIR`: the node's monitor over recorded telemetry
 //! (CSV or rosbag2 MCAP), offline and deterministic; writes `predictions.csv`, `alarms.csv`,
 //! `detections.csv` (the early warnings), `diagnosis.json` (what each change is, by
-//! crate::diagnosis), `replay.svg` and the interactive `report.html`.
+//! crate::diagnosis), `replay.svg` and the interactive `report.html`; of a raw-signal recording
+//! (crate::cli::raw) `tracked.csv`, `detections.csv`, `polar_<channel>.svg`, `diagnosis.json` and
+//! `report.html` with the polar plots.
 
 use super::out::say;
 use std::path::PathBuf;

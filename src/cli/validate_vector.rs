@@ -99,7 +99,7 @@ impl Change {
     /// `simulate --waveforms` flags of the change (`sensors`: the configuration's, in order).
     fn flags(self, sensors: &[String]) -> Vec<String> {
         let gain = |k: usize| format!("{}=1.05", sensors.get(k).map_or("", String::as_str));
-        let v: Vec<String> = match self {
+        match self {
             Change::Healthy => vec!["--damping-loss".into(), "0".into()],
             Change::DampingLoss => vec!["--damping-loss".into(), "0.05".into()],
             Change::StiffnessLoss | Change::StiffnessGain => vec![
@@ -131,8 +131,7 @@ impl Change {
                 "--sensor-gain".into(),
                 gain(usize::from(self == Change::SecondSensorGain)),
             ],
-        };
-        v
+        }
     }
 
     /// The cause a diagnosis should name: its hypothesis and, across channels, its subject.

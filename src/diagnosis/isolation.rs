@@ -29,8 +29,6 @@ use super::{DiagnosisConfig, Hypothesis};
 
 /// One channel of a diagnosis across channels.
 pub struct Part<'a> {
-    /// Its name (the subject of nothing: for the caller's report).
-    pub channel: &'a str,
     /// The sensor it is read from.
     pub sensor: &'a str,
     /// The order of the pinion speed it tracks [-].
@@ -281,7 +279,6 @@ mod tests {
             .zip(w)
             .zip(&rotors)
             .map(|((c, w), r)| Part {
-                channel: "",
                 sensor: c.0,
                 order: c.1,
                 window: w,

@@ -101,7 +101,8 @@ pub struct VectorChangeEstimate {
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct VectorDiagnosis {
     pub diagnosis: Diagnosis,
-    /// What the unbalance hypothesis estimates the load vector did.
+    /// What the unbalance hypothesis estimates the load vector did (of the lowest order, across
+    /// channels).
     pub unbalance: VectorChangeEstimate,
 }
 
@@ -201,7 +202,6 @@ pub fn diagnose_vector(
 ) -> VectorDiagnosis {
     super::isolation::isolate(
         &[super::isolation::Part {
-            channel: "",
             sensor: "",
             order: 1.0,
             window,

@@ -67,11 +67,12 @@ impl DiagnosisRequest {
         }
     }
 
-    /// The tracked channels whose builders it runs on, in order (none: the channel's own).
-    pub fn channels(&self) -> Vec<usize> {
+    /// The tracked channels whose builders it runs on, in order: `own` (the channel that asked),
+    /// or each part's across channels.
+    pub fn runs_on(&self, own: usize) -> Vec<usize> {
         match &self.asked {
             Asked::Channels(parts) => parts.iter().map(|p| p.channel).collect(),
-            _ => Vec::new(),
+            _ => vec![own],
         }
     }
 }
@@ -231,7 +232,6 @@ fn across_channels(
         .iter()
         .zip(&rotors)
         .map(|(p, r)| crate::diagnosis::isolation::Part {
-            channel: "",
             sensor: &p.sensor,
             order: p.order,
             window: &p.window,

@@ -210,14 +210,10 @@ impl TrackingIo {
             out.vector
                 .extend(o.vector.iter().map(|e| (name.clone(), *e)));
             for r in o.diagnoses {
-                // The channel's own builder, or each part's across channels.
-                let on: Vec<usize> = match r.channels() {
-                    v if v.is_empty() => vec![o.channel],
-                    v => v,
-                };
-                let builders = on
-                    .iter()
-                    .map(|&i| self.channels[i].diagnose_with.clone())
+                let builders = r
+                    .runs_on(o.channel)
+                    .into_iter()
+                    .map(|i| self.channels[i].diagnose_with.clone())
                     .collect();
                 out.diagnoses.push((builders, r));
             }

@@ -189,8 +189,8 @@ pub struct TrackedOutput {
     pub alarm_changed: bool,
     /// What the channel's early warning raised and cleared on this block.
     pub warnings: Vec<crate::node::early_warning::Warning>,
-    /// The diagnoses of its changes due on this block (the band's test's, and the vector test's
-    /// on the channel `<name>/vector`).
+    /// The diagnoses due on this block: of its changes (the band's test's, and the vector test's
+    /// on the channel `<name>/vector`), and the one across channels (`all/vector`).
     pub diagnoses: Vec<DiagnosisRequest>,
     /// What the channel's vector test (with a keyphasor) raised and cleared on this block.
     pub vector: Vec<VectorEvent>,
