@@ -416,7 +416,8 @@ pub fn parse_yaml_value(text: &str) -> Result<ParamValue, String> {
     yaml_to_param(&v)
 }
 
-fn yaml_to_param(v: &serde_yaml_ng::Value) -> Result<ParamValue, String> {
+/// A YAML value as a parameter value (as a `ros__parameters` file gives it).
+pub fn yaml_to_param(v: &serde_yaml_ng::Value) -> Result<ParamValue, String> {
     use serde_yaml_ng::Value as Y;
     Ok(match v {
         Y::Bool(b) => ParamValue::Bool(*b),

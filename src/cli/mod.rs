@@ -13,6 +13,8 @@ pub mod demo;
 pub mod demo_raw;
 pub mod diagnose;
 #[cfg(feature = "ros")]
+pub mod fleet;
+#[cfg(feature = "ros")]
 pub mod install;
 #[cfg(feature = "security")]
 pub mod keystore;
@@ -25,6 +27,7 @@ pub mod response;
 #[cfg(feature = "ros")]
 pub mod run;
 pub mod simulate;
+pub mod surrogate_cache;
 pub mod uq;
 pub mod validate;
 pub mod validate_detection;

@@ -16,8 +16,8 @@ use std::time::Instant;
 use anyhow::Context;
 use clap::Args;
 
-use super::bands::node_builder;
 use super::common::{calibration_path, load_config};
+use super::surrogate_cache::cached_node_builder;
 use crate::node::launch::{check_names, launch};
 use crate::ros_args::{parse_ros_args, NameResolver};
 use crate::units;
@@ -32,6 +32,14 @@ pub struct RunArgs {
     /// `configure`, publishes once `activate`d (`ros2 lifecycle set`, lifecycle_msgs services).
     #[arg(long)]
     pub managed: bool,
+    /// Keep the built surrogate in DIR, keyed by the model's fingerprint, and start from it when
+    /// it is there and sound (a corrupt or foreign file is refused and rebuilt).
+    #[arg(long, value_name = "DIR")]
+    pub surrogate_cache: Option<PathBuf>,
+    /// A container of gearboxes: every gearbox of FLEET.yaml a node of its own on one DDS
+    /// participant, loadable and unloadable with `ros2 component load/unload`.
+    #[arg(long, value_name = "FLEET.yaml", conflicts_with_all = ["config", "managed"])]
+    pub fleet: Option<PathBuf>,
 }
 
 /// `~/rest` → `$HOME/rest` (a quoted `--params-file ~/p.yaml` reaches us unexpanded).
@@ -44,6 +52,9 @@ fn expand_home(p: &Path, env: &HashMap<String, String>) -> PathBuf {
 
 /// Runs the node with the contents of the `--ros-args` blocks `ros_args`.
 pub fn run(args: RunArgs, ros_args: &[String]) -> anyhow::Result<()> {
+    if let Some(fleet) = &args.fleet {
+        return super::fleet::run_fleet(fleet, args.surrogate_cache.as_deref(), ros_args);
+    }
     let cfg = load_config(args.config.as_deref())?;
     let ros = parse_ros_args(ros_args).context("--ros-args")?;
     let env: HashMap<String, String> = std::env::vars().collect();
@@ -83,8 +94,8 @@ pub fn run(args: RunArgs, ros_args: &[String]) -> anyhow::Result<()> {
     // that signals at the start-up line) is not lost.
     let mut stop = Box::pin(rt.block_on(async { stop_signal() })?);
     let built = rt.block_on(async {
-        let cfg = cfg.clone();
-        let build = tokio::task::spawn_blocking(move || node_builder(&cfg));
+        let (cfg, dir) = (cfg.clone(), args.surrogate_cache.clone());
+        let build = tokio::task::spawn_blocking(move || cached_node_builder(&cfg, dir.as_deref()));
         tokio::select! {
             r = build => r.context("the surrogate build thread").map(Some),
             sig = &mut stop => {
@@ -97,7 +108,7 @@ pub fn run(args: RunArgs, ros_args: &[String]) -> anyhow::Result<()> {
         rt.shutdown_background();
         return Ok(());
     };
-    let (builder, mut settings) = built?;
+    let (builder, mut settings, origin) = built?;
     // A relative calibration file in the config is relative to the config file.
     if let Some(p) = calibration_path(&cfg, args.config.as_deref()) {
         settings.calibration.file = p.display().to_string();
@@ -129,7 +140,8 @@ pub fn run(args: RunArgs, ros_args: &[String]) -> anyhow::Result<()> {
         );
     } else {
         tell!(
-            "gearbox_monitor: {where_}; surrogate over {lo:.0}–{hi:.0} r/min, {grid} grid speeds, built in {secs:.2} s"
+            "gearbox_monitor: {where_}; surrogate over {lo:.0}–{hi:.0} r/min, {grid} grid speeds, {} in {secs:.2} s",
+            origin.describe()
         );
     }
     rt.block_on(async {
@@ -146,7 +158,7 @@ pub fn run(args: RunArgs, ros_args: &[String]) -> anyhow::Result<()> {
 
 /// Resolves with the signal's name at the first SIGINT, SIGTERM or SIGHUP. The handlers are
 /// installed when this is called, so a signal that arrives before the future is polled is kept.
-fn stop_signal() -> anyhow::Result<impl std::future::Future<Output = &'static str>> {
+pub(super) fn stop_signal() -> anyhow::Result<impl std::future::Future<Output = &'static str>> {
     use tokio::signal::unix::{signal, SignalKind};
     let handler = |kind: SignalKind, name: &str| {
         signal(kind).with_context(|| format!("installing the {name} handler"))

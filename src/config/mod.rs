@@ -6,6 +6,7 @@
 
 pub mod budget;
 pub mod calibration;
+pub mod fleet;
 pub mod model;
 pub mod node;
 pub mod node_params;

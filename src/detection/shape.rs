@@ -31,6 +31,22 @@ pub struct VectorShape {
     excitation: f64,
 }
 
+/// A [`VectorShape`]'s numbers as stored (the surrogate cache, `src/surrogate/prepared.rs`):
+/// [`VectorShape::from_parts`] checks them on the way back, so a damaged file cannot make one.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ShapeParts {
+    /// Increasing speeds [rad/s].
+    pub speeds: Vec<f64>,
+    /// ln X at the operating point [ln m, rad].
+    pub centre: Vec<[f64; 2]>,
+    /// Each corner's ln X less the centre's [-, rad].
+    pub corners: Vec<Vec<[f64; 2]>>,
+    /// Interpolation error per grid interval [-, rad].
+    pub interpolation: Vec<[f64; 2]>,
+    /// The factor on the first load it was formed at [-].
+    pub excitation: f64,
+}
+
 /// The shape at one speed.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ShapeAt {
@@ -113,6 +129,62 @@ impl VectorShape {
             corners,
             interpolation,
             excitation: 1.0,
+        })
+    }
+
+    /// Its numbers, to store.
+    pub fn to_parts(&self) -> ShapeParts {
+        ShapeParts {
+            speeds: self.speeds.clone(),
+            centre: self.centre.clone(),
+            corners: self.corners.clone(),
+            interpolation: self.interpolation.clone(),
+            excitation: self.excitation,
+        }
+    }
+
+    /// A shape from stored numbers, refused (with what is wrong) unless they are one: at least
+    /// two increasing finite speeds, a centre and every corner at each of them, an interpolation
+    /// bound per interval, all finite, and a positive excitation factor.
+    pub fn from_parts(p: ShapeParts) -> Result<Self, String> {
+        let n = p.speeds.len();
+        let finite = |v: &[[f64; 2]]| v.iter().flatten().all(|x| x.is_finite());
+        if n < 2 || !p.speeds.windows(2).all(|w| w[0].is_finite() && w[1] > w[0]) {
+            return Err(format!("shape speeds: {n} speeds, not increasing"));
+        }
+        if p.centre.len() != n || !finite(&p.centre) {
+            return Err(format!(
+                "shape centre: {} values for {n} speeds, or not finite",
+                p.centre.len()
+            ));
+        }
+        if let Some((k, c)) = p
+            .corners
+            .iter()
+            .enumerate()
+            .find(|(_, c)| c.len() != n || !finite(c))
+        {
+            return Err(format!(
+                "shape corner {k}: {} values for {n} speeds, or not finite",
+                c.len()
+            ));
+        }
+        if p.interpolation.len() != n - 1 || !finite(&p.interpolation) {
+            return Err(format!(
+                "shape interpolation: {} values for {} intervals, or not finite",
+                p.interpolation.len(),
+                n - 1
+            ));
+        }
+        if !(p.excitation.is_finite() && p.excitation > 0.0) {
+            return Err(format!("shape excitation = {}: needs > 0", p.excitation));
+        }
+        Ok(VectorShape {
+            speeds: p.speeds,
+            centre: p.centre,
+            corners: p.corners,
+            interpolation: p.interpolation,
+            excitation: p.excitation,
         })
     }
 

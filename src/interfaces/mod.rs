@@ -5,7 +5,7 @@
 //! `~/get_type_description` from them (docs/design.md §ROS graph).
 //!
 //! Our own `gearbox_monitor_msgs` are the files of `msg/msg/`; the standard ones are Jazzy's
-//! files, copied unchanged into `src/interfaces/defs/` (Apache-2.0, from ros2/rcl_interfaces,
+//! files, copied unchanged into `src/interfaces/defs/` (Apache-2.0, from ros2/rcl_interfaces (composition_interfaces among them),
 //! ros2/common_interfaces, ros2/rmw_dds_common; the type hashes depend on them being exact).
 
 pub mod description;
@@ -82,6 +82,9 @@ pub const SOURCES: &[&[Source]] = &[
     standard!(
         "builtin_interfaces" msg "Duration",
         "builtin_interfaces" msg "Time",
+        "composition_interfaces" srv "ListNodes",
+        "composition_interfaces" srv "LoadNode",
+        "composition_interfaces" srv "UnloadNode",
         "diagnostic_msgs" msg "DiagnosticArray",
         "diagnostic_msgs" msg "DiagnosticStatus",
         "diagnostic_msgs" msg "KeyValue",

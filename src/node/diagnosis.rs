@@ -13,6 +13,7 @@ use crate::detection::Predictive;
 use crate::diagnosis::{Diagnosis, DiagnosisConfig, Observation, Window};
 use crate::node::band::{BandModel, BandModelBuilder};
 use crate::node::early_warning::Warning;
+use crate::node::pool::WorkerPool;
 
 /// A diagnosis to run.
 #[derive(Debug, Clone, PartialEq)]
@@ -247,49 +248,38 @@ pub type OnDiagnosed = Box<dyn Fn(Diagnosed) + Send + Sync>;
 struct Queue {
     jobs: VecDeque<(Vec<Arc<dyn BandModelBuilder>>, DiagnosisRequest)>,
     stop: bool,
+    /// A pool job is taking requests off the queue.
+    running: bool,
 }
 
-/// The diagnosis thread. Drop stops it (after the diagnosis it is running).
+/// The diagnosis worker: its queue, and a job on the worker pool while the queue is not empty.
+/// Drop stops it (after the diagnosis it is running).
 pub struct DiagnosisWorker {
     shared: Arc<(Mutex<Queue>, Condvar)>,
-    thread: Option<std::thread::JoinHandle<()>>,
+    notify: Arc<OnDiagnosed>,
+    pool: Arc<WorkerPool>,
 }
 
 impl DiagnosisWorker {
+    /// A worker on a pool of its own (one thread).
     pub fn start(notify: OnDiagnosed) -> Result<Self, String> {
-        let shared = Arc::new((
-            Mutex::new(Queue {
-                jobs: VecDeque::new(),
-                stop: false,
-            }),
-            Condvar::new(),
-        ));
-        let s2 = shared.clone();
-        let thread = std::thread::Builder::new()
-            .name("diagnosis".into())
-            .spawn(move || loop {
-                let job = {
-                    let (m, cv) = &*s2;
-                    let mut q = m.lock().unwrap_or_else(|e| e.into_inner());
-                    while q.jobs.is_empty() && !q.stop {
-                        q = cv.wait(q).unwrap_or_else(|e| e.into_inner());
-                    }
-                    if q.stop {
-                        return;
-                    }
-                    q.jobs.pop_front()
-                };
-                if let Some((builders, request)) = job {
-                    let builders: Vec<&dyn BandModelBuilder> =
-                        builders.iter().map(|b| &**b).collect();
-                    notify(run_request(&builders, &request));
-                }
-            })
-            .map_err(|e| format!("cannot start the diagnosis thread: {e}"))?;
-        Ok(DiagnosisWorker {
-            shared,
-            thread: Some(thread),
-        })
+        Ok(Self::start_in(&WorkerPool::new(1)?, notify))
+    }
+
+    /// A worker whose diagnoses run on `pool`.
+    pub fn start_in(pool: &Arc<WorkerPool>, notify: OnDiagnosed) -> Self {
+        DiagnosisWorker {
+            shared: Arc::new((
+                Mutex::new(Queue {
+                    jobs: VecDeque::new(),
+                    stop: false,
+                    running: false,
+                }),
+                Condvar::new(),
+            )),
+            notify: Arc::new(notify),
+            pool: pool.clone(),
+        }
     }
 
     /// Queues `request` for `builders` ([`run_request`]); a request of the same channel still
@@ -299,19 +289,39 @@ impl DiagnosisWorker {
         let mut q = m.lock().unwrap_or_else(|e| e.into_inner());
         q.jobs.retain(|(_, r)| r.channel != request.channel);
         q.jobs.push_back((builders, request));
+        if !q.running && !q.stop {
+            q.running = true;
+            let (shared, notify) = (self.shared.clone(), self.notify.clone());
+            self.pool.spawn(move || loop {
+                let job = {
+                    let (m, cv) = &*shared;
+                    let mut q = m.lock().unwrap_or_else(|e| e.into_inner());
+                    match (q.stop, q.jobs.pop_front()) {
+                        (false, Some(j)) => j,
+                        _ => {
+                            q.running = false;
+                            cv.notify_all();
+                            return;
+                        }
+                    }
+                };
+                let (builders, request) = job;
+                let builders: Vec<&dyn BandModelBuilder> = builders.iter().map(|b| &**b).collect();
+                notify(run_request(&builders, &request));
+            });
+        }
         cv.notify_all();
     }
 }
 
 impl Drop for DiagnosisWorker {
     fn drop(&mut self) {
-        {
-            let (m, cv) = &*self.shared;
-            m.lock().unwrap_or_else(|e| e.into_inner()).stop = true;
-            cv.notify_all();
-        }
-        if let Some(t) = self.thread.take() {
-            let _ = t.join();
+        let (m, cv) = &*self.shared;
+        let mut q = m.lock().unwrap_or_else(|e| e.into_inner());
+        q.stop = true;
+        q.jobs.clear();
+        while q.running {
+            q = cv.wait(q).unwrap_or_else(|e| e.into_inner());
         }
     }
 }

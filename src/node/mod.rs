@@ -12,6 +12,7 @@ pub mod journal;
 pub mod launch;
 pub mod lifecycle;
 pub mod monitor;
+pub mod pool;
 pub mod rotor;
 pub mod tracked;
 pub mod tracked_vector;
@@ -28,6 +29,8 @@ pub mod ros;
 pub mod ros_alert;
 #[cfg(feature = "ros")]
 pub mod ros_calibration;
+#[cfg(feature = "ros")]
+pub mod ros_container;
 #[cfg(feature = "ros")]
 pub mod ros_lifecycle;
 #[cfg(feature = "ros")]

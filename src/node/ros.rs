@@ -45,8 +45,9 @@ use crate::node::clock::{NodeClock, TimeSource};
 use crate::node::commissioning::Commissioner;
 use crate::node::journal::{Journal, Recovered};
 use crate::node::launch::Launch;
+use crate::node::pool::WorkerPool;
 use crate::node::ros_loop::{Event, EventLoop};
-use crate::node::ros_setup::{build_core, make_node, wire};
+use crate::node::ros_setup::{build_core, make_node, wire, Core};
 use crate::node::ros_types::TypesInUse;
 use crate::ros_args::{ParamValue, RosEnv};
 use crate::security::Resolved;
@@ -272,7 +273,7 @@ pub(crate) fn topic_name(full: &str) -> Result<Name, NodeError> {
 /// Runs the node until `shutdown` resolves (or, managed, until its `shutdown` transition). A
 /// plain node builds its first surrogate before it appears on the network (a failure there is
 /// an error); a managed one appears Unconfigured and builds at `configure`. Later rebuilds run
-/// on their own thread.
+/// on a worker pool of its own ([`NODE_WORKERS`] threads).
 ///
 /// The future is not `Send` (ros2-client's subscription streams are not): drive it with
 /// `Runtime::block_on` (or inside a `LocalSet`); it runs its own tasks on a `LocalSet`.
@@ -286,6 +287,19 @@ pub async fn run(
         .await
 }
 
+/// The worker threads of one node run on its own (rebuilds, calibrations, diagnoses of every
+/// channel) [-].
+pub const NODE_WORKERS: usize = 2;
+
+/// What every node of a process shares: one DDS participant, the types its endpoints use, and
+/// the worker pool (docs/design.md §Fleet).
+#[derive(Clone)]
+pub struct Host {
+    pub ctx: Context,
+    pub types: TypesInUse,
+    pub pool: Arc<WorkerPool>,
+}
+
 /// What the node starts with, beside the surrogate.
 pub(crate) struct Start {
     pub launch: Launch,
@@ -297,15 +311,20 @@ pub(crate) struct Start {
     pub recovered: Option<Recovered>,
     /// DDS Security as resolved before anything was built.
     pub security: Resolved,
+    /// Where its rebuilds, calibrations and diagnoses run.
+    pub pool: Arc<WorkerPool>,
 }
 
-async fn run_local(
+/// Everything a node needs before its surrogate is built: DDS Security resolved first (an
+/// enforced enclave that is missing stops the node before the build, naming what is missing),
+/// its clock, and its alarm journal, opened first (a journal that cannot be written is an
+/// error before anything is built; a latch held when the node last stopped is held again from
+/// the first message on).
+pub(crate) fn prepare(
     launch: Launch,
     builder: Arc<dyn BandModelBuilder>,
-    shutdown: impl Future<Output = ()>,
-) -> Result<(), NodeError> {
-    // DDS Security first: an enforced enclave that is missing stops the node before the
-    // surrogate build, naming what is missing.
+    pool: Arc<WorkerPool>,
+) -> Result<Start, NodeError> {
     let security = crate::security::resolve(&launch.security, cfg!(feature = "security"))
         .map_err(|e| NodeError::Security(e.to_string()))?;
     let settings = &launch.settings;
@@ -317,9 +336,6 @@ async fn run_local(
         },
         0.0,
     );
-    // The alarm journal: opened first (a journal that cannot be written is an error before
-    // anything is built); a latch held when the node last stopped is held again from the first
-    // message on.
     let (journal, recovered) = if settings.journal_file.is_empty() {
         (None, None)
     } else {
@@ -327,7 +343,7 @@ async fn run_local(
             Journal::open(Path::new(&settings.journal_file)).map_err(NodeError::Journal)?;
         (Some(j), Some(r))
     };
-    let start = Start {
+    Ok(Start {
         launch,
         builder,
         started: Instant::now(),
@@ -336,17 +352,58 @@ async fn run_local(
         journal,
         recovered,
         security,
-    };
+        pool,
+    })
+}
+
+async fn run_local(
+    launch: Launch,
+    builder: Arc<dyn BandModelBuilder>,
+    shutdown: impl Future<Output = ()>,
+) -> Result<(), NodeError> {
+    let pool = WorkerPool::new(NODE_WORKERS).map_err(NodeError::Surrogate)?;
+    let start = prepare(launch, builder, pool)?;
     if start.launch.managed {
         return super::ros_managed::run_managed(start, shutdown).await;
     }
-    let (tx, mut rx) = mpsc::unbounded_channel::<Event>();
+    let (tx, rx) = mpsc::unbounded_channel::<Event>();
     let l = &start.launch;
-    let core = build_core(&start.builder, &l.settings, &l.calibration, &tx)?;
+    let core = build_core(
+        &start.pool,
+        &start.builder,
+        &l.settings,
+        &l.calibration,
+        &tx,
+    )?;
     let (ctx, types) = context_with_types(&l.env, &start.security)?;
-    let (mut node, _shared) = make_node(&ctx, &types, &l.names, &l.settings, l.log, &tx)?;
+    let qos_watch = super::ros_setup::watch_qos(ctx.domain_participant(), vec![tx.clone()]);
+    let host = Host {
+        ctx,
+        types,
+        pool: start.pool.clone(),
+    };
+    let r = serve_plain(&host, start, core, tx, rx, shutdown, None).await;
+    qos_watch.abort();
+    r
+}
+
+/// A plain node on `host` whose core is built: creates it on the participant, wires its topics
+/// and services, and serves until `shutdown` resolves. `ready` is told (with the node's full
+/// name) once it serves.
+pub(crate) async fn serve_plain(
+    host: &Host,
+    start: Start,
+    core: Core,
+    tx: mpsc::UnboundedSender<Event>,
+    mut rx: mpsc::UnboundedReceiver<Event>,
+    shutdown: impl Future<Output = ()>,
+    ready: Option<tokio::sync::oneshot::Sender<String>>,
+) -> Result<(), NodeError> {
+    let l = &start.launch;
+    let (mut node, _shared) = make_node(&host.ctx, &host.types, &l.names, &l.settings, l.log, &tx)?;
     let now = start.clock.clone().now(start.t0.elapsed().as_secs_f64());
     let wiring = wire(
+        &start.pool,
         &mut node,
         &l.names,
         &l.settings,
@@ -355,14 +412,16 @@ async fn run_local(
         &tx,
         now,
     )?;
-    let qos_watch = super::ros_setup::watch_qos(ctx.domain_participant(), tx.clone());
     drop(tx);
+    let fqn = l.names.fqn();
     let mut el = EventLoop::assemble(node, core, wiring, start, false);
     el.start().await;
+    if let Some(r) = ready {
+        let _ = r.send(fqn);
+    }
     let mut shutdown = std::pin::pin!(shutdown);
     el.serve(&mut rx, &mut shutdown, None).await;
     el.info("shutting down");
-    qos_watch.abort();
     Ok(())
 }
 

@@ -41,7 +41,7 @@ pub(crate) async fn run_managed(
     let (mut node, shared) = make_node(&ctx, &types, &l.names, &l.settings, l.log, &tx)?;
     let fqn = l.names.fqn();
     let events = serve_lifecycle(&mut node, &fqn, ltx, |r| r).map_err(NodeError::Dds)?;
-    let qos_watch = crate::node::ros_setup::watch_qos(ctx.domain_participant(), tx.clone());
+    let qos_watch = crate::node::ros_setup::watch_qos(ctx.domain_participant(), vec![tx.clone()]);
     let log = crate::node::logger::NodeLog::new(
         l.log.level,
         &fqn,
@@ -93,13 +93,14 @@ pub(crate) async fn run_managed(
         let configuring = std::time::Instant::now();
         start.launch.settings = shared.lock().unwrap_or_else(|e| e.into_inner()).clone();
         let built = {
-            let (b, s, c, txc) = (
+            let (p, b, s, c, txc) = (
+                start.pool.clone(),
                 start.builder.clone(),
                 start.launch.settings.clone(),
                 start.launch.calibration,
                 tx.clone(),
             );
-            tokio::task::spawn_blocking(move || build_core(&b, &s, &c, &txc)).await
+            tokio::task::spawn_blocking(move || build_core(&p, &b, &s, &c, &txc)).await
         };
         let core = match built
             .map_err(|e| NodeError::Surrogate(format!("the build thread: {e}")))
@@ -120,6 +121,7 @@ pub(crate) async fn run_managed(
         let l = &start.launch;
         let unconfigured = node.entity_gids();
         let wiring = match wire(
+            &start.pool,
             &mut node,
             &l.names,
             &l.settings,
@@ -151,6 +153,7 @@ pub(crate) async fn run_managed(
             journal,
             recovered: start.recovered.take(),
             security: start.security.clone(),
+            pool: start.pool.clone(),
         };
         let mut el = EventLoop::assemble(node, core, wiring, next, true);
         el.start().await;

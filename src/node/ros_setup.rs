@@ -32,6 +32,7 @@ use crate::msgs::{
 use crate::node::band::{BandModelBuilder, SurrogateSlot};
 use crate::node::commissioning::Commissioner;
 use crate::node::diagnosis::DiagnosisWorker;
+use crate::node::pool::WorkerPool;
 use crate::node::ros_calibration::{read_store, serve_trigger, TriggerCommand};
 use crate::node::ros_loop::{Event, Publishers};
 use crate::node::ros_tracking::TrackingIo;
@@ -74,13 +75,15 @@ pub(crate) struct Core {
 /// Builds the first surrogate for `settings` (blocking: about a second for the rotor), starts
 /// the rebuild worker, whose results come back on `tx`, and loads a stored calibration.
 pub(crate) fn build_core(
+    pool: &Arc<WorkerPool>,
     builder: &Arc<dyn BandModelBuilder>,
     settings: &NodeSettings,
     calibration: &CalibrationConfig,
     tx: &mpsc::UnboundedSender<Event>,
 ) -> Result<Core, NodeError> {
     let txw = tx.clone();
-    let rebuilder = Rebuilder::start_with(
+    let rebuilder = Rebuilder::start_in(
+        pool,
         builder.clone(),
         settings.uncertain_params(),
         Some(Box::new(move |ev| {
@@ -111,10 +114,12 @@ pub(crate) fn build_core(
         }
     }
     let txd = tx.clone();
-    let diagnoser = DiagnosisWorker::start(Box::new(move |d| {
-        let _ = txd.send(Event::Diagnosed(Box::new(d)));
-    }))
-    .map_err(NodeError::Surrogate)?;
+    let diagnoser = DiagnosisWorker::start_in(
+        pool,
+        Box::new(move |d| {
+            let _ = txd.send(Event::Diagnosed(Box::new(d)));
+        }),
+    );
     Ok(Core {
         rebuilder,
         slot,
@@ -233,7 +238,7 @@ impl Drop for ClockInput {
 /// Without it the endpoints simply never matched, and nothing said why.
 pub(crate) fn watch_qos(
     dp: ros2_client::dds::rustdds::DomainParticipant,
-    tx: mpsc::UnboundedSender<Event>,
+    to: Vec<mpsc::UnboundedSender<Event>>,
 ) -> JoinHandle<()> {
     use ros2_client::dds::rustdds::{DomainParticipantStatusEvent as E, StatusEvented};
     tokio::task::spawn_local(async move {
@@ -280,7 +285,13 @@ pub(crate) fn watch_qos(
                 }
                 _ => continue,
             };
-            if tx.send(Event::IncompatibleQos(text)).is_err() {
+            // Every node of the participant is told (a container's gearboxes share one).
+            if to
+                .iter()
+                .filter(|tx| tx.send(Event::IncompatibleQos(text.clone())).is_ok())
+                .count()
+                == 0
+            {
                 break;
             }
         }
@@ -335,6 +346,7 @@ pub(crate) fn unlist_beyond(node: &mut Node, kept: &Listed) {
 /// subscriptions and the Trigger services; samples and calls go to the event loop on `tx`.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn wire(
+    pool: &Arc<WorkerPool>,
     node: &mut Node,
     names: &NameResolver,
     settings: &NodeSettings,
@@ -390,8 +402,15 @@ pub(crate) fn wire(
     }
 
     // The tracked channels: their surrogates are built before the node is discovered.
-    let tracking =
-        TrackingIo::create(node, names, tracking_cfg, builder.channels(), settings, now)?;
+    let tracking = TrackingIo::create(
+        pool,
+        node,
+        names,
+        tracking_cfg,
+        builder.channels(),
+        settings,
+        now,
+    )?;
 
     // Subscriptions, each forwarded into the event loop.
     let speed = names.resolve("shaft_speed");

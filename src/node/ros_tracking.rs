@@ -122,6 +122,7 @@ impl TrackingIo {
     /// Builds every channel's surrogate for `settings`' parameters (before the node appears on the
     /// network) and creates its topics; `None` without channels.
     pub fn create(
+        pool: &Arc<crate::node::pool::WorkerPool>,
         node: &mut Node,
         names: &NameResolver,
         cfg: &TrackingConfig,
@@ -142,7 +143,7 @@ impl TrackingIo {
                 inner: b,
                 calibration: calibration.clone(),
             });
-            let rebuilder = Rebuilder::start_with(b, params, None).map_err(|e| {
+            let rebuilder = Rebuilder::start_in(pool, b, params, None).map_err(|e| {
                 NodeError::Surrogate(format!("tracked channel `{}`: {e}", info.name))
             })?;
             fn publisher<M: serde::Serialize>(

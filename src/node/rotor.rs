@@ -24,7 +24,8 @@ use crate::uq::BoundKind;
 #[derive(Debug, Clone)]
 pub struct IdentifiedSurrogate {
     pub id: u64,
-    pub surrogate: SpeedSurrogate,
+    /// Shared by every gearbox of the model built for the same parameters.
+    pub surrogate: Arc<SpeedSurrogate>,
     /// The complex response along speed at the band's operating point and its spread over the
     /// box, for the vector test (docs/design.md §Detection); None if it could not be formed.
     pub shape: Option<Arc<VectorShape>>,
@@ -217,24 +218,15 @@ impl UncertainParams {
 }
 
 impl BandModelBuilder for RotorBandBuilder {
+    /// The shared build of these parameters (`src/surrogate/prepared.rs`), stamped `id`.
     fn build(&self, params: &UncertainParams, id: u64) -> Result<Arc<dyn BandModel>, String> {
-        let surrogate = self
-            .build_with_excitation(&params.intervals(), &params.excitation_interval())
+        let p = self
+            .prepare(&params.intervals(), &params.excitation_interval())
             .map_err(|e| e.to_string())?;
-        // On the band's own grid: its points are factorized already.
-        let shape = self
-            .vector_shape(
-                &surrogate.parameters,
-                surrogate.excitation.nominal,
-                surrogate.table.speeds(),
-            )
-            .ok()
-            .flatten()
-            .map(Arc::new);
         Ok(Arc::new(IdentifiedSurrogate {
             id,
-            surrogate,
-            shape,
+            surrogate: p.surrogate,
+            shape: p.shape,
         }))
     }
 
@@ -265,11 +257,20 @@ impl RotorNodeBuilder {
     pub fn tracked_channels(
         cfg: &crate::config::Config,
     ) -> Result<Vec<(ChannelInfo, Arc<RotorBandBuilder>)>, crate::surrogate::SurrogateError> {
+        Self::tracked_channels_with(cfg, |ch| RotorBandBuilder::for_channel(cfg, ch))
+    }
+
+    /// The channels of `cfg.tracking` with their infos, each builder made by `make` (built, or
+    /// restored from a snapshot).
+    pub fn tracked_channels_with<E>(
+        cfg: &crate::config::Config,
+        mut make: impl FnMut(&crate::config::tracking::ChannelConfig) -> Result<RotorBandBuilder, E>,
+    ) -> Result<Vec<(ChannelInfo, Arc<RotorBandBuilder>)>, E> {
         cfg.tracking
             .channels
             .iter()
             .map(|ch| {
-                let b = RotorBandBuilder::for_channel(cfg, ch)?;
+                let b = make(ch)?;
                 let direction = cfg
                     .tracking
                     .sensor(&ch.sensor)

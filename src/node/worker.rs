@@ -1,5 +1,5 @@
-//! The rebuild worker: one thread that builds surrogates off the hot path and swaps them into the
-//! slot atomically. Jobs run in the order they were asked for, except that a new prior-band
+//! The rebuild worker: builds surrogates off the hot path, on the worker pool ([`super::pool`]),
+//! and swaps them into the slot atomically; its jobs run one at a time. Jobs run in the order they were asked for, except that a new prior-band
 //! request replaces one still waiting (bursts of parameter updates coalesce). A calibration runs
 //! here too (seconds of MCMC), at low priority, while the old surrogate keeps answering.
 //! Every surrogate swapped in gets the next id; a job that fails keeps the old one and says why.
@@ -11,6 +11,7 @@ use std::time::{Duration, Instant};
 use super::band::{
     BandModelBuilder, CalibrationJob, CalibrationReport, SurrogateSlot, UncertainParams,
 };
+use super::pool::WorkerPool;
 use crate::calibration::StoredCalibration;
 
 /// What the worker is asked to do.
@@ -94,13 +95,25 @@ struct Shared {
     status: RebuildStatus,
     next_id: u64,
     stop: bool,
+    /// A pool job is taking jobs off the queue.
+    running: bool,
 }
 
-/// The worker thread. Drop stops it (after the job it is running).
+/// What a pool job of this worker needs.
+struct Inner {
+    builder: Arc<dyn BandModelBuilder>,
+    slot: Arc<SurrogateSlot>,
+    shared: Arc<(Mutex<Shared>, Condvar)>,
+    notify: Option<Notify>,
+}
+
+/// The worker: its queue, and a job on the pool while the queue is not empty. Drop stops it
+/// (after the job it is running).
 pub struct Rebuilder {
     slot: Arc<SurrogateSlot>,
     shared: Arc<(Mutex<Shared>, Condvar)>,
-    thread: Option<std::thread::JoinHandle<()>>,
+    inner: Arc<Inner>,
+    pool: Arc<WorkerPool>,
 }
 
 impl Rebuilder {
@@ -112,8 +125,19 @@ impl Rebuilder {
         Self::start_with(builder, initial, None)
     }
 
-    /// As [`Self::start`], with a listener for the events of later jobs.
+    /// As [`Self::start`], with a listener for the events of later jobs, on a pool of its own
+    /// (one thread).
     pub fn start_with(
+        builder: Arc<dyn BandModelBuilder>,
+        initial: UncertainParams,
+        notify: Option<Notify>,
+    ) -> Result<Self, String> {
+        Self::start_in(&WorkerPool::new(1)?, builder, initial, notify)
+    }
+
+    /// As [`Self::start_with`], its jobs on `pool`.
+    pub fn start_in(
+        pool: &Arc<WorkerPool>,
         builder: Arc<dyn BandModelBuilder>,
         initial: UncertainParams,
         notify: Option<Notify>,
@@ -134,18 +158,21 @@ impl Rebuilder {
                 status,
                 next_id: 2,
                 stop: false,
+                running: false,
             }),
             Condvar::new(),
         ));
-        let (s2, slot2) = (shared.clone(), slot.clone());
-        let thread = std::thread::Builder::new()
-            .name("surrogate-rebuild".into())
-            .spawn(move || worker(builder, slot2, s2, notify))
-            .map_err(|e| format!("cannot start the rebuild thread: {e}"))?;
+        let inner = Arc::new(Inner {
+            builder,
+            slot: slot.clone(),
+            shared: shared.clone(),
+            notify,
+        });
         Ok(Rebuilder {
             slot,
             shared,
-            thread: Some(thread),
+            inner,
+            pool: pool.clone(),
         })
     }
 
@@ -170,6 +197,11 @@ impl Rebuilder {
         }
         s.queue.push_back(job);
         s.status.busy = true;
+        if !s.running && !s.stop {
+            s.running = true;
+            let inner = self.inner.clone();
+            self.pool.spawn(move || drain(&inner));
+        }
         cv.notify_all();
     }
 
@@ -195,25 +227,14 @@ impl Rebuilder {
 
 impl Drop for Rebuilder {
     fn drop(&mut self) {
-        {
-            let (m, cv) = &*self.shared;
-            m.lock().unwrap_or_else(|e| e.into_inner()).stop = true;
-            cv.notify_all();
+        let (m, cv) = &*self.shared;
+        let mut s = m.lock().unwrap_or_else(|e| e.into_inner());
+        s.stop = true;
+        s.queue.clear();
+        cv.notify_all();
+        while s.running {
+            s = cv.wait(s).unwrap_or_else(|e| e.into_inner());
         }
-        if let Some(t) = self.thread.take() {
-            let _ = t.join();
-        }
-    }
-}
-
-/// Lowers this thread's scheduling priority (nice 10 on Linux), so that a calibration running
-/// beside the node's event loop does not delay its predictions.
-fn lower_priority() {
-    #[cfg(target_os = "linux")]
-    // SAFETY: setpriority on the calling thread (tid from gettid) changes only its nice value.
-    unsafe {
-        let tid = libc::syscall(libc::SYS_gettid) as libc::id_t;
-        libc::setpriority(libc::PRIO_PROCESS, tid, 10);
     }
 }
 
@@ -319,41 +340,26 @@ fn run(builder: &dyn BandModelBuilder, slot: &SurrogateSlot, job: Job, id: u64) 
     }
 }
 
-fn worker(
-    builder: Arc<dyn BandModelBuilder>,
-    slot: Arc<SurrogateSlot>,
-    shared: Arc<(Mutex<Shared>, Condvar)>,
-    notify: Option<Notify>,
-) {
-    lower_priority();
-    // One low-priority thread for the parallel parts of a job (PCE fits, MCMC): the node's event
-    // loop keeps the other cores, whatever a calibration costs.
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(1)
-        .thread_name(|_| "surrogate-pool".into())
-        .start_handler(|_| lower_priority())
-        .build()
-        .ok();
-    let (m, cv) = &*shared;
+/// The pool job of a worker: runs its jobs until the queue is empty (or the worker is dropped).
+fn drain(inner: &Inner) {
+    let (m, cv) = &*inner.shared;
     loop {
         let (job, id) = {
             let mut s = m.lock().unwrap_or_else(|e| e.into_inner());
-            while s.queue.is_empty() && !s.stop {
-                s = cv.wait(s).unwrap_or_else(|e| e.into_inner());
+            match (s.stop, s.queue.pop_front()) {
+                (false, Some(j)) => (j, s.next_id),
+                _ => {
+                    s.running = false;
+                    s.status.busy = false;
+                    cv.notify_all();
+                    return;
+                }
             }
-            if s.stop {
-                return;
-            }
-            let j = s.queue.pop_front().expect("queue checked above");
-            (j, s.next_id)
         };
         let name = job.name();
         let prior = job.prior_params();
         let t0 = Instant::now();
-        let done = match &pool {
-            Some(p) => p.install(|| run(&*builder, &slot, job, id)),
-            None => run(&*builder, &slot, job, id),
-        };
+        let done = run(&*inner.builder, &inner.slot, job, id);
         let elapsed = t0.elapsed().as_secs_f64();
         let event = {
             let mut s = m.lock().unwrap_or_else(|e| e.into_inner());
@@ -389,7 +395,7 @@ fn worker(
             s.status.busy = !s.queue.is_empty();
             event
         };
-        if let Some(n) = &notify {
+        if let Some(n) = &inner.notify {
             n(event);
         }
         cv.notify_all();

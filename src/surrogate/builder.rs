@@ -18,6 +18,7 @@ use rayon::prelude::*;
 
 use super::bands::{bands_at, known_excitation, FitReport, RemedyOptions};
 use super::grid::{linspace, refine, RefineError, RefineOptions};
+use super::prepared::{BuilderSnapshot, Memo};
 use super::rotor_model::{ParameterInterval, UncertainParameter};
 use super::table::{BandPoint, BandTable, TableError};
 use crate::config::surrogate::{BoundsConfig, FitConfig, RemedyConfig, SurrogateConfig};
@@ -199,6 +200,8 @@ pub struct RotorBandBuilder {
     extra: Option<(Excitation, PointCache)>,
     /// The configured intervals (the node's `uncertain` section).
     configured: [ParameterInterval; 3],
+    /// The last few builds, shared (`src/surrogate/prepared.rs`).
+    memo: Memo,
 }
 
 impl std::fmt::Debug for RotorBandBuilder {
@@ -234,31 +237,70 @@ impl RotorBandBuilder {
     /// The rotor, load and monitored DOF of `cfg`, factorized over the initial grid of
     /// `cfg.surrogate`, with the grid refined for the intervals of `cfg.node.uncertain`.
     pub fn from_config(cfg: &Config) -> Result<Self, SurrogateError> {
-        let setup = RotorSetup::from_config(cfg)?;
-        let node = setup.rotor.monitored.node;
-        Self::from_setup(cfg, setup, node, Quantity::Displacement)
+        let mut b = Self::unbuilt(cfg)?;
+        b.first_build()?;
+        Ok(b)
     }
 
     /// As [`Self::from_config`], for the tracked channel `channel` of `cfg.tracking`: its order's
     /// load, its sensor's DOF and quantity.
     pub fn for_channel(cfg: &Config, channel: &ChannelConfig) -> Result<Self, SurrogateError> {
-        let c = RotorSetup::for_channel(cfg, channel)?;
-        let mut b = Self::with_setup(cfg, c.setup, c.node, c.quantity, c.extra)?;
-        let first = b.build(&b.configured)?;
-        b.base_grid = first.table.speeds().to_vec();
+        let mut b = Self::channel_unbuilt(cfg, channel)?;
+        b.first_build()?;
         Ok(b)
     }
 
-    fn from_setup(
+    /// As [`Self::from_config`] from a snapshot of an earlier builder of the same configuration
+    /// (`src/surrogate/prepared.rs`): nothing is factorized or fitted now. The outer error is
+    /// the model's; the inner one says why the snapshot was refused.
+    pub fn restored(
         cfg: &Config,
-        setup: RotorSetup,
-        monitored_node: usize,
-        quantity: Quantity,
-    ) -> Result<Self, SurrogateError> {
-        let mut b = Self::with_setup(cfg, setup, monitored_node, quantity, None)?;
-        let first = b.build(&b.configured)?;
-        b.base_grid = first.table.speeds().to_vec();
-        Ok(b)
+        snap: BuilderSnapshot,
+    ) -> Result<Result<Self, String>, SurrogateError> {
+        let mut b = Self::unbuilt(cfg)?;
+        Ok(b.restore(snap).map(|()| b))
+    }
+
+    /// As [`Self::restored`], for the tracked channel `channel`.
+    pub fn channel_restored(
+        cfg: &Config,
+        channel: &ChannelConfig,
+        snap: BuilderSnapshot,
+    ) -> Result<Result<Self, String>, SurrogateError> {
+        let mut b = Self::channel_unbuilt(cfg, channel)?;
+        Ok(b.restore(snap).map(|()| b))
+    }
+
+    fn unbuilt(cfg: &Config) -> Result<Self, SurrogateError> {
+        let setup = RotorSetup::from_config(cfg)?;
+        let node = setup.rotor.monitored.node;
+        Self::with_setup(cfg, setup, node, Quantity::Displacement, None)
+    }
+
+    fn channel_unbuilt(cfg: &Config, channel: &ChannelConfig) -> Result<Self, SurrogateError> {
+        let c = RotorSetup::for_channel(cfg, channel)?;
+        Self::with_setup(cfg, c.setup, c.node, c.quantity, c.extra)
+    }
+
+    /// The build for the configured intervals from the initial grid, whose refined speeds become
+    /// the base grid. It is not remembered: a build from the refined grid can differ from it.
+    fn first_build(&mut self) -> Result<(), SurrogateError> {
+        let first = self.build(&self.configured)?;
+        self.base_grid = first.table.speeds().to_vec();
+        Ok(())
+    }
+
+    pub(super) fn memo(&self) -> &Memo {
+        &self.memo
+    }
+
+    pub(super) fn set_base_grid(&mut self, grid: Vec<f64>) {
+        self.base_grid = grid;
+    }
+
+    /// The kind of bounds every build has.
+    pub(super) fn kind(&self) -> BoundKind {
+        self.options.kind()
     }
 
     /// The builder before its first build (the grid not yet refined).
@@ -298,6 +340,7 @@ impl RotorBandBuilder {
             points: Mutex::new(BTreeMap::new()),
             extra: extra.map(|e| (e, Mutex::new(BTreeMap::new()))),
             configured,
+            memo: Memo::default(),
         };
         Ok(b)
     }

@@ -36,3 +36,47 @@ cmake -S msg -B "$BUILD" -DCMAKE_PREFIX_PATH="$VENV" -DCMAKE_INSTALL_PREFIX="$PR
 cmake --build "$BUILD" -j2 >/dev/null
 cmake --install "$BUILD" >/dev/null
 echo "gearbox_monitor_msgs built into $PREFIX"
+# composition_interfaces (what `ros2 component` calls; not among the PyPI wheels), from the same
+# Jazzy files the node's type hashes are computed from (src/interfaces/defs/), into the same
+# prefix: the rclpy composition test (tests/interop/rclpy_composition.py) and the type-hash check
+# use it.
+CSRC="${PREFIX}-composition-src"
+rm -rf "$CSRC" "${BUILD}-composition"
+mkdir -p "$CSRC/srv"
+cp src/interfaces/defs/composition_interfaces/srv/*.srv "$CSRC/srv/"
+cat > "$CSRC/package.xml" <<'XML'
+<?xml version="1.0"?>
+<package format="3">
+  <name>composition_interfaces</name>
+  <version>2.0.2</version>
+  <description>composition_interfaces of ROS 2 Jazzy (ros2/rcl_interfaces), rebuilt for the tests.</description>
+  <maintainer email="none@example.com">gearbox_monitor tests</maintainer>
+  <license>Apache License 2.0</license>
+  <buildtool_depend>ament_cmake</buildtool_depend>
+  <buildtool_depend>rosidl_default_generators</buildtool_depend>
+  <depend>rcl_interfaces</depend>
+  <exec_depend>rosidl_default_runtime</exec_depend>
+  <member_of_group>rosidl_interface_packages</member_of_group>
+  <export><build_type>ament_cmake</build_type></export>
+</package>
+XML
+cat > "$CSRC/CMakeLists.txt" <<'CMAKE'
+cmake_minimum_required(VERSION 3.8)
+project(composition_interfaces)
+find_package(ament_cmake REQUIRED)
+find_package(rosidl_default_generators REQUIRED)
+find_package(rcl_interfaces REQUIRED)
+rosidl_generate_interfaces(${PROJECT_NAME}
+  "srv/LoadNode.srv"
+  "srv/ListNodes.srv"
+  "srv/UnloadNode.srv"
+  DEPENDENCIES rcl_interfaces
+)
+ament_export_dependencies(rosidl_default_runtime)
+ament_package()
+CMAKE
+cmake -S "$CSRC" -B "${BUILD}-composition" -DCMAKE_PREFIX_PATH="$VENV" -DCMAKE_INSTALL_PREFIX="$PREFIX" \
+  -DPython3_EXECUTABLE="$VENV/bin/python" -DBUILD_TESTING=OFF >/dev/null
+cmake --build "${BUILD}-composition" -j2 >/dev/null
+cmake --install "${BUILD}-composition" >/dev/null
+echo "composition_interfaces built into $PREFIX"

@@ -28,5 +28,6 @@ mod response;
 mod signal;
 mod study;
 mod surrogate;
+mod surrogate_cache;
 mod tracking;
 mod vector;

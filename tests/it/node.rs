@@ -730,7 +730,7 @@ fn rotor_surrogate_rebuilds_on_update_and_refuses_bad_messages() {
     params.mesh_stiffness.deviation = 0.05;
     let e = IdentifiedSurrogate {
         id: 2,
-        surrogate: b.build(&params.intervals()).unwrap(),
+        surrogate: std::sync::Arc::new(b.build(&params.intervals()).unwrap()),
         shape: None,
     }
     .predict(w);
@@ -806,6 +806,7 @@ mod peers;
 pub use peers::{drain, late_joiner_of, value};
 mod calibration;
 mod citizen;
+mod container;
 mod graph;
 mod journal;
 mod lifecycle;

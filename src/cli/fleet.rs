@@ -1,0 +1,162 @@
+//! `gearbox_monitor run --fleet FLEET.yaml [--ros-args …]`: a container of gearboxes
+//! (`src/node/ros_container.rs`, docs/fleet.md). Reads the fleet file (`src/config/fleet.rs`),
+//! makes the loader that turns a fleet entry or a `ros2 component load` into a gearbox (its
+//! configuration read, its model's builder taken from the shelf — shared by fingerprint, kept in
+//! the surrogate cache: `src/cli/surrogate_cache.rs`), and runs the container until SIGINT,
+//! SIGTERM or SIGHUP.
+//!
+//! The container's own `--ros-args` name the container (`-r __node:=`, `-r __ns:=`) and set
+//! the log (`--log-level`, `--disable-rosout-logs`, `--disable-stdout-logs`) and the enclave for
+//! every gearbox; a gearbox's name, namespace, parameters and remaps are its own (its fleet
+//! entry, or the load's).
+
+use std::collections::HashMap;
+use std::path::Path;
+use std::sync::Arc;
+
+use anyhow::Context;
+
+use super::common::{calibration_path, load_config};
+use super::out::tell;
+use super::surrogate_cache::Shelf;
+use crate::config::fleet::Fleet;
+use crate::node::launch::{check_names, launch};
+use crate::node::ros_container::{run_container, ContainerLaunch, GearboxSpec, Loaded, Loader};
+use crate::ros_args::{parse_ros_args, LogSettings, NameResolver, RosArgs, RosEnv};
+
+/// How many gearboxes of the fleet file are loaded at once [-].
+const PARALLEL_LOADS: usize = 4;
+
+/// Runs the container of `fleet_path` with the contents of the `--ros-args` blocks `ros_args`;
+/// `cache` (from `--surrogate-cache`) wins over the file's `surrogate_cache`.
+pub fn run_fleet(
+    fleet_path: &Path,
+    cache: Option<&Path>,
+    ros_args: &[String],
+) -> anyhow::Result<()> {
+    let text = std::fs::read_to_string(fleet_path)
+        .with_context(|| format!("cannot read fleet file {}", fleet_path.display()))?;
+    let dir = fleet_path.parent().unwrap_or(Path::new("."));
+    let fleet = Fleet::parse(&text, dir).with_context(|| fleet_path.display().to_string())?;
+    let ros = parse_ros_args(ros_args).context("--ros-args")?;
+    let env: HashMap<String, String> = std::env::vars().collect();
+    use crate::node::dds_log;
+    dds_log::install(
+        ros.own_level_of(dds_log::LOGGER)
+            .map_or(dds_log::Pass::Curated, dds_log::Pass::AtLeast),
+        ros.stdout_logs,
+        env.get("GEARBOX_DDS_DEBUG_LOG").map(String::as_str),
+    );
+    let names = NameResolver::new(&fleet.name, &fleet.namespace, &ros);
+    check_names(&names)?;
+    let security = crate::security::SecurityRequest::from_vars(&env, ros.enclave.as_deref())?;
+    crate::security::resolve(&security, cfg!(feature = "security"))?;
+    let shelf = Arc::new(Shelf::new(
+        cache
+            .map(Path::to_path_buf)
+            .or(fleet.surrogate_cache.clone()),
+    ));
+    let gearboxes: Vec<GearboxSpec> = fleet
+        .gearboxes
+        .iter()
+        .map(|g| GearboxSpec {
+            name: g.name.clone(),
+            namespace: g.namespace.clone(),
+            config: g.config.clone(),
+            params: g.params.clone(),
+            ..Default::default()
+        })
+        .collect();
+    let c = ContainerLaunch {
+        log: LogSettings {
+            level: ros.level_of(&crate::ros_args::logger_name(&names.fqn())),
+            rosout: ros.rosout_logs,
+            stderr: ros.stdout_logs,
+        },
+        names,
+        env: RosEnv::from_vars(&env)?,
+        security,
+        workers: fleet.workers,
+        gearboxes,
+        parallel_loads: PARALLEL_LOADS,
+    };
+    tell!(
+        "gearbox_monitor: container {} loading {} gearboxes ({} worker threads)",
+        c.names.fqn(),
+        c.gearboxes.len(),
+        c.workers
+    );
+    let loader = loader(shelf, ros, env);
+    let rt = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(1)
+        .enable_all()
+        .build()
+        .context("starting the tokio runtime")?;
+    let mut stop = Box::pin(rt.block_on(async { super::run::stop_signal() })?);
+    rt.block_on(run_container(c, loader, async {
+        let sig = (&mut stop).await;
+        tell!("gearbox_monitor: {sig}: stopping the container");
+    }))?;
+    tell!("gearbox_monitor: stopped");
+    Ok(())
+}
+
+/// The loader of a container whose own arguments are `base`.
+fn loader(shelf: Arc<Shelf>, base: RosArgs, env: HashMap<String, String>) -> Loader {
+    Arc::new(move |spec: &GearboxSpec| {
+        load_gearbox(&shelf, &base, &env, spec).map_err(|e| format!("{e:#}"))
+    })
+}
+
+fn load_gearbox(
+    shelf: &Shelf,
+    base: &RosArgs,
+    env: &HashMap<String, String>,
+    spec: &GearboxSpec,
+) -> anyhow::Result<Loaded> {
+    let cfg = load_config(spec.config.as_deref())?;
+    let mut ros = gearbox_args(base, spec)?;
+    // A name ROS 2 would refuse is an error before the surrogate is looked for.
+    let names = NameResolver::new(&cfg.node.node_name, &cfg.node.namespace, &ros);
+    check_names(&names)?;
+    let (builder, mut settings, origin) = shelf.get(&cfg)?;
+    if let Some(p) = calibration_path(&cfg, spec.config.as_deref()) {
+        settings.calibration.file = p.display().to_string();
+    }
+    ros.params = spec.params.clone();
+    let l = launch(settings, &ros, &[], env)?
+        .with_calibration(cfg.calibration)
+        .with_tracking(cfg.tracking.clone());
+    Ok(Loaded {
+        launch: l,
+        builder,
+        note: origin.describe(),
+    })
+}
+
+/// A gearbox's arguments: the container's log and enclave, its own name, namespace, remaps,
+/// log level and parameters.
+fn gearbox_args(base: &RosArgs, spec: &GearboxSpec) -> anyhow::Result<RosArgs> {
+    let mut own: Vec<String> = Vec::new();
+    for r in &spec.remaps {
+        own.push("-r".into());
+        own.push(r.clone());
+    }
+    let remapped = parse_ros_args(&own).context("remap_rules")?;
+    Ok(RosArgs {
+        node_name: spec.name.clone().or(remapped.node_name),
+        namespace: spec.namespace.clone().or(remapped.namespace),
+        remaps: remapped.remaps,
+        params_files: Vec::new(),
+        params: spec.params.clone(),
+        log_level: spec.log_level.unwrap_or(base.log_level),
+        logger_levels: if spec.log_level.is_some() {
+            Vec::new()
+        } else {
+            base.logger_levels.clone()
+        },
+        rosout_logs: base.rosout_logs,
+        stdout_logs: base.stdout_logs,
+        enclave: base.enclave.clone(),
+    })
+}
