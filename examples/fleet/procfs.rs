@@ -23,6 +23,13 @@ pub fn rss_mib(pid: u32) -> Option<f64> {
     Some(kb / 1024.0)
 }
 
+/// Threads of `pid`.
+pub fn threads(pid: u32) -> Option<f64> {
+    let s = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;
+    let line = s.lines().find(|l| l.starts_with("Threads:"))?;
+    line.split_whitespace().nth(1)?.parse().ok()
+}
+
 /// The CPU and memory of one process over a stretch of the run.
 #[derive(Clone, Debug, Default)]
 pub struct Usage {
@@ -37,6 +44,8 @@ pub struct Usage {
     pub rss_start: f64,
     pub rss_end: f64,
     pub rss_max: f64,
+    /// Threads at the last reading.
+    pub threads: f64,
 }
 
 impl Usage {
@@ -53,6 +62,22 @@ impl Usage {
             rss_start: rss,
             rss_end: rss,
             rss_max: rss,
+            threads: threads(pid).unwrap_or(f64::NAN),
+        }
+    }
+
+    /// One of `n` gearboxes' share of this process (a container's): CPU, RSS and threads over
+    /// `n`.
+    pub fn share(&self, n: usize) -> Self {
+        let k = 1.0 / n.max(1) as f64;
+        Usage {
+            cpu0: self.cpu0 * k,
+            cpu1: self.cpu1 * k,
+            rss_start: self.rss_start * k,
+            rss_end: self.rss_end * k,
+            rss_max: self.rss_max * k,
+            threads: self.threads * k,
+            ..self.clone()
         }
     }
 
@@ -63,6 +88,7 @@ impl Usage {
             self.cpu1 = c;
             self.rss_end = r;
             self.rss_max = self.rss_max.max(r);
+            self.threads = threads(self.pid).unwrap_or(self.threads);
         }
     }
 
@@ -82,6 +108,7 @@ impl Usage {
             "to_s": r3(self.t1),
             "cpu_pct_of_one_core": r3(self.cpu_pct()),
             "rss_mib": { "start": r3(self.rss_start), "end": r3(self.rss_end), "max": r3(self.rss_max) },
+            "threads": r3(self.threads),
         })
     }
 }

@@ -33,8 +33,10 @@ pub struct Run {
     pub never: Vec<usize>,
     pub kill: Option<Kill>,
     pub records: Vec<Record>,
-    /// Per node, per incarnation.
+    /// Per node, per incarnation (in containers: its share of its container's).
     pub usage: Vec<Vec<Usage>>,
+    /// Per process (node or container), per incarnation.
+    pub processes: Vec<Vec<Usage>>,
     pub driver: Usage,
     pub load: (String, String),
 }
@@ -295,6 +297,7 @@ pub fn report(run: &Run) -> (Value, Vec<String>) {
             "fast_rate_hz": a.fast_rate,
             "fast_nodes": run.ns[..a.fast.min(run.ns.len())],
             "contexts": run.contexts,
+            "containers": a.containers,
             "domain": a.domain,
             "bin": run.bin.display().to_string(),
             "cores": std::thread::available_parallelism().map_or(0, |n| n.get()),
@@ -317,6 +320,10 @@ pub fn report(run: &Run) -> (Value, Vec<String>) {
                 "node_max": r3(rss_max),
             },
             "driver": run.driver.json(),
+            "processes": run.processes.iter().map(|u| u[0].json()).collect::<Vec<_>>(),
+            "threads_total": r3(run.processes.iter().map(|u| u.last().map_or(0.0, |u| u.threads)).sum::<f64>()),
+            "rss_mib_total": r3(run.processes.iter().map(|u| u.last().map_or(0.0, |u| u.rss_end)).sum::<f64>()),
+            "cpu_pct_total": r3(run.processes.iter().map(|u| u[0].cpu_pct()).filter(|x| x.is_finite()).sum::<f64>()),
         },
         "kill": kill,
         "nodes": nodes,

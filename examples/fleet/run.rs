@@ -70,13 +70,62 @@ pub struct Args {
     /// Drops tolerated per node (not killed) by --check.
     #[arg(long, default_value_t = 0)]
     pub max_drops: u64,
+    /// Containers instead of node processes: the gearboxes dealt in blocks to this many
+    /// `run --fleet` processes (0: one process per gearbox). A node's CPU, RSS and threads are
+    /// then its container's divided by the gearboxes it carries; no kill.
+    #[arg(long, default_value_t = 0)]
+    pub containers: usize,
+    /// The containers' surrogate cache (default: none, each container builds).
+    #[arg(long)]
+    pub surrogate_cache: Option<PathBuf>,
+}
+
+/// Starts a container of the gearboxes `ns` (its fleet file written beside its log).
+fn spawn_container(
+    a: &Args,
+    bin: &Path,
+    k: usize,
+    ns: &[String],
+    log: &Path,
+) -> anyhow::Result<Child> {
+    let fleet = a.out.join(format!("container_{k:02}.yaml"));
+    let mut text = format!("name: container_{k:02}\n");
+    if let Some(c) = &a.surrogate_cache {
+        let c = std::path::absolute(c)?;
+        text.push_str(&format!("surrogate_cache: {}\n", c.display()));
+    }
+    text.push_str("gearboxes:\n");
+    for n in ns {
+        text.push_str(&format!("  - {{namespace: {n}}}\n"));
+    }
+    std::fs::write(&fleet, text).with_context(|| format!("writing {}", fleet.display()))?;
+    let fleet = std::path::absolute(&fleet)?;
+    spawn_cmd(
+        bin,
+        &["run".into(), "--fleet".into(), fleet.display().to_string()],
+        a.domain,
+        log,
+    )
 }
 
 fn spawn(bin: &Path, ns: &str, domain: u16, log: &Path) -> anyhow::Result<Child> {
+    spawn_cmd(
+        bin,
+        &[
+            "run".into(),
+            "--ros-args".into(),
+            "-r".into(),
+            format!("__ns:={ns}"),
+        ],
+        domain,
+        log,
+    )
+}
+
+fn spawn_cmd(bin: &Path, args: &[String], domain: u16, log: &Path) -> anyhow::Result<Child> {
     let f = File::create(log).with_context(|| format!("creating {}", log.display()))?;
     let mut c = Command::new(bin);
-    c.args(["run", "--ros-args", "-r"])
-        .arg(format!("__ns:={ns}"))
+    c.args(args)
         .env("ROS_DOMAIN_ID", domain.to_string())
         .env("ROS_LOCALHOST_ONLY", "1")
         .env(
@@ -138,6 +187,7 @@ pub fn main() -> anyhow::Result<i32> {
     anyhow::ensure!(bin.exists(), "no {} (build it first)", bin.display());
     std::fs::create_dir_all(&a.out)?;
     let kill = match a.kill {
+        _ if a.containers > 0 => None,
         Some(0) => None,
         Some(k) => Some(k.clamp(1, a.nodes) - 1),
         None if a.nodes > 1 => Some(a.nodes / 2),
@@ -149,10 +199,25 @@ pub fn main() -> anyhow::Result<i32> {
 
     let start = Instant::now();
     let mut children = Vec::new();
-    for n in ns.iter() {
-        let log = a.out.join(format!("{}.log", &n[1..]));
-        children.push(spawn(&bin, n, a.domain, &log)?);
+    // The process of each node, and how many nodes each process carries.
+    let mut proc_of = Vec::new();
+    if a.containers == 0 {
+        for (i, n) in ns.iter().enumerate() {
+            let log = a.out.join(format!("{}.log", &n[1..]));
+            children.push(spawn(&bin, n, a.domain, &log)?);
+            proc_of.push(i);
+        }
+    } else {
+        let per = a.nodes.div_ceil(a.containers.min(a.nodes));
+        for (k, block) in ns.chunks(per).enumerate() {
+            let log = a.out.join(format!("container_{k:02}.log"));
+            children.push(spawn_container(&a, &bin, k, block, &log)?);
+            proc_of.extend(std::iter::repeat_n(k, block.len()));
+        }
     }
+    let carried: Vec<usize> = (0..children.len())
+        .map(|k| proc_of.iter().filter(|&&p| p == k).count())
+        .collect();
     let shared = Arc::new(Shared {
         answered: (0..a.nodes).map(|_| AtomicBool::new(false)).collect(),
         stop_at: AtomicU64::new(u64::MAX),
@@ -270,6 +335,18 @@ pub fn main() -> anyhow::Result<i32> {
     for c in children.iter_mut() {
         stop(c);
     }
+    // Per node: its process's readings, or its share of its container's.
+    let processes: Vec<Vec<Usage>> = usage.clone();
+    let usage: Vec<Vec<Usage>> = (0..a.nodes)
+        .map(|i| {
+            let p = proc_of[i];
+            if a.containers == 0 {
+                usage[p].clone()
+            } else {
+                usage[p].iter().map(|u| u.share(carried[p])).collect()
+            }
+        })
+        .collect();
     let records: Vec<drive::Record> = records.into_iter().map(Option::unwrap).collect();
     let run = Run {
         contexts,
@@ -283,6 +360,7 @@ pub fn main() -> anyhow::Result<i32> {
         kill: k_info,
         records,
         usage,
+        processes,
         driver,
         load: (load_start, load_end),
     };

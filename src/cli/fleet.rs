@@ -86,13 +86,16 @@ pub fn run_fleet(
         c.gearboxes.len(),
         c.workers
     );
+    if let Some((from, to)) = raise_open_files() {
+        tell!("gearbox_monitor: open files: soft limit raised from {from} to {to}");
+    }
     let loader = loader(shelf, ros, env);
     let rt = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(1)
         .enable_all()
         .build()
         .context("starting the tokio runtime")?;
-    let mut stop = Box::pin(rt.block_on(async { super::run::stop_signal() })?);
+    let mut stop = Box::pin(rt.block_on(async { super::signals::stop_signal() })?);
     rt.block_on(run_container(c, loader, async {
         let sig = (&mut stop).await;
         tell!("gearbox_monitor: {sig}: stopping the container");
@@ -100,6 +103,41 @@ pub fn run_fleet(
     tell!("gearbox_monitor: stopped");
     Ok(())
 }
+
+/// Raises this process's limit of open files: a gearbox's node holds about 140 file
+/// descriptors (RustDDS gives each of its ~45 readers and writers channels of their own), so that
+/// a limit of 20,000 stops a container at ~140 gearboxes. The soft limit goes to the hard one, and
+/// both to [`OPEN_FILES`] where the process may raise the hard limit (root, CAP_SYS_RESOURCE).
+/// Returns (from, to) if it changed.
+fn raise_open_files() -> Option<(libc::rlim_t, libc::rlim_t)> {
+    let mut r = libc::rlimit {
+        rlim_cur: 0,
+        rlim_max: 0,
+    };
+    // SAFETY: getrlimit/setrlimit on this process with a valid rlimit struct.
+    unsafe {
+        if libc::getrlimit(libc::RLIMIT_NOFILE, &mut r) != 0 {
+            return None;
+        }
+        let from = r.rlim_cur;
+        let want = libc::rlimit {
+            rlim_cur: r.rlim_max.max(OPEN_FILES),
+            rlim_max: r.rlim_max.max(OPEN_FILES),
+        };
+        if libc::setrlimit(libc::RLIMIT_NOFILE, &want) != 0 {
+            r.rlim_cur = r.rlim_max;
+            if libc::setrlimit(libc::RLIMIT_NOFILE, &r) != 0 {
+                return None;
+            }
+        }
+        libc::getrlimit(libc::RLIMIT_NOFILE, &mut r);
+        let to = r.rlim_cur;
+        (to != from).then_some((from, to))
+    }
+}
+
+/// The open files a container asks for: room for ~1,800 gearboxes [-].
+const OPEN_FILES: libc::rlim_t = 262_144;
 
 /// The loader of a container whose own arguments are `base`.
 fn loader(shelf: Arc<Shelf>, base: RosArgs, env: HashMap<String, String>) -> Loader {

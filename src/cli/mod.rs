@@ -26,6 +26,8 @@ pub mod replay;
 pub mod response;
 #[cfg(feature = "ros")]
 pub mod run;
+#[cfg(feature = "ros")]
+pub mod signals;
 pub mod simulate;
 pub mod surrogate_cache;
 pub mod uq;

@@ -92,7 +92,7 @@ pub fn run(args: RunArgs, ros_args: &[String]) -> anyhow::Result<()> {
     let t0 = Instant::now();
     // One set of handlers for the whole run: a signal between the build and the node (a test
     // that signals at the start-up line) is not lost.
-    let mut stop = Box::pin(rt.block_on(async { stop_signal() })?);
+    let mut stop = Box::pin(rt.block_on(async { super::signals::stop_signal() })?);
     let built = rt.block_on(async {
         let (cfg, dir) = (cfg.clone(), args.surrogate_cache.clone());
         let build = tokio::task::spawn_blocking(move || cached_node_builder(&cfg, dir.as_deref()));
@@ -154,23 +154,4 @@ pub fn run(args: RunArgs, ros_args: &[String]) -> anyhow::Result<()> {
     })?;
     tell!("gearbox_monitor: stopped");
     Ok(())
-}
-
-/// Resolves with the signal's name at the first SIGINT, SIGTERM or SIGHUP. The handlers are
-/// installed when this is called, so a signal that arrives before the future is polled is kept.
-pub(super) fn stop_signal() -> anyhow::Result<impl std::future::Future<Output = &'static str>> {
-    use tokio::signal::unix::{signal, SignalKind};
-    let handler = |kind: SignalKind, name: &str| {
-        signal(kind).with_context(|| format!("installing the {name} handler"))
-    };
-    let mut int = handler(SignalKind::interrupt(), "SIGINT")?;
-    let mut term = handler(SignalKind::terminate(), "SIGTERM")?;
-    let mut hup = handler(SignalKind::hangup(), "SIGHUP")?;
-    Ok(async move {
-        tokio::select! {
-            _ = int.recv() => "SIGINT",
-            _ = term.recv() => "SIGTERM",
-            _ = hup.recv() => "SIGHUP",
-        }
-    })
 }

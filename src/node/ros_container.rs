@@ -331,10 +331,10 @@ async fn run_local(
             ""
         },
         t0.elapsed().as_secs_f64(),
-        if failed.is_empty() {
-            String::new()
-        } else {
-            format!("; not loaded: {}", failed.join(", "))
+        match failed.len() {
+            0 => String::new(),
+            n if n <= 8 => format!("; not loaded: {}", failed.join(", ")),
+            n => format!("; not loaded: {} and {} more", failed[..8].join(", "), n - 8),
         }
     ));
     loop {

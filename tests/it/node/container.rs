@@ -17,8 +17,20 @@ use gearbox_monitor::node::ros_container::{
 use ros2_client::parameters::raw;
 use ros2_client::{Client, ServiceMapping, ServiceTypeName};
 
+/// The container process, killed on drop (a failing test leaves none behind).
+struct Running(Option<Child>);
+
+impl Drop for Running {
+    fn drop(&mut self) {
+        if let Some(mut c) = self.0.take() {
+            let _ = c.kill();
+            let _ = c.wait();
+        }
+    }
+}
+
 /// Starts the container of `fleet` on `domain` and waits for its `ready` line (returned).
-fn container(fleet: &Path, domain: u16) -> (Child, String) {
+fn container(fleet: &Path, domain: u16) -> (Running, String) {
     let mut child = Command::new(env!("CARGO_BIN_EXE_gearbox_monitor"))
         .args(["run", "--fleet"])
         .arg(fleet)
@@ -49,22 +61,23 @@ fn container(fleet: &Path, domain: u16) -> (Child, String) {
     }
     // Keep reading its log, so that it never blocks on a full pipe.
     std::thread::spawn(move || for _ in err.lines() {});
-    (child, seen)
+    (Running(Some(child)), seen)
 }
 
-fn stop(mut child: Child) {
+fn stop(mut running: Running) {
+    let child = running.0.as_mut().expect("running");
     // SAFETY: kill(2) on our own child's pid.
     assert_eq!(unsafe { libc::kill(child.id() as i32, libc::SIGINT) }, 0);
     let t0 = Instant::now();
     while t0.elapsed() < Duration::from_secs(20) {
         if let Some(s) = child.try_wait().unwrap() {
+            running.0 = None;
             assert!(s.success(), "the container exited with {s}");
             return;
         }
         std::thread::sleep(Duration::from_millis(20));
     }
-    let _ = child.kill();
-    panic!("the container did not stop on SIGINT");
+    panic!("the container did not stop on SIGINT (killed on drop)");
 }
 
 struct Composer {
