@@ -40,13 +40,7 @@ pub fn run_fleet(
     let fleet = Fleet::parse(&text, dir).with_context(|| fleet_path.display().to_string())?;
     let ros = parse_ros_args(ros_args).context("--ros-args")?;
     let env: HashMap<String, String> = std::env::vars().collect();
-    use crate::node::dds_log;
-    dds_log::install(
-        ros.own_level_of(dds_log::LOGGER)
-            .map_or(dds_log::Pass::Curated, dds_log::Pass::AtLeast),
-        ros.stdout_logs,
-        env.get("GEARBOX_DDS_DEBUG_LOG").map(String::as_str),
-    );
+    super::process::install_dds_log(&ros, &env);
     let names = NameResolver::new(&fleet.name, &fleet.namespace, &ros);
     check_names(&names)?;
     let security = crate::security::SecurityRequest::from_vars(&env, ros.enclave.as_deref())?;
@@ -95,7 +89,7 @@ pub fn run_fleet(
         .enable_all()
         .build()
         .context("starting the tokio runtime")?;
-    let mut stop = Box::pin(rt.block_on(async { super::signals::stop_signal() })?);
+    let mut stop = Box::pin(rt.block_on(async { super::process::stop_signal() })?);
     rt.block_on(run_container(c, loader, async {
         let sig = (&mut stop).await;
         tell!("gearbox_monitor: {sig}: stopping the container");

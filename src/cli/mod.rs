@@ -20,14 +20,14 @@ pub mod install;
 pub mod keystore;
 pub mod out;
 pub mod plant;
+#[cfg(feature = "ros")]
+pub mod process;
 pub mod raw;
 pub mod recording;
 pub mod replay;
 pub mod response;
 #[cfg(feature = "ros")]
 pub mod run;
-#[cfg(feature = "ros")]
-pub mod signals;
 pub mod simulate;
 pub mod surrogate_cache;
 pub mod uq;

@@ -58,14 +58,7 @@ pub fn run(args: RunArgs, ros_args: &[String]) -> anyhow::Result<()> {
     let cfg = load_config(args.config.as_deref())?;
     let ros = parse_ros_args(ros_args).context("--ros-args")?;
     let env: HashMap<String, String> = std::env::vars().collect();
-    // RustDDS's own records into the node's log (curated unless `--log-level rustdds:=L`).
-    use crate::node::dds_log;
-    dds_log::install(
-        ros.own_level_of(dds_log::LOGGER)
-            .map_or(dds_log::Pass::Curated, dds_log::Pass::AtLeast),
-        ros.stdout_logs,
-        env.get("GEARBOX_DDS_DEBUG_LOG").map(String::as_str),
-    );
+    super::process::install_dds_log(&ros, &env);
     let mut files = Vec::new();
     for p in &ros.params_files {
         let path = expand_home(p, &env);
@@ -92,7 +85,7 @@ pub fn run(args: RunArgs, ros_args: &[String]) -> anyhow::Result<()> {
     let t0 = Instant::now();
     // One set of handlers for the whole run: a signal between the build and the node (a test
     // that signals at the start-up line) is not lost.
-    let mut stop = Box::pin(rt.block_on(async { super::signals::stop_signal() })?);
+    let mut stop = Box::pin(rt.block_on(async { super::process::stop_signal() })?);
     let built = rt.block_on(async {
         let (cfg, dir) = (cfg.clone(), args.surrogate_cache.clone());
         let build = tokio::task::spawn_blocking(move || cached_node_builder(&cfg, dir.as_deref()));

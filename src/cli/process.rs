@@ -1,6 +1,23 @@
-//! The signals that stop a node or a container: SIGINT (Ctrl-C), SIGTERM, SIGHUP.
+//! What a node or container process sets up first: RustDDS's log records into the node's log,
+//! and the signals that stop it (SIGINT, SIGTERM, SIGHUP).
+
+use std::collections::HashMap;
 
 use anyhow::Context;
+
+use crate::node::dds_log;
+use crate::ros_args::RosArgs;
+
+/// RustDDS's own records into the node's log: curated unless `--log-level rustdds:=L`;
+/// `GEARBOX_DDS_DEBUG_LOG` gives a developer all of them.
+pub fn install_dds_log(ros: &RosArgs, env: &HashMap<String, String>) {
+    dds_log::install(
+        ros.own_level_of(dds_log::LOGGER)
+            .map_or(dds_log::Pass::Curated, dds_log::Pass::AtLeast),
+        ros.stdout_logs,
+        env.get("GEARBOX_DDS_DEBUG_LOG").map(String::as_str),
+    );
+}
 
 /// Resolves with the signal's name at the first SIGINT, SIGTERM or SIGHUP. The handlers are
 /// installed when this is called, so a signal that arrives before the future is polled is kept.
