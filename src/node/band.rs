@@ -91,7 +91,7 @@ pub struct CalibrationReport {
     pub seconds: f64,
 }
 
-/// Builds surrogates; slow (up to about a second), runs on the rebuild thread.
+/// Builds surrogates; slow (up to about a second), runs on the rebuild worker (the worker pool).
 pub trait BandModelBuilder: Send + Sync {
     /// A surrogate for `params` that reports `id`. An error says why (and keeps the old one).
     fn build(&self, params: &UncertainParams, id: u64) -> Result<Arc<dyn BandModel>, String>;
@@ -164,7 +164,7 @@ pub trait BandModelBuilder: Send + Sync {
 }
 
 /// The current surrogate. Readers take a cheap snapshot (`Arc` clone under a read lock held for
-/// nanoseconds); the rebuild thread swaps in a new one atomically.
+/// nanoseconds); the rebuild worker swaps in a new one atomically.
 pub struct SurrogateSlot {
     current: RwLock<Arc<dyn BandModel>>,
 }

@@ -261,11 +261,6 @@ pub struct DiagnosisWorker {
 }
 
 impl DiagnosisWorker {
-    /// A worker on a pool of its own (one thread).
-    pub fn start(notify: OnDiagnosed) -> Result<Self, String> {
-        Ok(Self::start_in(&WorkerPool::new(1)?, notify))
-    }
-
     /// A worker whose diagnoses run on `pool`.
     pub fn start_in(pool: &Arc<WorkerPool>, notify: OnDiagnosed) -> Self {
         DiagnosisWorker {

@@ -376,7 +376,7 @@ async fn run_local(
         &tx,
     )?;
     let (ctx, types) = context_with_types(&l.env, &start.security)?;
-    let qos_watch = super::ros_setup::watch_qos(ctx.domain_participant(), vec![tx.clone()]);
+    let qos_watch = super::ros_setup::watch_qos(ctx.domain_participant(), tx.clone());
     let host = Host {
         ctx,
         types,

@@ -54,7 +54,7 @@ pub(crate) enum Event {
     Params(crate::node::ros_params::ParamRequest),
     /// The rebuild worker finished a job.
     Worker(Box<WorkerEvent>),
-    /// The diagnosis thread finished a diagnosis.
+    /// The diagnosis worker finished a diagnosis.
     Diagnosed(Box<crate::node::diagnosis::Diagnosed>),
     /// `/clock`.
     Clock(Time),
@@ -111,7 +111,7 @@ pub(crate) struct EventLoop {
     /// The ROS times of the early warning in force, fixed when it was first published:
     /// (its monitor time of raising [s], raised_at, onset).
     pub alert_stamps: Option<(f64, Time, Time)>,
-    /// The diagnosis thread and the builder its diagnoses run on.
+    /// The diagnosis worker and the builder its diagnoses run on.
     pub diagnoser: crate::node::diagnosis::DiagnosisWorker,
     pub builder: Arc<dyn crate::node::band::BandModelBuilder>,
     /// The one-line summary of the latest diagnosis, for `/diagnostics`.

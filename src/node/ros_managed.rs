@@ -41,7 +41,7 @@ pub(crate) async fn run_managed(
     let (mut node, shared) = make_node(&ctx, &types, &l.names, &l.settings, l.log, &tx)?;
     let fqn = l.names.fqn();
     let events = serve_lifecycle(&mut node, &fqn, ltx, |r| r).map_err(NodeError::Dds)?;
-    let qos_watch = crate::node::ros_setup::watch_qos(ctx.domain_participant(), vec![tx.clone()]);
+    let qos_watch = crate::node::ros_setup::watch_qos(ctx.domain_participant(), tx.clone());
     let log = crate::node::logger::NodeLog::new(
         l.log.level,
         &fqn,

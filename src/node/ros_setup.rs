@@ -66,7 +66,7 @@ pub(crate) struct Core {
     pub commissioner: Commissioner,
     /// Why the calibration file could not be read, if it could not.
     pub calibration_error: Option<String>,
-    /// The diagnosis thread (crate::node::diagnosis), whose results come back as events.
+    /// The diagnosis worker (crate::node::diagnosis), whose results come back as events.
     pub diagnoser: DiagnosisWorker,
     /// The measured channel's builder, which the diagnoses run on.
     pub builder: Arc<dyn BandModelBuilder>,
@@ -238,7 +238,7 @@ impl Drop for ClockInput {
 /// Without it the endpoints simply never matched, and nothing said why.
 pub(crate) fn watch_qos(
     dp: ros2_client::dds::rustdds::DomainParticipant,
-    to: Vec<mpsc::UnboundedSender<Event>>,
+    tx: mpsc::UnboundedSender<Event>,
 ) -> JoinHandle<()> {
     use ros2_client::dds::rustdds::{DomainParticipantStatusEvent as E, StatusEvented};
     tokio::task::spawn_local(async move {
@@ -285,13 +285,7 @@ pub(crate) fn watch_qos(
                 }
                 _ => continue,
             };
-            // Every node of the participant is told (a container's gearboxes share one).
-            if to
-                .iter()
-                .filter(|tx| tx.send(Event::IncompatibleQos(text.clone())).is_ok())
-                .count()
-                == 0
-            {
+            if tx.send(Event::IncompatibleQos(text)).is_err() {
                 break;
             }
         }

@@ -11,6 +11,7 @@ and nftables (`apt-get install nftables`).
 """
 import json
 import os
+import signal
 import subprocess
 import time
 
@@ -25,12 +26,32 @@ def sh(*args, check=True, ns=None, capture=False):
     return r.stdout if capture else r.returncode
 
 
+TAG_PREFIX = "gbl"
+
+
+def _unwind(signum, _frame):
+    raise SystemExit(128 + signum)
+
+
+def sweep_orphans():
+    """Removes the namespaces of Labs whose process is gone (`gbl<pid>-*`, left by a SIGKILL)."""
+    names = subprocess.run(["ip", "netns", "list"], capture_output=True, text=True).stdout.split()
+    for ns in names:
+        tag = ns.split("-", 1)[0]
+        pid = tag[len(TAG_PREFIX):]
+        if not (tag.startswith(TAG_PREFIX) and pid.isdigit()) or os.path.exists(f"/proc/{pid}"):
+            continue
+        for p in subprocess.run(["ip", "netns", "pids", ns], capture_output=True, text=True).stdout.split():
+            subprocess.run(["kill", "-9", p], capture_output=True)
+        sh("ip", "netns", "del", ns, check=False)
+
+
 class Lab:
     """Hosts on one bridge. `Lab(["node", "plant", "sub"])` makes namespaces `<tag>-node`, … with
     addresses 10.77.<subnet>.1, .2, …; `with Lab(...) as lab:` removes them again."""
 
     def __init__(self, hosts, subnet=None, tag=None):
-        self.tag = tag or f"gbl{os.getpid() % 100000}"
+        self.tag = tag or f"{TAG_PREFIX}{os.getpid()}"
         self.subnet = subnet if subnet is not None else (os.getpid() % 200) + 20
         self.hosts = list(hosts)
         self.switch = f"{self.tag}-sw"
@@ -45,6 +66,11 @@ class Lab:
         return f"p{self.hosts.index(host)}"
 
     def __enter__(self):
+        sweep_orphans()
+        # SIGTERM (a timeout, a job killed) and SIGHUP unwind like Ctrl-C, so that `with` still
+        # removes the namespaces; only SIGKILL leaves them, and the next Lab sweeps those.
+        for sig in (signal.SIGTERM, signal.SIGHUP):
+            signal.signal(sig, _unwind)
         try:
             self.up()
         except BaseException:

@@ -17,6 +17,16 @@ use gearbox_monitor::node::ros_container::{
 use ros2_client::parameters::raw;
 use ros2_client::{Client, ServiceMapping, ServiceTypeName};
 
+/// A fresh folder `name` with the fleet file `fleet` in it: (folder, fleet file).
+fn fleet_dir(name: &str, fleet: &str) -> (std::path::PathBuf, std::path::PathBuf) {
+    let dir = std::env::temp_dir().join(format!("gearbox_{name}_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("fleet.yaml");
+    std::fs::write(&file, fleet).unwrap();
+    (dir, file)
+}
+
 /// The container process, killed on drop (a failing test leaves none behind).
 struct Running(Option<Child>);
 
@@ -210,16 +220,11 @@ fn load_request(ns: &str, margin: Option<f64>, extra: Vec<raw::Parameter>) -> Lo
 #[ignore = "starts DDS: run tests/interop/node.sh (inside unshare --net)"]
 fn a_container_serves_its_fleet_loads_lists_and_unloads_and_refuses_what_it_cannot_load() {
     let domain = 151;
-    let dir = std::env::temp_dir().join(format!("gearbox_container_{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    std::fs::write(dir.join("bad.yaml"), "model: 3\n").unwrap();
-    let fleet = dir.join("fleet.yaml");
-    std::fs::write(
-        &fleet,
+    let (dir, fleet) = fleet_dir(
+        "container",
         "surrogate_cache: cache\ngearboxes:\n  - {namespace: /line1/gb01, params: {alarm.margin: 0.12}}\n  - {namespace: /line1/gb02}\n  - {namespace: /line1/gb03, config: bad.yaml}\n",
-    )
-    .unwrap();
+    );
+    std::fs::write(dir.join("bad.yaml"), "model: 3\n").unwrap();
     let (child, log) = container(&fleet, domain);
     assert!(log.contains("ready: 2 of 3 gearboxes serving"), "{log}");
     assert!(log.contains("not loaded: /line1/gb03"), "{log}");
@@ -347,15 +352,10 @@ const FLOOD_HZ: u64 = 20_000;
 #[ignore = "starts DDS: run tests/interop/node.sh (inside unshare --net)"]
 fn a_gearbox_flooded_with_bad_samples_does_not_starve_the_others() {
     let domain = 152;
-    let dir = std::env::temp_dir().join(format!("gearbox_flood_{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    let fleet = dir.join("fleet.yaml");
-    std::fs::write(
-        &fleet,
+    let (dir, fleet) = fleet_dir(
+        "flood",
         "gearboxes:\n  - {namespace: /a}\n  - {namespace: /b}\n",
-    )
-    .unwrap();
+    );
     let (child, _) = container(&fleet, domain);
     let mut c = Composer::new(domain);
     let a = c.gearbox("/a");
@@ -436,11 +436,7 @@ fn a_gearbox_flooded_with_bad_samples_does_not_starve_the_others() {
 #[ignore = "needs the ros-jazzy venv and the built messages: run tests/interop/node.sh"]
 fn rclpy_loads_lists_and_unloads_gearboxes_as_ros2_component_does() {
     let domain = 153;
-    let dir = std::env::temp_dir().join(format!("gearbox_rclpy_comp_{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    let fleet = dir.join("fleet.yaml");
-    std::fs::write(&fleet, "gearboxes:\n  - {namespace: /line1/gb01}\n").unwrap();
+    let (dir, fleet) = fleet_dir("rclpy_comp", "gearboxes:\n  - {namespace: /line1/gb01}\n");
     let (child, _) = container(&fleet, domain);
     let out = rclpy_json(
         concat!(
