@@ -2,6 +2,7 @@
 """A Cyclone DDS 0.10.2 peer of gearbox_monitor with DDS Security, for tests/it/node/security.rs.
 
     cyclone_secure_peer.py --speed W [--enclave DIR] [--duration S] [--trace FILE]
+                           [--interface IF] [--lease S]
 
 With --enclave (an sros2-layout enclave directory, as `gearbox_monitor keystore enclave` makes
 it), Cyclone's own security plugins (Debian's libddsc0debian: libdds_security_{auth,ac,crypto}.so)
@@ -13,8 +14,9 @@ a line, flushed:
     {"ev": "refused", "what": "reader"|"writer", "why": …}  its own access control refused one
     {"ev": "pred", "w": shaft_speed}                  a prediction received
     {"ev": "end", "preds": n, "sent": n}              at the end of --duration
-The participant's domain is $ROS_DOMAIN_ID; Cyclone uses lo only. Run it inside a network
-namespace whose only interface is lo (tests/interop/node.sh does).
+The participant's domain is $ROS_DOMAIN_ID; Cyclone uses lo only unless --interface names another
+(tests/net/secure_handshake.py: a lab host's eth0). Run it inside a network namespace whose only
+interface is lo (tests/interop/node.sh does), or on a host of tests/net/lab.py.
 Needs the `cyclonedds` 0.10.2 Python binding built against Debian's cyclonedds-dev (the PyPI wheels
 carry no security plugins): tests/interop/setup.sh makes that venv.
 """
@@ -35,10 +37,13 @@ def emit(**kw):
     sys.stdout.flush()
 
 
-def config(enclave, trace):
-    """The Cyclone configuration: lo only, and the enclave's six files for the three plugins."""
-    parts = ["<General><Interfaces><NetworkInterface name=\"lo\" multicast=\"true\"/>"
-             "</Interfaces></General>"]
+def config(enclave, trace, interface="lo", lease=0.0):
+    """The Cyclone configuration: one interface (lo), its lease if given [s], and the enclave's six
+    files for the three plugins."""
+    parts = ["<General><Interfaces><NetworkInterface name=\"%s\" multicast=\"true\"/>"
+             "</Interfaces></General>" % interface]
+    if lease:
+        parts.append("<Discovery><LeaseDuration>%gs</LeaseDuration></Discovery>" % lease)
     if trace:
         parts.append("<Tracing><Verbosity>finest</Verbosity><OutputFile>%s</OutputFile></Tracing>"
                      % trace)
@@ -69,9 +74,11 @@ def main():
     ap.add_argument("--enclave", help="an sros2 enclave directory; none: no security")
     ap.add_argument("--duration", type=float, default=60.0, help="run time [s]")
     ap.add_argument("--trace", help="Cyclone's trace file (finest), for debugging")
+    ap.add_argument("--interface", default="lo", help="the one network interface Cyclone uses")
+    ap.add_argument("--lease", type=float, default=0.0, help="participant lease [s]; 0: Cyclone's 10 s")
     args = ap.parse_args()
     # Before the first participant: Cyclone reads its configuration once.
-    os.environ["CYCLONEDDS_URI"] = config(args.enclave, args.trace)
+    os.environ["CYCLONEDDS_URI"] = config(args.enclave, args.trace, args.interface, args.lease)
 
     from cyclonedds.core import DDSException, Policy, Qos
     from cyclonedds.domain import DomainParticipant

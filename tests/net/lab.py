@@ -4,16 +4,21 @@ Every host is a network namespace of its own with loopback and one interface `et
 bridge lives in a namespace of its own (the "switch"), so nothing touches the machine's own interfaces
 and no traffic can leave the namespaces this lab made (docs/design.md §DDS). Faults are nftables rules
 on the bridge's ports (this kernel has no netem): a partition drops everything to and from a host's
-port, loss drops a random share of the frames. Delay is not here (tests/net/delay.py would relay).
+port, a mute everything a host sends (one way), loss drops a random share of the frames. A delayed
+host's link runs through a userspace delay line in the switch's namespace (tests/net/delay.py).
 
-Used by tests/net/partition.py (CI) and benches/network.sh (the long version). Needs root, iproute2
+Used by tests/net/partition.py, static_peers.py and secure_handshake.py (CI) and benches/network.sh
+(the long version). Needs root, iproute2
 and nftables (`apt-get install nftables`).
 """
 import json
 import os
 import signal
 import subprocess
+import sys
 import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
 
 
 def sh(*args, check=True, ns=None, capture=False):
@@ -50,20 +55,25 @@ class Lab:
     """Hosts on one bridge. `Lab(["node", "plant", "sub"])` makes namespaces `<tag>-node`, … with
     addresses 10.77.<subnet>.1, .2, …; `with Lab(...) as lab:` removes them again."""
 
-    def __init__(self, hosts, subnet=None, tag=None):
+    def __init__(self, hosts, subnet=None, tag=None, delay=None):
+        """`delay`: {host: (one-way delay [s], jitter [s])} for the hosts whose link is delayed."""
         self.tag = tag or f"{TAG_PREFIX}{os.getpid()}"
+        self.delay = dict(delay or {})
         self.subnet = subnet if subnet is not None else (os.getpid() % 200) + 20
         self.hosts = list(hosts)
         self.switch = f"{self.tag}-sw"
         self.addr = {h: f"10.77.{self.subnet}.{i + 1}" for i, h in enumerate(self.hosts)}
         self.cut = set()
         self.loss = {}
+        self.relays = []
 
     def ns(self, host):
         return f"{self.tag}-{host}"
 
     def port(self, host):
-        return f"p{self.hosts.index(host)}"
+        """The host's port on the bridge (where the fault rules act)."""
+        i = self.hosts.index(host)
+        return f"b{i}" if host in self.delay else f"p{i}"
 
     def __enter__(self):
         sweep_orphans()
@@ -87,14 +97,27 @@ class Lab:
         sh("ip", "-n", sw, "link", "set", "lo", "up")
         sh("ip", "-n", sw, "link", "add", "br0", "type", "bridge", "mcast_snooping", "0")
         sh("ip", "-n", sw, "link", "set", "br0", "up")
-        for h in self.hosts:
-            ns, port = self.ns(h), self.port(h)
+        for i, h in enumerate(self.hosts):
+            ns, port = self.ns(h), f"p{i}"
             sh("ip", "netns", "add", ns)
             sh("ip", "-n", ns, "link", "set", "lo", "up")
             # The pair is made inside the switch's namespace and its far end moved into the host's:
             # neither end ever exists in the machine's own namespace.
             sh("ip", "-n", sw, "link", "add", port, "type", "veth", "peer", "name", "eth0", "netns", ns)
-            sh("ip", "-n", sw, "link", "set", port, "master", "br0", "up")
+            if h in self.delay:
+                # host eth0 -- p<i> ~delay line~ d<i> -- b<i> on the bridge
+                d, b = f"d{i}", f"b{i}"
+                sh("ip", "-n", sw, "link", "add", d, "type", "veth", "peer", "name", b)
+                sh("ip", "-n", sw, "link", "set", b, "master", "br0", "up")
+                for dev in (port, d):
+                    sh("ip", "-n", sw, "link", "set", dev, "promisc", "on", "up")
+                delay, jitter = self.delay[h]
+                self.relays.append(subprocess.Popen(
+                    ["ip", "netns", "exec", sw, sys.executable, os.path.join(HERE, "delay.py"),
+                     "--a", port, "--b", d, "--delay", str(delay), "--jitter", str(jitter)],
+                    stderr=subprocess.PIPE, text=True))
+            else:
+                sh("ip", "-n", sw, "link", "set", port, "master", "br0", "up")
             sh("ip", "-n", ns, "addr", "add", f"{self.addr[h]}/24", "dev", "eth0")
             sh("ip", "-n", ns, "link", "set", "eth0", "multicast", "on", "up")
             sh("ip", "-n", ns, "route", "add", "224.0.0.0/4", "dev", "eth0")
@@ -102,16 +125,35 @@ class Lab:
         rules = (
             "table bridge lab {\n"
             "  set cut { type ifname; }\n"
+            "  set mute { type ifname; }\n"
             "  chain faults {\n"
             "    type filter hook forward priority 0; policy accept;\n"
             "    iifname @cut drop\n"
             "    oifname @cut drop\n"
+            "    iifname @mute drop\n"
             "  }\n"
             "}\n"
         )
         self.nft_script(rules)
 
+    def relayed(self):
+        """What each delay line relayed and dropped, once the lab is down."""
+        out = []
+        for r in self.relays:
+            try:
+                out.append(json.loads((r.stderr.read() or "{}").strip().splitlines()[-1]))
+            except (ValueError, IndexError):
+                out.append({})
+        return out
+
     def down(self):
+        for r in self.relays:
+            if r.poll() is None:
+                r.terminate()
+                try:
+                    r.wait(5)
+                except subprocess.TimeoutExpired:
+                    r.kill()
         for ns in [self.ns(h) for h in self.hosts] + [self.switch]:
             pids = subprocess.run(["ip", "netns", "pids", ns], capture_output=True, text=True).stdout.split()
             for p in pids:
@@ -133,11 +175,19 @@ class Lab:
         self.nft_script(f"delete element bridge lab cut {{ {self.port(host)} }}\n")
         self.cut.discard(host)
 
+    def mute(self, host):
+        """Drops every frame `host` sends (one way: it still hears the others)."""
+        self.nft_script(f"add element bridge lab mute {{ {self.port(host)} }}\n")
+
+    def unmute(self, host):
+        self.nft_script(f"delete element bridge lab mute {{ {self.port(host)} }}\n")
+
     def set_loss(self, host, percent):
         """Drops `percent` % of the frames to and from `host` at random (0 removes the rule)."""
         self.nft_script("flush chain bridge lab faults\n"
                         "add rule bridge lab faults iifname @cut drop\n"
-                        "add rule bridge lab faults oifname @cut drop\n")
+                        "add rule bridge lab faults oifname @cut drop\n"
+                        "add rule bridge lab faults iifname @mute drop\n")
         if percent:
             self.loss[host] = percent
         else:

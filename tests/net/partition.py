@@ -9,11 +9,17 @@ choosing (CycloneDDS through its Python binding, or rclpy on FastDDS). The scena
   plant-short  cut off for --short seconds (less than its lease)
   sub-long     the subscriber is cut off for --cut seconds
   loss         --loss % of the plant's frames (each way) are dropped for --loss-time seconds
+  late-sub     a second subscriber joins: the alarm state it gets first must be the one in force
+
+With --delay the plant's link runs through a delay line (tests/net/delay.py), each way.
 
 After each heal it measures the recovery: the time from healing to the first prediction the
 subscriber receives for a speed the plant sent after healing (and, for the subscriber's cut, to the
 first prediction it receives at all). Prints one JSON object; exit 1 if a scenario did not recover
-within --recover seconds. Needs root, iproute2, nftables and the peers' Python (tests/interop/setup.sh).
+within --recover seconds. Also measured: the speed→prediction latency before the faults (plant
+sample sent to prediction received, p50/p99), and for the plant's long cut the staleness delay (cut
+to the subscriber's first alarm state with DECISION_STALE) and back (heal to its first without).
+Needs root, iproute2, nftables and the peers' Python (tests/interop/setup.sh).
 
     partition.py --bin target/release/gearbox_monitor --plant cyclone --sub rclpy --lease 3 --cut 10
 """
@@ -78,14 +84,18 @@ def main():
     ap.add_argument("--recover", type=float, default=20.0, help="longest accepted recovery [s]")
     ap.add_argument("--loss", type=float, default=10.0, help="loss of the loss scenario [%%]")
     ap.add_argument("--loss-time", type=float, default=20.0, help="length of the loss scenario [s]")
-    ap.add_argument("--scenarios", default="plant-long,plant-short,sub-long,loss")
+    ap.add_argument("--scenarios", default="plant-long,plant-short,sub-long,loss,late-sub")
+    ap.add_argument("--delay", type=float, default=0.0, help="one-way delay of the plant's link [s]")
+    ap.add_argument("--jitter", type=float, default=0.0, help="its jitter (uniform, ±) [s]")
     args = ap.parse_args()
 
     logdir = tempfile.mkdtemp(prefix="gearbox-net-")
     result = {"plant": args.plant, "sub": args.sub, "lease_s": args.lease, "cut_s": args.cut,
+              "delay_ms": args.delay * 1e3, "jitter_ms": args.jitter * 1e3,
               "logs": logdir, "scenarios": {}}
     ok = True
-    with Lab(["node", "plant", "sub"]) as lab:
+    delay = {"plant": (args.delay, args.jitter)} if args.delay else None
+    with Lab(["node", "plant", "sub"], delay=delay) as lab:
         env = {"RUST_LOG": os.environ.get("RUST_LOG", "error"), "ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET"}
         node_log = open(os.path.join(logdir, "node.log"), "w")
         node = lab.spawn("node", [args.bin, "run"],
@@ -104,6 +114,8 @@ def main():
             if not wait_until(lambda: len(sub.of("pred")) >= 20, 90):
                 raise SystemExit(fail(result, logdir, "the subscriber never received 20 predictions"))
             result["first_predictions_s"] = round(time.monotonic() - t0, 3)
+            time.sleep(3.0)
+            result["latency_ms"] = latency(plant, sub)
 
             def first_pred_after(t_heal, fresh_speed):
                 """First prediction received after t_heal (of a speed sent after it, if fresh_speed)."""
@@ -125,9 +137,16 @@ def main():
                 got = wait_until(lambda: first_pred_after(t_heal, fresh_speed) is not None, args.recover)
                 e = first_pred_after(t_heal, fresh_speed)
                 during = [p for p in sub.of("pred") if t_cut + 0.5 < p["t"] < t_heal]
-                return {"cut_s": round(t_heal - t_cut, 2), "recovered": got,
-                        "recovery_s": round(e["t"] - t_heal, 3) if e else None,
-                        "received_during_cut": len(during)}
+                r = {"cut_s": round(t_heal - t_cut, 2), "recovered": got,
+                     "recovery_s": round(e["t"] - t_heal, 3) if e else None,
+                     "received_during_cut": len(during)}
+                if host == "plant":
+                    alarms = [a for a in sub.of("alarm") if a.get("channel") == "measured"]
+                    stale = [a for a in alarms if t_cut <= a["t"] < t_heal and a["decision"] == STALE]
+                    back = [a for a in alarms if a["t"] >= t_heal and a["decision"] != STALE]
+                    r["stale_after_s"] = round(stale[0]["t"] - t_cut, 3) if stale else None
+                    r["decided_again_after_s"] = round(back[0]["t"] - t_heal, 3) if back else None
+                return r
 
             for sc in args.scenarios.split(","):
                 time.sleep(2.0)
@@ -149,6 +168,22 @@ def main():
                     r = {"loss_percent": args.loss, "sent": sent, "predicted": len(times),
                          "longest_gap_s": round(max(gaps), 3),
                          "recovered": max(gaps) < max(2.0, args.lease)}
+                elif sc == "late-sub":
+                    measured = lambda p: [a for a in p.of("alarm") if a.get("channel") == "measured"]
+                    in_force = measured(sub)[-1] if measured(sub) else None
+                    t_join = time.monotonic()
+                    late = Peer(lab, "sub", peer + ["--dds", args.sub, "--role", "sub"] + lease, env)
+                    try:
+                        wait_until(lambda: measured(late), args.recover)
+                        first = measured(late)[0] if measured(late) else None
+                    finally:
+                        late.stop()
+                    same = bool(first and in_force and (first["state"], first["decision"])
+                                == (in_force["state"], in_force["decision"]))
+                    r = {"in_force": in_force and {k: in_force[k] for k in ("state", "decision")},
+                         "first_received": first and {k: first[k] for k in ("state", "decision")},
+                         "after_s": round(first["t"] - t_join, 3) if first else None,
+                         "recovered": same}
                 else:
                     raise SystemExit(f"unknown scenario {sc}")
                 result["scenarios"][sc] = r
@@ -156,12 +191,33 @@ def main():
                 print(f"{sc}: {json.dumps(r)}", file=sys.stderr, flush=True)
         finally:
             stop_all(node, (plant, sub), node_log)
+    if delay:
+        result["delay_line"] = lab.relayed()[0]
     result["passed"] = ok
     print(json.dumps(result, indent=1))
     if not ok:
         with open(os.path.join(logdir, "node.log")) as f:
             print("node log (tail):\n" + "".join(f.readlines()[-30:]), file=sys.stderr)
     return 0 if ok else 1
+
+
+STALE = 4  # gearbox_monitor_msgs/AlarmState.DECISION_STALE
+
+
+def latency(plant, sub):
+    """Plant sample sent → its prediction received at the subscriber, over what was received so far
+    [ms]: p50, p99 and the count."""
+    sent = {e["k"]: e["t"] for e in plant.of("sent")}
+    seen, lat = set(), []
+    for e in sub.of("pred"):
+        if e["k"] in sent and e["k"] not in seen:
+            seen.add(e["k"])
+            lat.append((e["t"] - sent[e["k"]]) * 1e3)
+    lat.sort()
+    if not lat:
+        return None
+    pick = lambda q: round(lat[min(len(lat) - 1, int(q * len(lat)))], 2)
+    return {"p50": pick(0.5), "p99": pick(0.99), "n": len(lat)}
 
 
 def fail(result, logdir, why):

@@ -8,7 +8,7 @@ plant: publishes /shaft_speed (std_msgs/Float64) at --rate, the k-th sample bein
        answers; prints {"ev": "sent", "k": k, "t": …} for each.
 sub:   subscribes to /gearbox_monitor/prediction (reliable) and the latched /gearbox_monitor/alarm
        (reliable, transient local) and prints {"ev": "pred", "k": …, "t": …} and
-       {"ev": "alarm", "state": …, "t": …} for each sample received.
+       {"ev": "alarm", "state": …, "decision": …, "t": …} for each sample received.
 Times are CLOCK_MONOTONIC [s], which every namespace shares. --lease sets the participant's lease
 duration (Cyclone: Discovery/LeaseDuration; FastDDS: leaseDuration, announcements every lease/3).
 Both backends speak the same types (the rclpy one through gearbox_monitor_msgs built by
@@ -79,7 +79,7 @@ def run_cyclone(args):
                     got = True
             for s in alarms.take(N=10):
                 if isinstance(s, AlarmState):
-                    emit(ev="alarm", state=int(s.state), channel=s.channel)
+                    emit(ev="alarm", state=int(s.state), decision=int(s.decision), channel=s.channel)
                     got = True
             if not got:
                 time.sleep(0.005)
@@ -128,7 +128,7 @@ def run_rclpy(args):
                 emit(ev="pred", k=index_of(m.shaft_speed))
 
         def on_alarm(m):
-            emit(ev="alarm", state=int(m.state), channel=m.channel)
+            emit(ev="alarm", state=int(m.state), decision=int(m.decision), channel=m.channel)
 
         node.create_subscription(Prediction, "/gearbox_monitor/prediction", on_pred,
                                  QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))

@@ -410,10 +410,33 @@ fn wait_for_line(log: &Path, needle: &str, node: &mut Child, timeout: Duration) 
             panic!("the node exited ({status}) before saying `{needle}`: {text}");
         }
         if t0.elapsed() > timeout {
+            let stacks = stacks_of(node.id());
             let _ = node.kill();
-            panic!("no `{needle}` from the node in {timeout:?}: {text}");
+            panic!("no `{needle}` from the node in {timeout:?}: {text}\nits threads:\n{stacks}");
         }
         std::thread::sleep(Duration::from_millis(100));
+    }
+}
+
+/// Every thread's stack of process `pid`, by gdb where it is installed (.ci/run installs it), so
+/// that a node that hangs says where.
+fn stacks_of(pid: u32) -> String {
+    match Command::new("gdb")
+        .args([
+            "-p",
+            &pid.to_string(),
+            "-batch",
+            "-ex",
+            "thread apply all bt",
+        ])
+        .output()
+    {
+        Ok(out) => String::from_utf8_lossy(&out.stdout)
+            .lines()
+            .filter(|l| l.starts_with('#') || l.starts_with("Thread"))
+            .collect::<Vec<_>>()
+            .join("\n"),
+        Err(e) => format!("(no gdb: {e})"),
     }
 }
 
