@@ -16,9 +16,9 @@ use std::time::{Duration, Instant};
 use gearbox_monitor::calibration::CalibrationOptions;
 use gearbox_monitor::config::node::NodeSettings;
 use gearbox_monitor::config::Config;
+use gearbox_monitor::host::{self, types};
 use gearbox_monitor::msgs::{Alert, Float64, Prediction};
 use gearbox_monitor::node::launch::launch;
-use gearbox_monitor::node::ros::{self, types};
 use gearbox_monitor::node::rotor::RotorNodeBuilder;
 use gearbox_monitor::ros_args::{DiscoveryRange, RosArgs, RosEnv};
 use gearbox_monitor::surrogate::RotorBandBuilder;
@@ -85,7 +85,7 @@ fn round(on_first: bool, secs: f64, domain: u16) -> [f64; 4] {
             calibration: CalibrationOptions::from_config(&cfg.calibration),
             channels: Vec::new(),
         };
-        ros::NodeThread::spawn(l, Arc::new(nb)).unwrap()
+        host::NodeThread::spawn(l, Arc::new(nb)).unwrap()
     };
     let (on, off) = if on_first {
         let on = spawn("monitor_detecting", true);
@@ -95,7 +95,7 @@ fn round(on_first: bool, secs: f64, domain: u16) -> [f64; 4] {
         (spawn("monitor_detecting", true), off)
     };
 
-    let ctx = ros::context(&RosEnv {
+    let ctx = host::context(&RosEnv {
         domain_id: domain,
         discovery_range: DiscoveryRange::Localhost,
         static_peers: Vec::new(),
@@ -107,7 +107,7 @@ fn round(on_first: bool, secs: f64, domain: u16) -> [f64; 4] {
             NodeOptions::new().enable_rosout(false),
         )
         .unwrap();
-    let q = ros::reliable_qos(1000);
+    let q = host::reliable_qos(1000);
     let topic = |node: &mut ros2_client::Node, name: &str, ty| {
         node.create_topic(&Name::parse(name).unwrap(), ty, &q)
             .unwrap()
@@ -127,7 +127,7 @@ fn round(on_first: bool, secs: f64, domain: u16) -> [f64; 4] {
     };
     let pred_on = sub("/monitor_detecting/prediction");
     let pred_off = sub("/monitor_plain/prediction");
-    let lq = ros::latched_qos();
+    let lq = host::latched_qos();
     let mut alerts = |name: &str| {
         let t = node
             .create_topic(&Name::parse(name).unwrap(), types::ours("Alert"), &lq)

@@ -19,9 +19,9 @@ use std::time::{Duration, Instant};
 use gearbox_monitor::calibration::CalibrationOptions;
 use gearbox_monitor::config::node::{Commissioning, NodeSettings};
 use gearbox_monitor::config::Config;
+use gearbox_monitor::host::{self, types};
 use gearbox_monitor::msgs::{Calibration, Float64, Header, Prediction, UncertainParameter};
 use gearbox_monitor::node::launch::launch;
-use gearbox_monitor::node::ros::{self, types};
 use gearbox_monitor::node::rotor::RotorNodeBuilder;
 use gearbox_monitor::ros_args::{DiscoveryRange, RosArgs, RosEnv};
 use gearbox_monitor::surrogate::RotorBandBuilder;
@@ -123,9 +123,9 @@ fn main() {
         calibration: CalibrationOptions::from_config(&cfg.calibration),
         channels: Vec::new(),
     };
-    let node_thread = ros::NodeThread::spawn(l, Arc::new(node_builder)).unwrap();
+    let node_thread = host::NodeThread::spawn(l, Arc::new(node_builder)).unwrap();
 
-    let ctx = ros::context(&RosEnv {
+    let ctx = host::context(&RosEnv {
         domain_id: domain,
         discovery_range: DiscoveryRange::Localhost,
         static_peers: Vec::new(),
@@ -137,7 +137,7 @@ fn main() {
             NodeOptions::new().enable_rosout(false),
         )
         .unwrap();
-    let q = ros::reliable_qos(1000);
+    let q = host::reliable_qos(1000);
     let t = node
         .create_topic(&Name::parse("/shaft_speed").unwrap(), types::float64(), &q)
         .unwrap();
@@ -154,7 +154,7 @@ fn main() {
     let pred = node
         .create_subscription::<Prediction>(&t, Some(q.clone()))
         .unwrap();
-    let lq = ros::latched_qos();
+    let lq = host::latched_qos();
     let t = node
         .create_topic(
             &Name::parse("/uncertain/mesh_stiffness").unwrap(),
@@ -226,11 +226,11 @@ fn main() {
         .create_topic(
             &Name::parse("/gearbox_monitor/calibration").unwrap(),
             types::ours("Calibration"),
-            &ros::latched_qos(),
+            &host::latched_qos(),
         )
         .unwrap();
     let cal = node
-        .create_subscription::<Calibration>(&t, Some(ros::latched_qos()))
+        .create_subscription::<Calibration>(&t, Some(host::latched_qos()))
         .unwrap();
     let plant = Bench::new(&cfg, &cfg, None, 580.0, 650.0).unwrap();
     let samples = plant

@@ -18,8 +18,8 @@ use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 use gearbox_monitor::config::Config;
+use gearbox_monitor::host::{self, types};
 use gearbox_monitor::msgs::{DiagnosticArray, Header, Keyphasor, OrderTrack, Time, Waveform};
-use gearbox_monitor::node::ros::{self, types};
 use gearbox_monitor::response::rotor::RotorSetup;
 use gearbox_monitor::ros_args::{DiscoveryRange, RosEnv};
 use ros2_client::{Name, NodeName, NodeOptions, Publisher, Subscription};
@@ -80,7 +80,7 @@ fn main() {
             .expect("gearbox_monitor run"),
     );
     let pid = node.0.id();
-    let ctx = ros::context(&RosEnv {
+    let ctx = host::context(&RosEnv {
         domain_id: DOMAIN,
         discovery_range: DiscoveryRange::Localhost,
         static_peers: Vec::new(),
@@ -92,7 +92,7 @@ fn main() {
             NodeOptions::new().enable_rosout(false),
         )
         .unwrap();
-    let q = ros::reliable_qos(1000);
+    let q = host::reliable_qos(1000);
     let topic = |peer: &mut ros2_client::Node, name: &str, ty: &str| {
         peer.create_topic(&Name::parse(name).unwrap(), types::ours(ty), &q)
             .unwrap()
@@ -111,11 +111,11 @@ fn main() {
         .create_topic(
             &Name::parse("/diagnostics").unwrap(),
             types::diagnostic_array(),
-            &ros::reliable_qos(10),
+            &host::reliable_qos(10),
         )
         .unwrap();
     let diagnostics: Subscription<DiagnosticArray> = peer
-        .create_subscription(&td, Some(ros::reliable_qos(10)))
+        .create_subscription(&td, Some(host::reliable_qos(10)))
         .unwrap();
     // The node builds three surrogates before it is discovered; its first /diagnostics says it runs.
     let t_start = Instant::now();

@@ -10,6 +10,8 @@ pub mod cli;
 pub mod config;
 pub mod detection;
 pub mod diagnosis;
+#[cfg(feature = "ros")]
+pub mod host;
 pub mod interfaces;
 pub mod model;
 pub mod msgs;

@@ -197,7 +197,7 @@ pub struct RosArgs {
     /// `--log-level L`: the least severity logged (default info).
     pub log_level: LogLevel,
     /// `--log-level NAME:=L`: the level of one logger (the node's own, by its logger name, or
-    /// `rustdds`, RustDDS's records: src/node/dds_log.rs), in order (later wins).
+    /// `rustdds`, RustDDS's records: src/host/dds_log.rs), in order (later wins).
     pub logger_levels: Vec<(String, LogLevel)>,
     /// `--disable-rosout-logs` turns this off.
     pub rosout_logs: bool,

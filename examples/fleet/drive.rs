@@ -11,8 +11,8 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use futures::StreamExt;
+use gearbox_monitor::host::{self, types};
 use gearbox_monitor::msgs::{Float64, Prediction};
-use gearbox_monitor::node::ros::{self, types};
 use gearbox_monitor::ros_args::{DiscoveryRange, RosEnv};
 use ros2_client::{Name, NodeName, NodeOptions, Publisher, Subscription};
 use tokio::time::MissedTickBehavior;
@@ -83,7 +83,7 @@ pub fn run(
     targets: Vec<Target>,
     shared: Arc<Shared>,
 ) -> anyhow::Result<Vec<Record>> {
-    let ctx = ros::context(&RosEnv {
+    let ctx = host::context(&RosEnv {
         domain_id: domain,
         discovery_range: DiscoveryRange::Localhost,
         static_peers: Vec::new(),
@@ -94,7 +94,7 @@ pub fn run(
             NodeOptions::new().enable_rosout(false),
         )
         .map_err(|e| anyhow::anyhow!("{e:?}"))?;
-    let q = ros::reliable_qos(1000);
+    let q = host::reliable_qos(1000);
     let mut ios = Vec::new();
     for t in &targets {
         let topic = |name: &str, ty| {

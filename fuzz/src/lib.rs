@@ -127,6 +127,8 @@ mod dds {
     use std::sync::Arc;
 
     use gearbox_monitor::config::node_params;
+    use gearbox_monitor::host::from_ros;
+    use gearbox_monitor::host::lifecycle::{ChangeStateRequest, EmptyRequest};
     use gearbox_monitor::msgs::{
         Clock, Empty, Float64, Header, Keyphasor, Measurement, ShaftSpeed, Time, TriggerRequest,
         UncertainParameter as UncertainMsg, Waveform,
@@ -135,8 +137,6 @@ mod dds {
     use gearbox_monitor::node::clock::{NodeClock, TimeSource};
     use gearbox_monitor::node::lifecycle::Lifecycle;
     use gearbox_monitor::node::monitor::Monitor;
-    use gearbox_monitor::node::ros::from_ros;
-    use gearbox_monitor::node::ros_lifecycle::{ChangeStateRequest, EmptyRequest};
     use gearbox_monitor::node::tracked::{channel_info, Tracking};
     use ros2_client::dds::rustdds::no_key::DeserializerAdapter;
     use ros2_client::dds::rustdds::serialization::deserialize_from_cdr_with_rep_id;
@@ -455,7 +455,7 @@ mod dds {
     /// The CDR seeds (name, fuzz input): every subscribed message and service request,
     /// little-endian (and a few big-endian), each behind its selector byte.
     pub fn cdr_seeds() -> Vec<(&'static str, Vec<u8>)> {
-        use gearbox_monitor::node::ros_lifecycle::Transition;
+        use gearbox_monitor::host::lifecycle::Transition;
         use gearbox_monitor::telemetry::cdr::encode;
         use ros2_client::parameters::raw;
         use CdrKind as K;

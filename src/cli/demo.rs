@@ -25,9 +25,9 @@ use super::raw::{simulate_raw, RawArgs};
 use super::recording::{write_recording, Format};
 use crate::alarm::State;
 use crate::config::node::{Commissioning, UncalibratedAlarm};
+use crate::host::{self, types};
 use crate::msgs::{AlarmState, Alert, Calibration, Diagnosis, Float64, Prediction};
 use crate::node::launch::launch;
-use crate::node::ros::{self, types};
 use crate::plot::replay::{PlotPoint, ReplayPlot};
 use crate::report::replay::replay_figures;
 use crate::report::{Report, Section, Table};
@@ -126,8 +126,8 @@ impl CalView {
 pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
     let t_setup = Instant::now();
     // RustDDS's own faults (not its routine noise) on stderr, as `run` shows them.
-    crate::node::dds_log::install(
-        crate::node::dds_log::Pass::Curated,
+    crate::host::dds_log::install(
+        crate::host::dds_log::Pass::Curated,
         true,
         std::env::var("GEARBOX_DDS_DEBUG_LOG").ok().as_deref(),
     );
@@ -213,10 +213,10 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
     );
 
     // The node, in its own Context on its own thread.
-    let node = ros::NodeThread::spawn(l, builder).context("starting the node thread")?;
+    let node = host::NodeThread::spawn(l, builder).context("starting the node thread")?;
 
     // The plant and the viewer, in a second Context.
-    let ctx = ros::context(&env).map_err(|e| anyhow!("{e}"))?;
+    let ctx = host::context(&env).map_err(|e| anyhow!("{e}"))?;
     let mut peer = ctx
         .new_node(
             NodeName::new("/", "demo_plant").map_err(|e| anyhow!("{e:?}"))?,
@@ -228,8 +228,8 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
         peer.create_topic(&n, ty, qos)
             .map_err(|e| anyhow!("topic {name}: {e:?}"))
     };
-    let rel = ros::reliable_qos(1000);
-    let latched = ros::latched_qos();
+    let rel = host::reliable_qos(1000);
+    let latched = host::latched_qos();
     let t_speed = topic("shaft_speed", types::float64(), &rel)?;
     let t_meas = topic("vibration/measured", types::float64(), &rel)?;
     let t_pred = topic("~/prediction", types::ours("Prediction"), &rel)?;

@@ -6,8 +6,8 @@ use anyhow::anyhow;
 use ros2_client::{Name, Node, Publisher, QosProfile, Subscription};
 
 use crate::config::TrackingConfig;
+use crate::host::types;
 use crate::msgs::{AlarmState, Header, Keyphasor, OrderTrack, Time, Waveform};
-use crate::node::ros::types;
 use crate::ros_args::NameResolver;
 use crate::telemetry::waveform_bag::{RawMessage, RawRecording};
 

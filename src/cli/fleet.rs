@@ -1,5 +1,5 @@
 //! `gearbox_monitor run --fleet FLEET.yaml [--ros-args …]`: a container of gearboxes
-//! (`src/node/ros_container.rs`, docs/fleet.md). Reads the fleet file (`src/config/fleet.rs`),
+//! (`src/host/container.rs`, docs/fleet.md). Reads the fleet file (`src/config/fleet.rs`),
 //! makes the loader that turns a fleet entry or a `ros2 component load` into a gearbox (its
 //! configuration read, its model's builder taken from the shelf — shared by fingerprint, kept in
 //! the surrogate cache: `src/cli/surrogate_cache.rs`), and runs the container until SIGINT,
@@ -20,8 +20,8 @@ use super::common::{calibration_path, load_config};
 use super::out::tell;
 use super::surrogate_cache::Shelf;
 use crate::config::fleet::Fleet;
+use crate::host::container::{run_container, ContainerLaunch, GearboxSpec, Loaded, Loader};
 use crate::node::launch::{check_names, launch};
-use crate::node::ros_container::{run_container, ContainerLaunch, GearboxSpec, Loaded, Loader};
 use crate::ros_args::{parse_ros_args, LogSettings, NameResolver, RosArgs, RosEnv};
 
 /// How many gearboxes of the fleet file are loaded at once [-].

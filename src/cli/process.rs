@@ -5,7 +5,7 @@ use std::collections::HashMap;
 
 use anyhow::Context;
 
-use crate::node::dds_log;
+use crate::host::dds_log;
 use crate::ros_args::RosArgs;
 
 /// RustDDS's own records into the node's log: curated unless `--log-level rustdds:=L`;

@@ -138,7 +138,7 @@ pub fn run(args: RunArgs, ros_args: &[String]) -> anyhow::Result<()> {
         );
     }
     rt.block_on(async {
-        crate::node::ros::run(l, Arc::new(builder), async {
+        crate::host::plain::run(l, Arc::new(builder), async {
             let sig = (&mut stop).await;
             tell!("gearbox_monitor: {sig}: stopping");
         })

@@ -9,7 +9,7 @@
 //! alarm journal opened once): they are set with `--ros-args -p`, a parameter file or the config
 //! file, and the parameter services refuse to change them.
 //!
-//! Pure: no ROS types (the node's services in `node::ros_params` turn these into
+//! Pure: no ROS types (the node's services in `host::params` turn these into
 //! `rcl_interfaces/msg/ParameterDescriptor`).
 
 use super::budget::{show, MAX_DURATION_S};

@@ -1,7 +1,7 @@
 //! The managed-node state machine of ROS 2 (design.ros2.org/articles/node_lifecycle.html), as
 //! `rcl_lifecycle` implements it for rclcpp_lifecycle and rclpy.lifecycle, with the ids of
 //! `lifecycle_msgs`. Pure: no DDS, no clock; the node's event loop drives it (and
-//! [`crate::node::ros_lifecycle`] serves it over the `lifecycle_msgs` services).
+//! [`crate::host::lifecycle`] serves it over the `lifecycle_msgs` services).
 //!
 //! A change is two steps: [`Lifecycle::begin`] takes a transition available from the primary state
 //! and moves to its transition state (`configure`: Unconfigured → Configuring) and says which

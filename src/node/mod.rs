@@ -1,7 +1,11 @@
-//! The condition-monitoring node. The logic is DDS-free and testable on its own:
-//! [`band`] (the surrogate trait, the atomic slot and the coalescing rebuild worker),
-//! [`NodeSettings`] (its config section and declared parameters, in [`crate::config::node`]), [`monitor`] (input checks, alarm,
-//! staleness, the published messages). [`ros`] (feature `ros`) wires these to ros2-client.
+//! One gearbox's monitor, without DDS: [`band`] (the surrogate trait, the atomic slot),
+//! [`worker`] (the coalescing rebuild worker) on a [`pool`], [`monitor`] (input checks, alarm,
+//! staleness, the published messages), [`commissioning`], the tracked channels ([`tracked`],
+//! [`tracked_vector`], [`vector_alert`]), the [`early_warning`] and its [`diagnosis`], the
+//! [`lifecycle`] state machine, the alarm [`journal`], the node's [`clock`], and what a gearbox is
+//! started with ([`launch`]). [`NodeSettings`] (its config section and declared parameters) lives
+//! in [`crate::config::node`]. The ROS host that carries one or many of these over DDS is
+//! [`crate::host`] (feature `ros`); nothing here knows of it.
 
 pub mod band;
 pub mod clock;
@@ -18,35 +22,6 @@ pub mod tracked;
 pub mod tracked_vector;
 pub mod vector_alert;
 pub mod worker;
-
-#[cfg(feature = "ros")]
-pub mod dds_log;
-#[cfg(feature = "ros")]
-pub mod logger;
-#[cfg(feature = "ros")]
-pub mod ros;
-#[cfg(feature = "ros")]
-pub mod ros_alert;
-#[cfg(feature = "ros")]
-pub mod ros_calibration;
-#[cfg(feature = "ros")]
-pub mod ros_container;
-#[cfg(feature = "ros")]
-pub mod ros_lifecycle;
-#[cfg(feature = "ros")]
-pub mod ros_loop;
-#[cfg(feature = "ros")]
-pub mod ros_managed;
-#[cfg(feature = "ros")]
-pub mod ros_params;
-#[cfg(feature = "ros")]
-pub mod ros_service;
-#[cfg(feature = "ros")]
-pub mod ros_setup;
-#[cfg(feature = "ros")]
-pub mod ros_tracking;
-#[cfg(feature = "ros")]
-pub mod ros_types;
 
 pub use crate::config::node::NodeSettings;
 pub use band::{

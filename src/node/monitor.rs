@@ -1,5 +1,5 @@
 //! The node's logic without DDS: input checks and counters, the alarm, staleness, and the
-//! messages it publishes. The DDS layer (`node::ros`) only moves messages in and out of this.
+//! messages it publishes. The DDS layer (`crate::host`) only moves messages in and out of this.
 
 use crate::alarm::{Alarm, BandInput, Decision, Freshness, State, Verdict};
 use crate::config::node::{Direction, Effect, NodeSettings, SettingsError, UncalibratedAlarm};

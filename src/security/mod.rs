@@ -13,7 +13,7 @@
 //!   documents, made with the `openssl` crate (`gearbox_monitor keystore`).
 //!
 //! The participant is built with RustDDS's builtin plugins (authentication PKI-DH, access control
-//! from the signed permissions, AES-GCM-GMAC cryptography) in `crate::node::ros::context_for`.
+//! from the signed permissions, AES-GCM-GMAC cryptography) in `crate::host::dds::context_for`.
 //! docs/design.md §Security.
 
 pub mod enclave;

@@ -24,6 +24,10 @@ for pair in "cyclone rclpy 0.02" "rclpy cyclone 0"; do
     --plant "$1" --sub "$2" --lease 3 --cut 10 --recover 15 --loss 10 --loss-time 10 \
     --delay "$3" --jitter 0.005
 done
+# A container of three gearboxes (run --fleet) on the node host, through the same faults: every
+# gearbox must recover, and each one's journal hold what its subscriber saw.
+python3 tests/net/partition.py --bin target/release/gearbox_monitor --python "$PY" \
+  --plant cyclone --sub rclpy --lease 3 --cut 10 --recover 15 --loss 10 --loss-time 10 --fleet 3
 # A bridge that drops every multicast frame: discovery only through ROS_STATIC_PEERS (the node's
 # own unicast announcements, and the peers'), on SUBNET and on LOCALHOST; without them nothing.
 python3 tests/net/static_peers.py --bin target/release/gearbox_monitor --python "$PY"

@@ -1,6 +1,7 @@
 //! The architecture of docs/design.md §Layers, checked on the source: each top-level module uses
-//! only the modules below it, and the numerical core touches no file, clock, environment, network,
-//! terminal or global RNG. A new upward `use crate::…` or a `std::fs` in the core fails here.
+//! only the modules below it, the ROS host's own modules (`src/host/`) import each other one way
+//! only, and the numerical core touches no file, clock, environment, network, terminal or global
+//! RNG. A new upward `use crate::…`, a circle in the host or a `std::fs` in the core fails here.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -39,16 +40,47 @@ const LAYERS: &[(&str, &[&str])] = &[
         "node",
         &["calibration", "msgs", "interfaces", "signal", "security"],
     ),
+    ("host", &["node"]),
     ("telemetry", &["node"]),
     ("plot", &["telemetry"]),
     ("report", &["plot"]),
     ("validation", &["telemetry"]),
 ];
 
+/// The ROS host's modules (`src/host/`), bottom first, and the host modules each builds on
+/// directly (src/host/mod.rs has the same table by layer).
+const HOST_LAYERS: &[(&str, &[&str])] = &[
+    ("qos", &[]),
+    ("service", &["qos"]),
+    ("type_description", &["service"]),
+    ("dds", &["type_description"]),
+    ("logger", &[]),
+    ("dds_log", &["logger"]),
+    ("calibration_file", &[]),
+    ("trigger", &["service"]),
+    ("params", &["dds"]),
+    ("lifecycle", &["service"]),
+    ("tracking", &["dds"]),
+    ("event", &["params", "trigger"]),
+    ("start", &["dds"]),
+    ("setup", &["event", "tracking", "calibration_file", "start"]),
+    ("event_loop", &["setup", "lifecycle", "dds_log"]),
+    ("managed", &["event_loop"]),
+    ("plain", &["managed"]),
+    ("container", &["plain"]),
+];
+
 /// What each module may use: its direct foundations and, transitively, theirs.
 fn allowed() -> BTreeMap<&'static str, BTreeSet<&'static str>> {
+    closure(LAYERS)
+}
+
+/// Each module of `layers` with its direct foundations and, transitively, theirs.
+fn closure(
+    layers: &[(&'static str, &[&'static str])],
+) -> BTreeMap<&'static str, BTreeSet<&'static str>> {
     let mut out: BTreeMap<&str, BTreeSet<&str>> = BTreeMap::new();
-    for (m, direct) in LAYERS {
+    for (m, direct) in layers {
         let mut all = BTreeSet::new();
         for d in *direct {
             all.insert(*d);
@@ -216,6 +248,89 @@ fn dependencies_point_one_way() {
     }
 }
 
+/// The host modules named in `code`, a file of host module `own`: `crate::host::NAME`, and
+/// `super::NAME` in a file directly under `src/host/` (a child of the event loop's folder says
+/// `super::` for the loop itself).
+fn host_uses(code: &str, direct_child: bool) -> BTreeSet<String> {
+    let mut out = BTreeSet::new();
+    let mut prefixes = vec!["crate::host::"];
+    if direct_child {
+        prefixes.push("super::");
+    }
+    for prefix in prefixes {
+        for (i, _) in code.match_indices(prefix) {
+            if i > 0 && code[..i].ends_with(|c: char| c.is_alphanumeric() || c == '_' || c == ':') {
+                continue;
+            }
+            let name: String = code[i + prefix.len()..]
+                .chars()
+                .take_while(|c| c.is_ascii_alphanumeric() || *c == '_')
+                .collect();
+            if !name.is_empty() {
+                out.insert(name);
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn the_host_imports_one_way_without_a_circle() {
+    let allowed = closure(HOST_LAYERS);
+    let dir = src().join("host");
+    let mut files = Vec::new();
+    rust_files(&dir, &mut files);
+    let mut found: BTreeSet<String> = BTreeSet::new();
+    let mut against = Vec::new();
+    for path in files {
+        let r = path.strip_prefix(&dir).unwrap();
+        let parts: Vec<String> = r.iter().map(|c| c.to_string_lossy().into_owned()).collect();
+        let own = parts[0].trim_end_matches(".rs").to_string();
+        if own == "mod" {
+            continue; // src/host/mod.rs: declarations and re-exports only
+        }
+        found.insert(own.clone());
+        let code = without_comments(&std::fs::read_to_string(&path).unwrap());
+        let lib = code.split("#[cfg(test)]").next().unwrap_or("").to_string();
+        for used in host_uses(&lib, parts.len() == 1) {
+            let known = HOST_LAYERS.iter().any(|(m, _)| *m == used);
+            let ok = allowed
+                .get(own.as_str())
+                .is_some_and(|a| a.contains(used.as_str()));
+            if used != own && known && !ok {
+                against.push(format!("{} uses host::{used}", rel(&path)));
+            }
+        }
+    }
+    assert!(
+        against.is_empty(),
+        "host imports against src/host/mod.rs's table (an upward arrow or a circle):\n{}",
+        against.join("\n")
+    );
+    let listed: BTreeSet<String> = HOST_LAYERS.iter().map(|(m, _)| m.to_string()).collect();
+    assert_eq!(
+        found, listed,
+        "every host module has a place in the table, and only those"
+    );
+    let order: Vec<&str> = HOST_LAYERS.iter().map(|(m, _)| *m).collect();
+    for (i, (m, ok)) in HOST_LAYERS.iter().enumerate() {
+        for d in *ok {
+            let j = order.iter().position(|x| x == d);
+            assert!(
+                j.is_some_and(|j| j < i),
+                "host::{m} may use {d}, not below it"
+            );
+        }
+    }
+    // The checker itself: an upward use and a `super::` sibling are both seen.
+    let seen = host_uses(
+        "use super::event_loop::EventLoop;\nlet q = crate::host::qos::latched_qos();",
+        true,
+    );
+    assert_eq!(seen.into_iter().collect::<Vec<_>>(), ["event_loop", "qos"]);
+    assert!(!allowed["setup"].contains("event_loop") && allowed["container"].contains("qos"));
+}
+
 #[test]
 fn the_numerical_core_is_pure() {
     let mut found = Vec::new();
@@ -247,6 +362,6 @@ fn the_checker_sees_an_upward_use() {
     assert!(a["node"].contains("units") && a["node"].contains("uq"));
     assert!(a.iter().all(|(m, ok)| *m == "node"
         || !ok.contains("node")
-        || ["telemetry", "plot", "report", "validation"].contains(m)));
+        || ["host", "telemetry", "plot", "report", "validation"].contains(m)));
     assert!(a["uq"].is_empty() && !a["config"].contains("model"));
 }

@@ -15,10 +15,10 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use gearbox_monitor::config::node::NodeSettings;
+use gearbox_monitor::host::{self, types};
 use gearbox_monitor::msgs::*;
 use gearbox_monitor::node::band::{Band, BandModel, BandModelBuilder, BoundKind, UncertainParams};
 use gearbox_monitor::node::launch::launch;
-use gearbox_monitor::node::ros::{self, types};
 use gearbox_monitor::ros_args::{RosArgs, RosEnv};
 use ros2_client::{Context, Name, NodeName, NodeOptions, Publisher, QosProfile, Subscription};
 
@@ -134,7 +134,7 @@ impl gearbox_monitor::diagnosis::Sensitivity for OscSensitivity {
 
 /// The node under test, on its own thread and runtime (stopped on drop).
 pub struct NodeUnderTest {
-    _node: ros::NodeThread,
+    _node: host::NodeThread,
 }
 
 impl NodeUnderTest {
@@ -146,7 +146,7 @@ impl NodeUnderTest {
         .into();
         let l = launch(settings, &RosArgs::default(), &[], &env).unwrap();
         NodeUnderTest {
-            _node: ros::NodeThread::spawn(l, builder).unwrap(),
+            _node: host::NodeThread::spawn(l, builder).unwrap(),
         }
     }
 }
@@ -181,7 +181,7 @@ pub fn peer_node_secured(
         discovery_range: gearbox_monitor::ros_args::DiscoveryRange::Localhost,
         static_peers: Vec::new(),
     };
-    let ctx = ros::context_for(&env, security).unwrap();
+    let ctx = host::context_for(&env, security).unwrap();
     let node = ctx
         .new_node(
             NodeName::new("/", name).unwrap(),
@@ -200,19 +200,19 @@ impl Peer {
                 .unwrap();
             (t, qos)
         };
-        let reliable = || ros::reliable_qos(1000);
+        let reliable = || host::reliable_qos(1000);
         let (t1, q1) = publ("/shaft_speed", types::float64(), reliable());
         let (t2, q2) = publ("/vibration/measured", types::float64(), reliable());
         let (t3, q3) = publ(
             "/uncertain/mesh_stiffness",
             types::ours("UncertainParameter"),
-            ros::latched_qos(),
+            host::latched_qos(),
         );
         let (t4, q4) = publ("/gearbox_monitor/acknowledge", types::empty(), reliable());
         let (t8, q8) = publ(
             "/uncertain/bearing_damping",
             types::ours("UncertainParameter"),
-            ros::latched_qos(),
+            host::latched_qos(),
         );
         let (t5, q5) = publ(
             "/gearbox_monitor/prediction",
@@ -222,12 +222,12 @@ impl Peer {
         let (t6, q6) = publ(
             "/gearbox_monitor/alarm",
             types::ours("AlarmState"),
-            ros::latched_qos(),
+            host::latched_qos(),
         );
         let (t7, q7) = publ(
             "/diagnostics",
             types::diagnostic_array(),
-            ros::reliable_qos(10),
+            host::reliable_qos(10),
         );
         Peer {
             speed: node.create_publisher(&t1, Some(q1)).unwrap(),

@@ -5,10 +5,13 @@
 
 plant: publishes /shaft_speed (std_msgs/Float64) at --rate, the k-th sample being 590 + 0.001·k
        rad/s (inside the paper's 5600–6100 r/min), so that a prediction tells which sample it
-       answers; prints {"ev": "sent", "k": k, "t": …} for each.
+       answers, and with --measured M the vibration M [m] on /vibration/measured beside each; prints
+       {"ev": "sent", "k": k, "t": …} for each.
 sub:   subscribes to /gearbox_monitor/prediction (reliable) and the latched /gearbox_monitor/alarm
        (reliable, transient local) and prints {"ev": "pred", "k": …, "t": …} and
        {"ev": "alarm", "state": …, "decision": …, "t": …} for each sample received.
+With --namespaces /a,/b the plant publishes the same samples to each namespace's topics and the
+subscriber reads each one's, every event naming its "ns" (a container of gearboxes, run --fleet).
 Times are CLOCK_MONOTONIC [s], which every namespace shares. --lease sets the participant's lease
 duration (Cyclone: Discovery/LeaseDuration; FastDDS: leaseDuration, announcements every lease/3).
 Both backends speak the same types (the rclpy one through gearbox_monitor_msgs built by
@@ -56,31 +59,41 @@ def run_cyclone(args):
     t_end = time.monotonic() + args.duration
     if args.role == "plant":
         qos = Qos(Policy.Reliability.BestEffort, Policy.History.KeepLast(10))
-        w = DataWriter(dp, Topic(dp, "rt/shaft_speed", Float64), qos=qos)
+        ws = [DataWriter(dp, Topic(dp, f"rt{ns}/shaft_speed", Float64), qos=qos) for ns in args.ns]
+        wms = [DataWriter(dp, Topic(dp, f"rt{ns}/vibration/measured", Float64), qos=qos)
+               for ns in args.ns] if args.measured else []
         emit(ev="ready")
         k, period, t0 = 0, 1.0 / args.rate, time.monotonic()
         while time.monotonic() < t_end:
-            w.write(Float64(data=BASE + STEP * k))
+            for w in ws:
+                w.write(Float64(data=BASE + STEP * k))
+            for wm in wms:
+                wm.write(Float64(data=args.measured))
             emit(ev="sent", k=k)
             k += 1
             time.sleep(max(0.0, t0 + k * period - time.monotonic()))
     else:
         rel = Policy.Reliability.Reliable(duration(seconds=1))
-        preds = DataReader(dp, Topic(dp, "rt/gearbox_monitor/prediction", Prediction),
-                           qos=Qos(rel, Policy.History.KeepLast(100)))
-        alarms = DataReader(dp, Topic(dp, "rt/gearbox_monitor/alarm", AlarmState),
-                            qos=Qos(rel, Policy.Durability.TransientLocal, Policy.History.KeepLast(1)))
+        readers = []
+        for ns in args.ns:
+            preds = DataReader(dp, Topic(dp, f"rt{ns}/gearbox_monitor/prediction", Prediction),
+                               qos=Qos(rel, Policy.History.KeepLast(100)))
+            alarms = DataReader(dp, Topic(dp, f"rt{ns}/gearbox_monitor/alarm", AlarmState),
+                                qos=Qos(rel, Policy.Durability.TransientLocal, Policy.History.KeepLast(1)))
+            readers.append((ns, preds, alarms))
         emit(ev="ready")
         while time.monotonic() < t_end:
             got = False
-            for s in preds.take(N=100):
-                if isinstance(s, Prediction) and s.channel == "measured":
-                    emit(ev="pred", k=index_of(s.shaft_speed))
-                    got = True
-            for s in alarms.take(N=10):
-                if isinstance(s, AlarmState):
-                    emit(ev="alarm", state=int(s.state), decision=int(s.decision), channel=s.channel)
-                    got = True
+            for ns, preds, alarms in readers:
+                for s in preds.take(N=100):
+                    if isinstance(s, Prediction) and s.channel == "measured":
+                        emit(ev="pred", k=index_of(s.shaft_speed), ns=ns)
+                        got = True
+                for s in alarms.take(N=10):
+                    if isinstance(s, AlarmState):
+                        emit(ev="alarm", state=int(s.state), decision=int(s.decision),
+                             channel=s.channel, ns=ns)
+                        got = True
             if not got:
                 time.sleep(0.005)
 
@@ -111,30 +124,40 @@ def run_rclpy(args):
     node = rclpy.create_node(f"lab_{args.role}")
     t_end = time.monotonic() + args.duration
     if args.role == "plant":
-        pub = node.create_publisher(Float64, "/shaft_speed",
-                                    QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT))
+        best_effort = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
+        pubs = [node.create_publisher(Float64, f"{ns}/shaft_speed", best_effort) for ns in args.ns]
+        pubs_m = [node.create_publisher(Float64, f"{ns}/vibration/measured", best_effort)
+                  for ns in args.ns] if args.measured else []
         emit(ev="ready")
         k, period, t0 = 0, 1.0 / args.rate, time.monotonic()
         while time.monotonic() < t_end:
-            pub.publish(Float64(data=BASE + STEP * k))
+            for pub in pubs:
+                pub.publish(Float64(data=BASE + STEP * k))
+            for pub_m in pubs_m:
+                pub_m.publish(Float64(data=args.measured))
             emit(ev="sent", k=k)
             k += 1
             rclpy.spin_once(node, timeout_sec=max(0.0, t0 + k * period - time.monotonic()))
     else:
         from gearbox_monitor_msgs.msg import AlarmState, Prediction
 
-        def on_pred(m):
-            if m.channel == "measured":
-                emit(ev="pred", k=index_of(m.shaft_speed))
+        def on_pred(ns):
+            def f(m):
+                if m.channel == "measured":
+                    emit(ev="pred", k=index_of(m.shaft_speed), ns=ns)
+            return f
 
-        def on_alarm(m):
-            emit(ev="alarm", state=int(m.state), decision=int(m.decision), channel=m.channel)
+        def on_alarm(ns):
+            def f(m):
+                emit(ev="alarm", state=int(m.state), decision=int(m.decision), channel=m.channel, ns=ns)
+            return f
 
-        node.create_subscription(Prediction, "/gearbox_monitor/prediction", on_pred,
-                                 QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
-        node.create_subscription(AlarmState, "/gearbox_monitor/alarm", on_alarm,
-                                 QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                                            durability=DurabilityPolicy.TRANSIENT_LOCAL))
+        for ns in args.ns:
+            node.create_subscription(Prediction, f"{ns}/gearbox_monitor/prediction", on_pred(ns),
+                                     QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
+            node.create_subscription(AlarmState, f"{ns}/gearbox_monitor/alarm", on_alarm(ns),
+                                     QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                                                durability=DurabilityPolicy.TRANSIENT_LOCAL))
         emit(ev="ready")
         while time.monotonic() < t_end:
             rclpy.spin_once(node, timeout_sec=0.05)
@@ -147,9 +170,14 @@ def main():
     ap.add_argument("--dds", choices=["cyclone", "rclpy"], required=True)
     ap.add_argument("--role", choices=["plant", "sub"], required=True)
     ap.add_argument("--rate", type=float, default=50.0)
+    ap.add_argument("--measured", type=float, default=0.0,
+                    help="plant: also publish this vibration on /vibration/measured at each sample [m]")
     ap.add_argument("--lease", type=float, default=0.0, help="participant lease [s]; 0: the DDS's default")
     ap.add_argument("--duration", type=float, default=3600.0)
+    ap.add_argument("--namespaces", default="",
+                    help="the gearboxes' namespaces, comma-separated (/gb01,/gb02); none: the root")
     args = ap.parse_args()
+    args.ns = [n for n in args.namespaces.split(",") if n] or [""]
     (run_cyclone if args.dds == "cyclone" else run_rclpy)(args)
 
 

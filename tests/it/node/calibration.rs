@@ -11,9 +11,9 @@ use std::time::{Duration, Instant};
 use gearbox_monitor::calibration::{CalibrationOptions, CalibrationStore};
 use gearbox_monitor::config::node::{Commissioning, NodeSettings, UncalibratedAlarm};
 use gearbox_monitor::config::Config;
+use gearbox_monitor::host::{self, types};
 use gearbox_monitor::msgs::*;
 use gearbox_monitor::node::launch::launch;
-use gearbox_monitor::node::ros::{self, types};
 use gearbox_monitor::node::rotor::RotorNodeBuilder;
 use gearbox_monitor::ros_args::{DiscoveryRange, RosArgs, RosEnv};
 use gearbox_monitor::surrogate::RotorBandBuilder;
@@ -36,7 +36,7 @@ fn config() -> Config {
     cfg
 }
 
-fn start(domain: u16, settings: NodeSettings, cfg: &Config) -> ros::NodeThread {
+fn start(domain: u16, settings: NodeSettings, cfg: &Config) -> host::NodeThread {
     let b = RotorBandBuilder::from_config(cfg).unwrap();
     let env: HashMap<String, String> = [
         ("ROS_DOMAIN_ID".to_string(), domain.to_string()),
@@ -53,7 +53,7 @@ fn start(domain: u16, settings: NodeSettings, cfg: &Config) -> ros::NodeThread {
         calibration: CalibrationOptions::from_config(&cfg.calibration),
         channels: Vec::new(),
     };
-    ros::NodeThread::spawn(l, Arc::new(builder)).unwrap()
+    host::NodeThread::spawn(l, Arc::new(builder)).unwrap()
 }
 
 struct CalPeer {
@@ -70,7 +70,7 @@ struct CalPeer {
 
 impl CalPeer {
     fn new(domain: u16) -> Self {
-        let ctx = ros::context(&RosEnv {
+        let ctx = host::context(&RosEnv {
             domain_id: domain,
             discovery_range: DiscoveryRange::Localhost,
             static_peers: Vec::new(),
@@ -82,8 +82,8 @@ impl CalPeer {
                 NodeOptions::new().enable_rosout(false),
             )
             .unwrap();
-        let rel = ros::reliable_qos(2000);
-        let latched = ros::latched_qos();
+        let rel = host::reliable_qos(2000);
+        let latched = host::latched_qos();
         let topic = |name: &str, ty, qos: &ros2_client::QosProfile| {
             node.create_topic(&Name::parse(name).unwrap(), ty, qos)
                 .unwrap()
@@ -110,8 +110,8 @@ impl CalPeer {
                 ServiceMapping::Enhanced,
                 &Name::parse(name).unwrap(),
                 &ServiceTypeName::new("std_srvs", "Trigger"),
-                ros::reliable_qos(10),
-                ros::reliable_qos(10),
+                host::reliable_qos(10),
+                host::reliable_qos(10),
             )
             .unwrap()
         };

@@ -29,7 +29,7 @@ impl SimPeer {
             node.create_topic(&Name::parse(name).unwrap(), ty, qos)
                 .unwrap()
         };
-        let reliable = ros::reliable_qos(1000);
+        let reliable = host::reliable_qos(1000);
         let t_clock = topic("/clock", types::clock(), &reliable);
         // The speed topic carries one type per node; the unused publisher goes to a side topic.
         let (plain, stamped) = match speed_type {
@@ -47,7 +47,7 @@ impl SimPeer {
         let t_alarm = topic(
             "/gearbox_monitor/alarm",
             types::ours("AlarmState"),
-            &ros::latched_qos(),
+            &host::latched_qos(),
         );
         SimPeer {
             clock: node
@@ -64,7 +64,7 @@ impl SimPeer {
                 .unwrap(),
             prediction: node.create_subscription(&t_pred, Some(reliable)).unwrap(),
             alarm: node
-                .create_subscription(&t_alarm, Some(ros::latched_qos()))
+                .create_subscription(&t_alarm, Some(host::latched_qos()))
                 .unwrap(),
             _node: node,
             _ctx: ctx,
@@ -377,7 +377,7 @@ fn rclpy_citizen() {
         gearbox_monitor::ros_args::parse_ros_args(&["--log-level".to_string(), "warn".to_string()])
             .unwrap();
     let l = launch(s, &args, &[], &env).unwrap();
-    let _node = ros::NodeThread::spawn(l, builder(0)).unwrap();
+    let _node = host::NodeThread::spawn(l, builder(0)).unwrap();
     // Latch an alarm first, on /clock, from a Rust peer: NORMAL, PENDING, ACTIVE, CLEARING,
     // LATCHED within two seconds.
     let peer = SimPeer::new(domain, SpeedType::Float64);

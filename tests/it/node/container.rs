@@ -1,4 +1,4 @@
-//! The container of gearboxes (`gearbox_monitor run --fleet`, src/node/ros_container.rs) as a
+//! The container of gearboxes (`gearbox_monitor run --fleet`, src/host/container.rs) as a
 //! process, against a peer in a Context of its own: it serves its fleet file (a gearbox whose
 //! configuration is bad is reported and the others serve), loads, lists and unloads gearboxes
 //! through composition_interfaces' services as `ros2 component` calls them, refuses what it
@@ -10,7 +10,7 @@ use std::path::Path;
 use std::process::{Child, Command, Stdio};
 
 use super::*;
-use gearbox_monitor::node::ros_container::{
+use gearbox_monitor::host::container::{
     ListNodesRequest, ListNodesResponse, LoadNodeRequest, LoadNodeResponse, UnloadNodeRequest,
     UnloadNodeResponse, PACKAGE, PLUGIN,
 };
@@ -136,8 +136,8 @@ impl Composer {
                 ServiceMapping::Enhanced,
                 &Name::parse(name).unwrap(),
                 &ServiceTypeName::new("composition_interfaces", ty),
-                ros::reliable_qos(10),
-                ros::reliable_qos(10),
+                host::reliable_qos(10),
+                host::reliable_qos(10),
             )
             .unwrap()
         }
@@ -158,7 +158,7 @@ impl Composer {
 
     /// A prediction feed of the gearbox in `ns`.
     fn gearbox(&mut self, ns: &str) -> (Publisher<Float64>, Subscription<Prediction>) {
-        let rel = ros::reliable_qos(1000);
+        let rel = host::reliable_qos(1000);
         let t = self
             .node
             .create_topic(

@@ -22,7 +22,7 @@ fn removed_endpoints_leave_dds_and_the_node_entity_list() {
     let domain = 79;
     let (_a_ctx, mut a) = peer_node(domain, "graph_owner");
     let (_b_ctx, b) = peer_node(domain, "graph_watcher");
-    let qos = ros::reliable_qos(10);
+    let qos = host::reliable_qos(10);
     let t = a
         .create_topic(&Name::parse("/graph_x").unwrap(), types::float64(), &qos)
         .unwrap();
@@ -69,7 +69,7 @@ fn an_incompatible_writer_is_warned_about_as_rclcpp_does() {
         discovery_range: gearbox_monitor::ros_args::DiscoveryRange::Localhost,
         static_peers: Vec::new(),
     };
-    let ctx = ros::context_for(&env, &gearbox_monitor::security::Resolved::Off).unwrap();
+    let ctx = host::context_for(&env, &gearbox_monitor::security::Resolved::Off).unwrap();
     let mut watcher = ctx
         .new_node(
             NodeName::new("/", "qos_watcher").unwrap(),
@@ -77,7 +77,7 @@ fn an_incompatible_writer_is_warned_about_as_rclcpp_does() {
         )
         .unwrap();
     // The node reads uncertain/* reliable and transient-local; this writer is volatile.
-    let volatile = ros::reliable_qos(10);
+    let volatile = host::reliable_qos(10);
     let t = watcher
         .create_topic(
             &Name::parse("/uncertain/mesh_stiffness").unwrap(),
@@ -147,7 +147,7 @@ fn a_late_joiner_gets_only_samples_younger_than_the_writers_lifespan() {
     let domain = 94;
     let (_a_ctx, mut a) = peer_node(domain, "lifespan_writer");
     let (_b_ctx, mut b) = peer_node(domain, "lifespan_late_joiner");
-    let qos = ros::latched_qos()
+    let qos = host::latched_qos()
         .history(ros2_client::qos::History::KeepLast { depth: 10 })
         .lifespan(Some(Duration::from_millis(800)));
     let t = a

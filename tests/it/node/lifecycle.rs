@@ -11,14 +11,12 @@ use std::sync::Arc;
 
 use futures::StreamExt;
 use gearbox_monitor::config::node::NodeSettings;
+use gearbox_monitor::host::lifecycle::{answer_query, serve_lifecycle, stamp_ns, LifecycleRequest};
+use gearbox_monitor::host::{self, types};
 use gearbox_monitor::msgs::{Float64, Prediction};
 use gearbox_monitor::node::band::BandModelBuilder;
 use gearbox_monitor::node::launch::launch;
 use gearbox_monitor::node::lifecycle::{Callback, Lifecycle, State};
-use gearbox_monitor::node::ros::{self, types};
-use gearbox_monitor::node::ros_lifecycle::{
-    answer_query, serve_lifecycle, stamp_ns, LifecycleRequest,
-};
 use gearbox_monitor::ros_args::RosArgs;
 use ros2_client::{Name, Publisher, Subscription};
 use serde_json::Value;
@@ -31,7 +29,7 @@ fn start_managed(
     domain: u16,
     settings: NodeSettings,
     builder: Arc<dyn BandModelBuilder>,
-) -> ros::NodeThread {
+) -> host::NodeThread {
     let env: HashMap<String, String> = [
         ("ROS_DOMAIN_ID".to_string(), domain.to_string()),
         ("ROS_LOCALHOST_ONLY".to_string(), "1".to_string()),
@@ -39,7 +37,7 @@ fn start_managed(
     .into();
     let mut l = launch(settings, &RosArgs::default(), &[], &env).unwrap();
     l.managed = true;
-    ros::NodeThread::spawn(l, builder).unwrap()
+    host::NodeThread::spawn(l, builder).unwrap()
 }
 
 /// A transition as the script reports it: (transition id, label, start state id, goal state id).
@@ -271,7 +269,7 @@ fn stand_in(domain: u16, stop: oneshot::Receiver<()>) -> std::thread::JoinHandle
                 StandInEvent::Lifecycle,
             )
             .unwrap();
-            let qos = ros::reliable_qos(100);
+            let qos = host::reliable_qos(100);
             let t = node
                 .create_topic(
                     &Name::parse("/gearbox_monitor/prediction").unwrap(),
@@ -284,11 +282,11 @@ fn stand_in(domain: u16, stop: oneshot::Receiver<()>) -> std::thread::JoinHandle
                 .create_topic(
                     &Name::parse("/shaft_speed").unwrap(),
                     types::float64(),
-                    &ros::telemetry_qos(),
+                    &host::telemetry_qos(),
                 )
                 .unwrap();
             let speed: Subscription<Float64> = node
-                .create_subscription(&t, Some(ros::telemetry_qos()))
+                .create_subscription(&t, Some(host::telemetry_qos()))
                 .unwrap();
             tokio::task::spawn_local(async move {
                 let mut s = std::pin::pin!(speed.async_stream());
@@ -326,7 +324,7 @@ fn stand_in(domain: u16, stop: oneshot::Receiver<()>) -> std::thread::JoinHandle
                             };
                             lifecycle.finish(true);
                             let steps = lifecycle.take_steps();
-                            events.publish_steps(&steps, stamp_ns(ros::stamp_now())).await.unwrap();
+                            events.publish_steps(&steps, stamp_ns(host::stamp_now())).await.unwrap();
                             change.respond(true);
                         }
                     }

@@ -1,4 +1,4 @@
-//! The node's own parameter services (`src/node/ros_params.rs`): descriptions with units,
+//! The node's own parameter services (`src/host/params.rs`): descriptions with units,
 //! ranges, read-only parameters, refusals outside a range, all-or-nothing atomic sets, rclcpp's
 //! listing — against rclpy (FastDDS) and against a ros2-client peer in a second Context. They
 //! start DDS, so they are `#[ignore]`d: run them with `tests/interop/node.sh params::`.
@@ -7,7 +7,7 @@ use std::time::{Duration, Instant};
 
 use gearbox_monitor::config::node::NodeSettings;
 use gearbox_monitor::config::node_params::{self, ParamRange};
-use gearbox_monitor::node::ros;
+use gearbox_monitor::host;
 use gearbox_monitor::ros_args::{DiscoveryRange, RosEnv};
 use ros2_client::parameters::{raw, Parameter, ParameterValue};
 use ros2_client::rcl_interfaces::*;
@@ -161,7 +161,7 @@ impl ParamPeer {
             discovery_range: DiscoveryRange::Localhost,
             static_peers: Vec::new(),
         };
-        let ctx = ros::context(&env).unwrap();
+        let ctx = host::context(&env).unwrap();
         let node = ctx
             .new_node(
                 NodeName::new("/", &format!("param_peer_{domain}")).unwrap(),
@@ -178,7 +178,7 @@ impl ParamPeer {
         Req: Message + Clone + 'static,
         Resp: Message + 'static,
     {
-        let qos = ros::reliable_qos(10);
+        let qos = host::reliable_qos(10);
         self.node
             .create_client(
                 ServiceMapping::Enhanced,

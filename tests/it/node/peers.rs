@@ -14,7 +14,7 @@ pub fn late_joiner_of<M: serde::de::DeserializeOwned + 'static>(
     let name = format!("late{}_{domain}", topic.replace('/', "_"));
     let (_ctx, mut node) = peer_node(domain, &name);
     // A deep reader history: whatever the writer holds arrives.
-    let qos = ros::latched_qos().history(ros2_client::qos::History::KeepLast { depth: 100 });
+    let qos = host::latched_qos().history(ros2_client::qos::History::KeepLast { depth: 100 });
     let t = node
         .create_topic(&Name::parse(topic).unwrap(), types::ours(ty), &qos)
         .unwrap();

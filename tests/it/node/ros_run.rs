@@ -9,8 +9,8 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Stdio};
 use std::time::{Duration, Instant};
 
+use gearbox_monitor::host::{self, types};
 use gearbox_monitor::msgs::{Float64, Prediction};
-use gearbox_monitor::node::ros::{self, types};
 use ros2_client::Name;
 
 use super::drain;
@@ -105,7 +105,7 @@ fn ros2_run_finds_and_starts_the_installed_node() {
     });
     // A peer in this process: /plant/shaft_speed in, /plant/gm_run/prediction out.
     let (ctx, mut node) = super::peer_node(domain, "ros_run_peer");
-    let qos = ros::reliable_qos(1000);
+    let qos = host::reliable_qos(1000);
     let speed_t = node
         .create_topic(
             &Name::parse("/plant/shaft_speed").unwrap(),

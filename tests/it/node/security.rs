@@ -107,7 +107,7 @@ struct SecurePeer {
 
 fn peer(domain: u16, name: &str, enclave: Option<(&Path, &str)>) -> SecurePeer {
     let (ctx, mut node) = secured_node(domain, name, enclave);
-    let qos = ros::reliable_qos(1000);
+    let qos = host::reliable_qos(1000);
     let t_speed = node
         .create_topic(
             &Name::parse("/shaft_speed").unwrap(),
@@ -320,7 +320,7 @@ fn permissions_that_do_not_grant_a_topic_are_enforced() {
         discovery_range: gearbox_monitor::ros_args::DiscoveryRange::Localhost,
         static_peers: Vec::new(),
     };
-    let e = ros::context_for(
+    let e = host::context_for(
         &env,
         &Resolved::Secure(Enclave {
             name: "/peer".into(),
@@ -371,7 +371,7 @@ fn secured_payloads_of_every_length_modulo_4_arrive() {
         let (_cb, mut b) = secured_node(domain, "reader", Some((&ks, "/gearbox_monitor")));
         // Best effort: a reliable reader would stall behind the first lost sample, hiding which
         // lengths get through.
-        let qos = ros::telemetry_qos();
+        let qos = host::telemetry_qos();
         let name = Name::parse("/lengths").unwrap();
         let ty = ros2_client::MessageTypeName::new("std_msgs", "String");
         let ta = a.create_topic(&name, ty.clone(), &qos).unwrap();

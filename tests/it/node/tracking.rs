@@ -7,9 +7,9 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use gearbox_monitor::calibration::CalibrationOptions;
+use gearbox_monitor::host::{self, types};
 use gearbox_monitor::msgs::*;
 use gearbox_monitor::node::launch::launch;
-use gearbox_monitor::node::ros::{self, types};
 use gearbox_monitor::node::rotor::RotorNodeBuilder;
 use gearbox_monitor::ros_args::RosArgs;
 use gearbox_monitor::surrogate::RotorBandBuilder;
@@ -45,10 +45,10 @@ fn waveforms_over_dds_give_each_channel_its_tracked_vector_and_band() {
         calibration: CalibrationOptions::from_config(&cfg.calibration),
         channels: RotorNodeBuilder::tracked_channels(cfg).unwrap(),
     };
-    let _node = ros::NodeThread::spawn(l, Arc::new(builder)).unwrap();
+    let _node = host::NodeThread::spawn(l, Arc::new(builder)).unwrap();
 
     let (_ctx, mut node) = super::peer_node(domain, "waveform_peer");
-    let reliable = ros::reliable_qos(1000);
+    let reliable = host::reliable_qos(1000);
     let topic = |name: &str, ty: &str| {
         node.create_topic(&Name::parse(name).unwrap(), types::ours(ty), &reliable)
             .unwrap()
@@ -165,7 +165,7 @@ fn waveforms_over_dds_give_each_channel_its_tracked_vector_and_band() {
     }
     // Each channel's early warning on its own latched topic: a subscriber that joins now gets
     // the state in force (still learning the residuals' correlation after ~70 blocks).
-    let latched = ros::latched_qos();
+    let latched = host::latched_qos();
     for &ch in &[i1, im] {
         let name = &s.infos[ch].name;
         let t = node

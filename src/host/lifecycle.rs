@@ -13,14 +13,14 @@
 //!
 //! (rcl_lifecycle's QoS: the services default for the services, the default profile for the
 //! publisher.) The `Node` is not `Send` and the machine lives in the event loop: every request
-//! goes there over a channel with a oneshot for the answer, as [`super::ros_calibration`] does.
+//! goes there over a channel with a oneshot for the answer, as [`crate::host::trigger`] does.
 
 use ros2_client::{Message, MessageTypeName, Name, Node, Publisher, ServiceTypeName};
 use serde::{Deserialize, Serialize};
 use tokio::sync::{mpsc, oneshot};
 
+use crate::host::service::forward_service;
 use crate::node::lifecycle::{self as lc, Edge, Lifecycle, Request};
-use crate::node::ros_service::forward_service;
 
 /// `lifecycle_msgs/msg/State`.
 #[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -326,7 +326,7 @@ pub fn serve_lifecycle<E: Send + 'static>(
         GetAvailableTransitionsResponse::default,
     )?;
     let topic = format!("{fqn}/transition_event");
-    let qos = super::ros::reliable_qos(10);
+    let qos = crate::host::qos::reliable_qos(10);
     let name = Name::parse(&topic).map_err(|e| format!("topic name {topic}: {e:?}"))?;
     let t = node
         .create_topic(

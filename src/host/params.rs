@@ -16,7 +16,7 @@
 //! task that forwards its requests to the loop as a [`ParamRequest`] with a oneshot for the
 //! answer, and the loop calls [`answer`] (as `serve_trigger` does for the calibration services).
 
-use super::ros::{from_ros, to_ros};
+use crate::host::dds::{from_ros, to_ros};
 use ros2_client::parameters::{
     raw, NumericRange, Parameter, ParameterDescriptor, ParameterType, ParameterValue,
 };
@@ -31,7 +31,7 @@ use tokio::sync::{mpsc, oneshot};
 
 use crate::config::node::NodeSettings;
 use crate::config::node_params::{self, ParamRange};
-use crate::node::ros_service::forward_service;
+use crate::host::service::forward_service;
 use crate::ros_args::ParamValue;
 
 /// The parameter ros2-client's store keeps itself: it runs no validator or set action for it, so

@@ -18,11 +18,11 @@ use std::sync::Arc;
 
 use ros2_client::{Node, Publisher};
 
-use super::ros::{dds, latched_qos, reliable_qos, topic_name, types, NodeError};
 use crate::config::node::NodeSettings;
 use crate::config::tracking::ChannelExcitation;
 use crate::config::TrackingConfig;
 use crate::detection::VectorEvent;
+use crate::host::dds::{dds, latched_qos, reliable_qos, topic_name, types, NodeError};
 use crate::msgs::{
     AlarmState, Alert, DiagnosticStatus, Header, OrderTrack, Prediction, Time, VectorAlert,
     Waveform,
@@ -390,7 +390,7 @@ impl TrackingIo {
 
 fn header() -> Header {
     Header {
-        stamp: super::ros::stamp_now(),
+        stamp: crate::host::dds::stamp_now(),
         frame_id: String::new(),
     }
 }

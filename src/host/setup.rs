@@ -3,7 +3,7 @@
 //! network with its declared parameters ([`make_node`]), and its topics and services
 //! ([`Wiring`]). A plain node builds them in that order before it appears; a managed one appears
 //! first and builds the core and the wiring at `configure`, dropping both at `cleanup`
-//! (`src/node/ros_managed.rs`).
+//! (`src/host/managed.rs`).
 
 use std::collections::HashMap;
 use std::path::Path;
@@ -19,12 +19,17 @@ use serde::{de::DeserializeOwned, Serialize};
 use tokio::sync::mpsc;
 use tokio::task::JoinHandle;
 
-use super::ros::{
+use crate::config::node::{MeasurementType, NodeSettings, SpeedType};
+use crate::config::{CalibrationConfig, TrackingConfig};
+use crate::host::calibration_file::read_store;
+use crate::host::dds::{
     dds, from_ros, latched_qos, reliable_qos, telemetry_qos, to_ros, topic_name, types,
     waveform_qos, NodeError,
 };
-use crate::config::node::{MeasurementType, NodeSettings, SpeedType};
-use crate::config::{CalibrationConfig, TrackingConfig};
+use crate::host::event::{Event, Publishers};
+use crate::host::tracking::TrackingIo;
+use crate::host::trigger::{serve_trigger, TriggerCommand};
+use crate::host::type_description::{serve_type_description, TypesInUse};
 use crate::msgs::{
     Clock as ClockMsg, Empty, Float64, Measurement, ShaftSpeed,
     UncertainParameter as UncertainParameterMsg,
@@ -33,10 +38,6 @@ use crate::node::band::{BandModelBuilder, SurrogateSlot};
 use crate::node::commissioning::Commissioner;
 use crate::node::diagnosis::DiagnosisWorker;
 use crate::node::pool::WorkerPool;
-use crate::node::ros_calibration::{read_store, serve_trigger, TriggerCommand};
-use crate::node::ros_loop::{Event, Publishers};
-use crate::node::ros_tracking::TrackingIo;
-use crate::node::ros_types::{serve_type_description, TypesInUse};
 use crate::node::worker::Rebuilder;
 use crate::ros_args::{LogSettings, NameResolver};
 use crate::surrogate::UncertainParameter;
@@ -133,7 +134,7 @@ pub(crate) fn build_core(
 /// The node on the network, with its declared parameters: the validator checks a change
 /// against the settings in force, the set action records it (in the returned shared settings,
 /// which a managed node configures from) and tells the event loop; the parameter services
-/// are ours (`src/node/ros_params.rs`).
+/// are ours (`src/host/params.rs`).
 pub(crate) fn make_node(
     ctx: &Context,
     types: &TypesInUse,
@@ -173,7 +174,7 @@ pub(crate) fn make_node(
             reason: format!("{e:?}"),
         })?;
     let mut node = ctx.new_node(node_name, opts).map_err(dds("node"))?;
-    crate::node::ros_params::serve_parameters(&mut node, &names.fqn(), tx.clone(), Event::Params)
+    crate::host::params::serve_parameters(&mut node, &names.fqn(), tx.clone(), Event::Params)
         .map_err(NodeError::Dds)?;
     // As rclcpp's node does from its construction, managed or not; the task lives with the
     // runtime, as the parameter services' do.

@@ -1,122 +1,19 @@
-//! The calibration's side of the node over DDS: the `std_srvs/Trigger` services that start a new
-//! calibration and restore the previous one, the calibration file (read at start-up, written
-//! atomically at every change), and the publications of a calibration on `~/calibration` and on
-//! the uncertain-parameter topics (with the node's own echoes recognised).
+//! The calibration's side of the event loop: the Trigger services, the rebuild worker's results
+//! (new bands, calibrations and their refusals), their publications on `~/calibration` and the
+//! uncertain-parameter topics, and the calibration's `/diagnostics` status.
 
-use std::collections::HashMap;
 use std::path::Path;
 
-use ros2_client::{Message, Node, ServiceTypeName};
-use tokio::sync::{mpsc, oneshot};
-
-use crate::calibration::CalibrationStore;
-use crate::msgs::UncertainParameter as UncertainParameterMsg;
-use crate::msgs::{TriggerRequest, TriggerResponse};
-use crate::node::band::UncertainParameter;
-use crate::node::ros_loop::{Changes, EventLoop};
-use crate::node::ros_service::forward_service;
-use crate::node::worker::WorkerEvent;
-use crate::ros_args::LogLevel;
 use ros2_client::ParameterValue;
 
-impl Message for TriggerRequest {}
-impl Message for TriggerResponse {}
-
-/// What a `std_srvs/Trigger` service of the node asks for.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum TriggerCommand {
-    /// `~/calibration/start`: gather fresh healthy data and calibrate again (after maintenance).
-    CalibrationStart,
-    /// `~/calibration/restore`: serve the previous calibration again.
-    CalibrationRestore,
-    /// `~/acknowledge` (the service beside the topic): acknowledge a latched alarm, with an
-    /// answer saying what it did.
-    Acknowledge,
-}
-
-/// A service call on its way to the event loop, with the way back for the answer.
-pub struct CommandRequest {
-    pub command: TriggerCommand,
-    pub reply: oneshot::Sender<TriggerResponse>,
-}
-
-/// Serves `name` (a `std_srvs/srv/Trigger`) on `node`: each request goes to the event loop
-/// through `tx` as `wrap(command, reply)`, and its answer back to the caller.
-pub fn serve_trigger<E: Send + 'static>(
-    node: &mut Node,
-    name: &str,
-    command: TriggerCommand,
-    tx: mpsc::UnboundedSender<E>,
-    wrap: fn(CommandRequest) -> E,
-) -> Result<tokio::task::JoinHandle<()>, String> {
-    forward_service(
-        node,
-        name,
-        ServiceTypeName::new("std_srvs", "Trigger"),
-        tx,
-        move |_: TriggerRequest, reply| wrap(CommandRequest { command, reply }),
-        Some(|| TriggerResponse {
-            success: false,
-            message: "the node is stopping".into(),
-        }),
-    )
-}
-
-/// Reads the calibration file; `Ok(None)` when it does not exist.
-pub fn read_store(path: &Path) -> Result<Option<CalibrationStore>, String> {
-    match std::fs::read_to_string(path) {
-        Ok(text) => CalibrationStore::from_json(&text)
-            .map(Some)
-            .map_err(|e| format!("calibration file {}: {e}", path.display())),
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
-        Err(e) => Err(format!(
-            "cannot read calibration file {}: {e}",
-            path.display()
-        )),
-    }
-}
-
-/// Writes the calibration file atomically (a temporary file beside it, synced, then renamed), so
-/// that a crash leaves the old file or the new one, never half of one.
-pub fn write_store(path: &Path, store: &CalibrationStore) -> Result<(), String> {
-    use std::io::Write as _;
-    let tmp = path.with_extension("json.tmp");
-    let write = || -> std::io::Result<()> {
-        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(dir)?;
-        }
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(store.to_json().as_bytes())?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, path)
-    };
-    write().map_err(|e| format!("cannot write calibration file {}: {e}", path.display()))
-}
-
-/// What the node last published on each uncertain-parameter topic, to recognise its own echoes
-/// (a node's subscription may receive its own publication).
-#[derive(Debug, Default)]
-pub struct Echoes {
-    published: HashMap<UncertainParameter, (f64, f64)>,
-}
-
-impl Echoes {
-    /// Remembers a publication of (scale, deviation) on the topic of `p`.
-    pub fn published(&mut self, p: UncertainParameter, scale: f64, deviation: f64) {
-        self.published.insert(p, (scale, deviation));
-    }
-
-    /// Whether an update received on the topic of `p` is the node's own publication (and forgets
-    /// it: the same values sent later by someone else count).
-    pub fn is_echo(&mut self, p: UncertainParameter, scale: f64, deviation: f64) -> bool {
-        if self.published.get(&p) == Some(&(scale, deviation)) {
-            self.published.remove(&p);
-            true
-        } else {
-            false
-        }
-    }
-}
+use super::{Changes, EventLoop};
+use crate::host::calibration_file::write_store;
+use crate::host::trigger::TriggerCommand;
+use crate::msgs::TriggerResponse;
+use crate::msgs::UncertainParameter as UncertainParameterMsg;
+use crate::node::commissioning::Commissioner;
+use crate::node::worker::WorkerEvent;
+use crate::ros_args::LogLevel;
 
 /// The calibration's side of the event loop: the Trigger services, and the rebuild worker's
 /// results (new bands, calibrations and their refusals).
@@ -270,5 +167,54 @@ impl EventLoop {
         if let Some(e) = &self.calibration_error {
             self.log.log(LogLevel::Error, self.stamp(), e);
         }
+    }
+}
+
+/// The calibration's `/diagnostics` status: OK when calibrated or learning, WARN after a refusal
+/// or a file error.
+pub(crate) fn calibration_status(
+    c: &Commissioner,
+    fqn: &str,
+    hardware_id: &str,
+    file_error: Option<&str>,
+) -> crate::msgs::DiagnosticStatus {
+    use crate::msgs::{DiagnosticStatus, KeyValue};
+    let kv = |k: &str, v: String| KeyValue {
+        key: k.into(),
+        value: v,
+    };
+    let cov = c.bins().coverage();
+    let (attempts, refused, seconds) = c.attempts();
+    let refused_last =
+        c.message().starts_with("calibration refused") || c.message().contains("failed");
+    DiagnosticStatus {
+        level: if file_error.is_some() || refused_last {
+            DiagnosticStatus::WARN
+        } else {
+            DiagnosticStatus::OK
+        },
+        name: format!("{fqn}: calibration"),
+        message: match file_error {
+            Some(e) => format!("{}; {e}", c.message()),
+            None => c.message().to_string(),
+        },
+        hardware_id: hardware_id.into(),
+        values: vec![
+            kv("state", format!("{:?}", c.phase())),
+            kv("calibration_id", c.in_force().to_string()),
+            kv("samples_gathered", cov.samples.to_string()),
+            kv("samples_needed", c.requirements().min_samples.to_string()),
+            kv(
+                "span_gathered [r/min]",
+                format!("{:.0}", crate::units::to_rpm((cov.high - cov.low).max(0.0))),
+            ),
+            kv(
+                "span_needed [r/min]",
+                format!("{:.0}", crate::units::to_rpm(c.requirements().min_span)),
+            ),
+            kv("attempts", attempts.to_string()),
+            kv("refused", refused.to_string()),
+            kv("last_calibration [s]", format!("{seconds:.2}")),
+        ],
     }
 }

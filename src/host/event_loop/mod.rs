@@ -1,80 +1,40 @@
 //! The node's event loop over DDS: every input (samples, parameter updates, service calls, the
 //! rebuild worker's results, `/clock`) arrives as one [`Event`] and is handled here in order, so
 //! the [`Monitor`], the [`Commissioner`] and the publications never race. Set up by
-//! [`super::ros::run`].
+//! [`crate::host::plain::run`].
 
-use std::collections::HashMap;
+mod alert;
+mod calibration;
+
 use std::future::Future;
 use std::path::Path;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use ros2_client::{ParameterValue, Publisher};
+use ros2_client::ParameterValue;
 use tokio::sync::mpsc;
 
 use crate::alarm::{Decision, Verdict};
 use crate::config::node::Effect;
-use crate::msgs::{
-    AlarmState, Calibration as CalibrationMsg, DiagnosticArray, Header, KeyValue, Prediction, Time,
-    UncertainParameter as UncertainParameterMsg,
-};
+use crate::host::calibration_file::{read_store, Echoes};
+use crate::host::dds::stamp_now;
+use crate::host::event::{Event, Publishers};
+use crate::host::lifecycle::LifecycleRequest;
+use crate::host::logger::NodeLog;
+use crate::host::setup::{ClockInput, Core, TaskSet, Wiring};
+use crate::host::start::Start;
+use crate::host::tracking::TrackingIo;
+use crate::host::trigger::CommandRequest;
+use crate::msgs::{Header, KeyValue, Time, UncertainParameter as UncertainParameterMsg};
 use crate::node::band::{SurrogateSlot, UncertainParams};
 use crate::node::clock::{NodeClock, TimeSource};
 use crate::node::commissioning::{Commissioner, Phase};
 use crate::node::journal::{finite, Entry, EntryKind, Journal, Recovered};
-use crate::node::logger::NodeLog;
 use crate::node::monitor::Monitor;
-use crate::node::ros::{stamp_now, Start};
-use crate::node::ros_calibration::{read_store, CommandRequest, Echoes};
-use crate::node::ros_lifecycle::LifecycleRequest;
-use crate::node::ros_setup::{ClockInput, Core, TaskSet, Wiring};
-use crate::node::ros_tracking::TrackingIo;
-use crate::node::worker::{Rebuilder, WorkerEvent};
+use crate::node::worker::Rebuilder;
 use crate::ros_args::{LogLevel, ParamValue};
 use crate::security::Resolved;
 use crate::surrogate::UncertainParameter;
-
-/// One input of the event loop.
-pub(crate) enum Event {
-    /// A speed sample, raw in the configured unit, with its stamp if stamped.
-    Speed(f64, Option<Header>),
-    /// A measured amplitude [m], with its stamp if stamped.
-    Measured(f64, Option<Time>),
-    /// A raw waveform block (tracked channels).
-    Waveform(Box<crate::msgs::Waveform>),
-    /// Keyphasor pulse times.
-    Pulses(Vec<Time>),
-    Uncertain(UncertainParameter, UncertainParameterMsg),
-    /// A message on `~/acknowledge`.
-    Acknowledge,
-    Param(String, ParamValue),
-    /// A call of a `std_srvs/Trigger` service of the node.
-    Command(CommandRequest),
-    /// A call of a parameter service (`crate::node::ros_params`).
-    Params(crate::node::ros_params::ParamRequest),
-    /// The rebuild worker finished a job.
-    Worker(Box<WorkerEvent>),
-    /// The diagnosis worker finished a diagnosis.
-    Diagnosed(Box<crate::node::diagnosis::Diagnosed>),
-    /// `/clock`.
-    Clock(Time),
-    /// A sample that did not deserialize, on this topic.
-    Undecodable(&'static str),
-    /// A remote endpoint whose QoS cannot match one of the node's (`ros_setup::watch_qos`): the
-    /// warning, in rclcpp's words.
-    IncompatibleQos(String),
-}
-
-/// The node's publishers.
-pub(crate) struct Publishers {
-    pub prediction: Publisher<Prediction>,
-    pub alarm: Publisher<AlarmState>,
-    pub alert: Publisher<crate::msgs::Alert>,
-    pub diagnosis: Publisher<crate::msgs::Diagnosis>,
-    pub calibration: Publisher<CalibrationMsg>,
-    pub diagnostics: Publisher<DiagnosticArray>,
-    pub uncertain: HashMap<UncertainParameter, Publisher<UncertainParameterMsg>>,
-}
 
 /// Everything the event loop owns.
 pub(crate) struct EventLoop {
@@ -184,7 +144,7 @@ impl EventLoop {
         let now = clock.now(t0.elapsed().as_secs_f64());
         let rosout = launch.log.rosout.then(|| node.logging_handle());
         if launch.log.rosout {
-            crate::node::dds_log::attach_rosout(node.logging_handle());
+            crate::host::dds_log::attach_rosout(node.logging_handle());
         }
         let period = Duration::from_secs_f64(settings.diagnostics_period);
         EventLoop {
@@ -425,7 +385,7 @@ impl EventLoop {
                 }
             }
         }
-        d.status.push(super::ros::calibration_status(
+        d.status.push(calibration::calibration_status(
             &self.commissioner,
             &self.fqn,
             &self.hardware_id,
@@ -504,7 +464,7 @@ impl EventLoop {
             }
             Event::Params(req) => {
                 let settings = self.monitor.settings();
-                for (name, v) in crate::node::ros_params::answer(&self.node, settings, req) {
+                for (name, v) in crate::host::params::answer(&self.node, settings, req) {
                     self.on_param(&name, &v, &mut ch);
                 }
             }

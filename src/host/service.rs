@@ -1,5 +1,5 @@
-//! One ROS 2 service whose calls the event loop answers: the parameter services (ros_params), the
-//! lifecycle services (ros_lifecycle) and the `std_srvs/Trigger` services (ros_calibration) are
+//! One ROS 2 service whose calls the event loop answers: the parameter services (`params.rs`), the
+//! lifecycle services (`lifecycle.rs`) and the `std_srvs/Trigger` services (`trigger.rs`) are
 //! all served this way. A task takes each request off the server, hands it to the loop with a
 //! one-shot way back, and sends the loop's answer to the caller. The loop owns every decision; a
 //! service task only carries messages.
@@ -30,7 +30,7 @@ where
     Resp: Message + 'static,
     E: Send + 'static,
 {
-    let qos = super::ros::reliable_qos(10);
+    let qos = crate::host::qos::reliable_qos(10);
     let n = Name::parse(name).map_err(|e| format!("service name {name}: {e:?}"))?;
     let server = node
         .create_server::<Req, Resp>(ServiceMapping::Enhanced, &n, &ty, qos.clone(), qos)

@@ -31,10 +31,12 @@ use ros2_client::{NodeName, NodeOptions, ServiceTypeName};
 use serde::{Deserialize, Serialize};
 use tokio::sync::{mpsc, oneshot};
 
-use super::ros::{context_with_types, dds, from_ros, prepare, serve_plain, Host, NodeError};
-use super::ros_loop::Event;
-use super::ros_service::forward_service;
-use super::ros_setup::build_core;
+use crate::host::dds::{context_with_types, dds, from_ros, NodeError};
+use crate::host::event::Event;
+use crate::host::plain::serve_plain;
+use crate::host::service::forward_service;
+use crate::host::setup::build_core;
+use crate::host::start::{prepare, Host};
 use crate::node::band::BandModelBuilder;
 use crate::node::launch::Launch;
 use crate::node::pool::WorkerPool;
@@ -231,7 +233,7 @@ pub fn spec_of(req: &LoadNodeRequest) -> Result<GearboxSpec, String> {
 
 /// Runs the container until `shutdown` resolves: loads `c.gearboxes` (reporting each failure),
 /// says `ready` on stderr once every one that loaded serves, then serves the composition
-/// services. Drive it as [`super::ros::run`] (not `Send`).
+/// services. Drive it as [`crate::host::plain::run`] (not `Send`).
 pub async fn run_container(
     c: ContainerLaunch,
     loader: Loader,
@@ -293,7 +295,7 @@ async fn run_local(
         None,
     )
     .map_err(NodeError::Dds)?;
-    super::ros_types::serve_type_description(&mut node, &fqn, host.types.clone())
+    crate::host::type_description::serve_type_description(&mut node, &fqn, host.types.clone())
         .map_err(NodeError::Dds)?;
     let registry: Shared = Rc::default();
 

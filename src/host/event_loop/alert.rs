@@ -4,7 +4,7 @@
 //! diagnosis of a change; both recorded in the alarm journal, if there is one.
 //! The decisions are the monitor's (crate::node::early_warning); this only moves them out.
 
-use super::ros_loop::EventLoop;
+use super::EventLoop;
 use crate::detection::{Component, VectorEvent};
 use crate::msgs::{Alert, Time};
 use crate::node::diagnosis::{diagnosis_msg, Diagnosed};

@@ -114,7 +114,7 @@ pub fn serve_type_description(
     let name = format!("{}/get_type_description", fqn.trim_end_matches('/'));
     let n = Name::parse(&name).map_err(|e| format!("service name {name}: {e:?}"))?;
     let ty = ServiceTypeName::new("type_description_interfaces", "GetTypeDescription");
-    let qos = super::ros::reliable_qos(10);
+    let qos = crate::host::qos::reliable_qos(10);
     let server = node
         .create_server::<GetTypeDescriptionRequest, GetTypeDescriptionResponse>(
             ServiceMapping::Enhanced,
@@ -128,7 +128,7 @@ pub fn serve_type_description(
         let mut requests = std::pin::pin!(server.receive_request_stream());
         while let Some(r) = requests.next().await {
             let Ok((id, req)) = r else { continue };
-            super::ros_service::respond(&server, id, types.answer(&req)).await;
+            crate::host::service::respond(&server, id, types.answer(&req)).await;
         }
     }))
 }

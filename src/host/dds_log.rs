@@ -176,7 +176,7 @@ impl log::Log for Bridge {
             if let Some(h) = guard.as_ref() {
                 h.rosout_raw(
                     ros2_client::builtin_interfaces::Time::from_nanos(now.as_nanos() as i64),
-                    super::logger::to_rosout(level),
+                    crate::host::logger::to_rosout(level),
                     LOGGER,
                     &line,
                     r.file().unwrap_or(""),

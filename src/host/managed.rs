@@ -12,7 +12,7 @@
 //!
 //! A configure that fails (a surrogate that does not build) returns to Unconfigured with
 //! `success: false`, as an rclcpp callback returning FAILURE; the reason goes to the log. The
-//! state machine is `src/node/lifecycle.rs`, the services `src/node/ros_lifecycle.rs`; every
+//! state machine is `src/node/lifecycle.rs`, the services `src/host/lifecycle.rs`; every
 //! step is published on `~/transition_event`. Parameters set while Unconfigured apply at the next
 //! configure.
 
@@ -20,13 +20,15 @@ use std::future::Future;
 
 use tokio::sync::mpsc;
 
-use super::ros::{context_with_types, stamp_now, NodeError, Start};
-use crate::node::lifecycle::{Callback, Lifecycle};
-use crate::node::ros_lifecycle::{
+use crate::host::dds::{context_with_types, stamp_now, NodeError};
+use crate::host::event::Event;
+use crate::host::event_loop::{EventLoop, Exit};
+use crate::host::lifecycle::{
     answer_query, serve_lifecycle, stamp_ns, ChangeRequest, LifecyclePublisher, LifecycleRequest,
 };
-use crate::node::ros_loop::{Event, EventLoop, Exit};
-use crate::node::ros_setup::{build_core, make_node, unlist_beyond, wire};
+use crate::host::setup::{build_core, make_node, unlist_beyond, wire};
+use crate::host::start::Start;
+use crate::node::lifecycle::{Callback, Lifecycle};
 use crate::ros_args::LogLevel;
 
 /// Runs a managed node until its `shutdown` transition or `shutdown` resolves.
@@ -41,8 +43,8 @@ pub(crate) async fn run_managed(
     let (mut node, shared) = make_node(&ctx, &types, &l.names, &l.settings, l.log, &tx)?;
     let fqn = l.names.fqn();
     let events = serve_lifecycle(&mut node, &fqn, ltx, |r| r).map_err(NodeError::Dds)?;
-    let qos_watch = crate::node::ros_setup::watch_qos(ctx.domain_participant(), tx.clone());
-    let log = crate::node::logger::NodeLog::new(
+    let qos_watch = crate::host::setup::watch_qos(ctx.domain_participant(), tx.clone());
+    let log = crate::host::logger::NodeLog::new(
         l.log.level,
         &fqn,
         l.log.rosout.then(|| node.logging_handle()),
@@ -80,7 +82,7 @@ pub(crate) async fn run_managed(
                 ev = rx.recv() => {
                     if let Some(Event::Params(req)) = ev {
                         let settings = shared.lock().unwrap_or_else(|e| e.into_inner()).clone();
-                        for (name, v) in crate::node::ros_params::answer(&node, &settings, req) {
+                        for (name, v) in crate::host::params::answer(&node, &settings, req) {
                             let mut s = shared.lock().unwrap_or_else(|e| e.into_inner());
                             let _ = s.apply_param(&name, &v);
                         }
