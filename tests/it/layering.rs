@@ -177,13 +177,18 @@ fn rel(path: &Path) -> String {
 
 /// The crate modules named as `crate::NAME` in `code`.
 fn crate_uses(code: &str) -> BTreeSet<String> {
+    names_after(code, "crate::")
+}
+
+/// The names that follow `prefix` in `code` where `prefix` starts a path (not `x_crate::`,
+/// `a::super::`).
+fn names_after(code: &str, prefix: &str) -> BTreeSet<String> {
     let mut out = BTreeSet::new();
-    for (i, _) in code.match_indices("crate::") {
-        if i > 0 && code[..i].ends_with(|c: char| c.is_alphanumeric() || c == '_') {
+    for (i, _) in code.match_indices(prefix) {
+        if i > 0 && code[..i].ends_with(|c: char| c.is_alphanumeric() || c == '_' || c == ':') {
             continue; // `gearbox_monitor_crate::` and the like
         }
-        let rest = &code[i + "crate::".len()..];
-        let name: String = rest
+        let name: String = code[i + prefix.len()..]
             .chars()
             .take_while(|c| c.is_ascii_alphanumeric() || *c == '_')
             .collect();
@@ -192,6 +197,20 @@ fn crate_uses(code: &str) -> BTreeSet<String> {
         }
     }
     out
+}
+
+/// A layer table has no cycle: every foundation is a module listed earlier.
+fn assert_bottom_first(layers: &[(&str, &[&str])], what: &str) {
+    let order: Vec<&str> = layers.iter().map(|(m, _)| *m).collect();
+    for (i, (m, ok)) in layers.iter().enumerate() {
+        for d in *ok {
+            let j = order.iter().position(|x| x == d);
+            assert!(
+                j.is_some_and(|j| j < i),
+                "{what}{m} may use {d}, which is not below it"
+            );
+        }
+    }
 }
 
 fn top_level_modules() -> BTreeSet<String> {
@@ -235,41 +254,15 @@ fn dependencies_point_one_way() {
         "dependencies against docs/design.md §Layers:\n{}",
         upward.join("\n")
     );
-    // The table itself has no cycle: every foundation is a module listed earlier.
-    let order: Vec<&str> = LAYERS.iter().map(|(m, _)| *m).collect();
-    for (i, (m, ok)) in LAYERS.iter().enumerate() {
-        for d in *ok {
-            let j = order.iter().position(|x| x == d);
-            assert!(
-                j.is_some_and(|j| j < i),
-                "{m} may use {d}, which is not below it"
-            );
-        }
-    }
+    assert_bottom_first(LAYERS, "");
 }
 
-/// The host modules named in `code`, a file of host module `own`: `crate::host::NAME`, and
-/// `super::NAME` in a file directly under `src/host/` (a child of the event loop's folder says
-/// `super::` for the loop itself).
+/// The host modules named in `code`: `crate::host::NAME`, and `super::NAME` in a file directly
+/// under `src/host/` (a child of the event loop's folder says `super::` for the loop itself).
 fn host_uses(code: &str, direct_child: bool) -> BTreeSet<String> {
-    let mut out = BTreeSet::new();
-    let mut prefixes = vec!["crate::host::"];
+    let mut out = names_after(code, "crate::host::");
     if direct_child {
-        prefixes.push("super::");
-    }
-    for prefix in prefixes {
-        for (i, _) in code.match_indices(prefix) {
-            if i > 0 && code[..i].ends_with(|c: char| c.is_alphanumeric() || c == '_' || c == ':') {
-                continue;
-            }
-            let name: String = code[i + prefix.len()..]
-                .chars()
-                .take_while(|c| c.is_ascii_alphanumeric() || *c == '_')
-                .collect();
-            if !name.is_empty() {
-                out.insert(name);
-            }
-        }
+        out.extend(names_after(code, "super::"));
     }
     out
 }
@@ -312,16 +305,7 @@ fn the_host_imports_one_way_without_a_circle() {
         found, listed,
         "every host module has a place in the table, and only those"
     );
-    let order: Vec<&str> = HOST_LAYERS.iter().map(|(m, _)| *m).collect();
-    for (i, (m, ok)) in HOST_LAYERS.iter().enumerate() {
-        for d in *ok {
-            let j = order.iter().position(|x| x == d);
-            assert!(
-                j.is_some_and(|j| j < i),
-                "host::{m} may use {d}, not below it"
-            );
-        }
-    }
+    assert_bottom_first(HOST_LAYERS, "host::");
     // The checker itself: an upward use and a `super::` sibling are both seen.
     let seen = host_uses(
         "use super::event_loop::EventLoop;\nlet q = crate::host::qos::latched_qos();",

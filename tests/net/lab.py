@@ -16,6 +16,7 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 import time
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -206,6 +207,43 @@ class Lab:
         e.update(env or {})
         return subprocess.Popen(["ip", "netns", "exec", self.ns(host)] + list(argv), env=e,
                                 stdout=subprocess.PIPE, text=True, bufsize=1, **kw)
+
+
+class Peer:
+    """A peer process on a lab host whose JSON lines (events, `{"ev": …}`) are collected by a
+    thread; `stamp`: add the time each was read ("t", CLOCK_MONOTONIC [s]) for peers that do not."""
+
+    def __init__(self, lab, host, argv, env=None, stamp=False, **kw):
+        self.events = []
+        self.lock = threading.Lock()
+        self.stamp = stamp
+        self.proc = lab.spawn(host, argv, env=env, **kw)
+        self.thread = threading.Thread(target=self._read, daemon=True)
+        self.thread.start()
+
+    def _read(self):
+        for line in self.proc.stdout:
+            try:
+                ev = json.loads(line)
+            except ValueError:
+                continue
+            if self.stamp:
+                ev["t"] = time.monotonic()
+            with self.lock:
+                self.events.append(ev)
+
+    def of(self, kind, ns=None):
+        """The events of `kind` (of gearbox `ns` only, if given)."""
+        with self.lock:
+            return [e for e in self.events if e.get("ev") == kind and (ns is None or e.get("ns") == ns)]
+
+    def stop(self):
+        if self.proc.poll() is None:
+            self.proc.terminate()
+            try:
+                self.proc.wait(5)
+            except Exception:
+                self.proc.kill()
 
 
 def wait_until(pred, timeout, step=0.05):

@@ -35,46 +35,12 @@ import json
 import os
 import sys
 import tempfile
-import threading
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from lab import Lab, stop_all, wait_until  # noqa: E402
+from lab import Lab, Peer, stop_all, wait_until  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-
-
-class Peer:
-    """A peer process whose JSON lines are collected by a thread."""
-
-    def __init__(self, lab, host, argv, env=None):
-        self.events = []
-        self.lock = threading.Lock()
-        self.proc = lab.spawn(host, argv, env=env)
-        self.thread = threading.Thread(target=self._read, daemon=True)
-        self.thread.start()
-
-    def _read(self):
-        for line in self.proc.stdout:
-            try:
-                ev = json.loads(line)
-            except ValueError:
-                continue
-            with self.lock:
-                self.events.append(ev)
-
-    def of(self, kind, ns=None):
-        """The events of `kind` (of gearbox `ns` only, if given)."""
-        with self.lock:
-            return [e for e in self.events if e.get("ev") == kind and (ns is None or e.get("ns") == ns)]
-
-    def stop(self):
-        if self.proc.poll() is None:
-            self.proc.terminate()
-            try:
-                self.proc.wait(5)
-            except Exception:
-                self.proc.kill()
 
 
 def main():

@@ -25,39 +25,14 @@ import os
 import subprocess
 import sys
 import tempfile
-import threading
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from lab import Lab, wait_until  # noqa: E402
+from lab import Lab, Peer, wait_until  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 PEER = os.path.join(HERE, "..", "interop", "cyclone_secure_peer.py")
 DOMAIN = 31
-
-
-class Peer:
-    """A Cyclone peer whose JSON lines are collected, each with the time it was read."""
-
-    def __init__(self, lab, argv, env):
-        self.events = []
-        self.lock = threading.Lock()
-        self.proc = lab.spawn("peer", argv, env=env, stderr=subprocess.DEVNULL)
-        threading.Thread(target=self._read, daemon=True).start()
-
-    def _read(self):
-        for line in self.proc.stdout:
-            try:
-                ev = json.loads(line)
-            except ValueError:
-                continue
-            ev["t"] = time.monotonic()
-            with self.lock:
-                self.events.append(ev)
-
-    def preds(self):
-        with self.lock:
-            return [e for e in self.events if e.get("ev") == "pred"]
 
 
 def main():
@@ -99,7 +74,8 @@ def main():
                 argv = [args.python, PEER, "--speed", str(w), "--duration", "600", "--interface",
                         "eth0", "--lease", str(args.lease), "--enclave",
                         os.path.join(ks, "enclaves", "peer")]
-                peers.append(Peer(lab, argv, {"ROS_DOMAIN_ID": d}))
+                peers.append(Peer(lab, "peer", argv, {"ROS_DOMAIN_ID": d}, stamp=True,
+                                  stderr=subprocess.DEVNULL))
             time.sleep(max(0.0, args.mute - (time.monotonic() - t_mute)))
             lab.unmute("node")
             t_heal = time.monotonic()
@@ -107,12 +83,13 @@ def main():
 
             def served(p, w):
                 """The first prediction of this peer's own speed that it received, or None."""
-                mine = [e for e in p.preds() if e["w"] == w]
+                mine = [e for e in p.of("pred") if e["w"] == w]
                 return mine[0] if mine else None
 
             wait_until(lambda: all(served(p, w) for p, w in zip(peers, speeds)), args.recover)
             firsts = [served(p, w) for p, w in zip(peers, speeds)]
-            result["received_while_muted"] = sum(len([e for e in p.preds() if e["t"] < t_heal]) for p in peers)
+            result["received_while_muted"] = sum(len([e for e in p.of("pred") if e["t"] < t_heal])
+                                                 for p in peers)
             result["recovery_s"] = [round(e["t"] - t_heal, 2) if e else None for e in firsts]
             result["passed"] = all(firsts)
         finally:

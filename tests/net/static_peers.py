@@ -22,8 +22,7 @@ import tempfile
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from lab import Lab, stop_all, wait_until  # noqa: E402
-from partition import Peer  # noqa: E402
+from lab import Lab, Peer, stop_all, wait_until  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 
