@@ -119,19 +119,8 @@ pub(crate) async fn run_managed(
                 continue;
             }
         };
-        let now = start.clock.clone().now(start.t0.elapsed().as_secs_f64());
-        let l = &start.launch;
         let unconfigured = node.entity_gids();
-        let wiring = match wire(
-            &start.pool,
-            &mut node,
-            &l.names,
-            &l.settings,
-            &l.tracking,
-            &start.builder,
-            &tx,
-            now,
-        ) {
+        let wiring = match wire(&start, &mut node, &tx) {
             Ok(w) => w,
             Err(e) => {
                 log.log(

@@ -79,17 +79,7 @@ pub(crate) async fn serve_plain(
 ) -> Result<(), NodeError> {
     let l = &start.launch;
     let (mut node, _shared) = make_node(&host.ctx, &host.types, &l.names, &l.settings, l.log, &tx)?;
-    let now = start.clock.clone().now(start.t0.elapsed().as_secs_f64());
-    let wiring = wire(
-        &start.pool,
-        &mut node,
-        &l.names,
-        &l.settings,
-        &l.tracking,
-        &start.builder,
-        &tx,
-        now,
-    )?;
+    let wiring = wire(&start, &mut node, &tx)?;
     drop(tx);
     let fqn = l.names.fqn();
     let mut el = EventLoop::assemble(node, core, wiring, start, false);

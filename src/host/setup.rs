@@ -20,13 +20,14 @@ use tokio::sync::mpsc;
 use tokio::task::JoinHandle;
 
 use crate::config::node::{MeasurementType, NodeSettings, SpeedType};
-use crate::config::{CalibrationConfig, TrackingConfig};
+use crate::config::CalibrationConfig;
 use crate::host::calibration_file::read_store;
 use crate::host::dds::{
     dds, from_ros, latched_qos, reliable_qos, telemetry_qos, to_ros, topic_name, types,
     waveform_qos, NodeError,
 };
 use crate::host::event::{Event, Publishers};
+use crate::host::start::Start;
 use crate::host::tracking::TrackingIo;
 use crate::host::trigger::{serve_trigger, TriggerCommand};
 use crate::host::type_description::{serve_type_description, TypesInUse};
@@ -338,18 +339,16 @@ pub(crate) fn unlist_beyond(node: &mut Node, kept: &Listed) {
 }
 
 /// Creates the publishers, the tracked channels (their surrogates are built here), the
-/// subscriptions and the Trigger services; samples and calls go to the event loop on `tx`.
-#[allow(clippy::too_many_arguments)]
+/// subscriptions and the Trigger services of the gearbox `start` describes; samples and calls go
+/// to the event loop on `tx`.
 pub(crate) fn wire(
-    pool: &Arc<WorkerPool>,
+    start: &Start,
     node: &mut Node,
-    names: &NameResolver,
-    settings: &NodeSettings,
-    tracking_cfg: &TrackingConfig,
-    builder: &Arc<dyn BandModelBuilder>,
     tx: &mpsc::UnboundedSender<Event>,
-    now: f64,
 ) -> Result<Wiring, NodeError> {
+    let (pool, builder, l) = (&start.pool, &start.builder, &start.launch);
+    let (names, settings, tracking_cfg) = (&l.names, &l.settings, &l.tracking);
+    let now = start.clock.clone().now(start.t0.elapsed().as_secs_f64());
     let mut tasks = TaskSet::default();
     // Publishers.
     let mk_topic = |node: &mut Node, name: &str, ty: MessageTypeName, qos: QosProfile| {

@@ -255,6 +255,19 @@ def wait_until(pred, timeout, step=0.05):
     return pred()
 
 
+def report(result, node_log, error=None):
+    """Prints `result` as JSON (failed with `error`, if given), and on a failure the node log's
+    tail (file `node_log`) to stderr; the exit code."""
+    if error is not None:
+        result["passed"] = False
+        result["error"] = error
+    print(json.dumps(result, indent=1))
+    if not result.get("passed"):
+        with open(node_log) as f:
+            print("node log (tail):\n" + "".join(f.readlines()[-30:]), file=sys.stderr)
+    return 0 if result.get("passed") else 1
+
+
 def stop_all(node, peers, log):
     """Stops the peers, then the node (SIGTERM, SIGKILL after 10 s), and closes the node's log."""
     for p in peers:

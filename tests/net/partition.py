@@ -38,7 +38,7 @@ import tempfile
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from lab import Lab, Peer, stop_all, wait_until  # noqa: E402
+from lab import Lab, Peer, report, stop_all, wait_until  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 
@@ -103,7 +103,8 @@ def main():
         t0 = time.monotonic()
         try:
             if not wait_until(lambda: all(len(sub.of("pred", ns)) >= 20 for ns in nss), 120):
-                raise SystemExit(fail(result, logdir, "the subscriber never received 20 predictions of each gearbox"))
+                raise SystemExit(report(result, os.path.join(logdir, "node.log"),
+                                        "the subscriber never received 20 predictions of each gearbox"))
             result["first_predictions_s"] = round(time.monotonic() - t0, 3)
             t_steady = time.monotonic()
             time.sleep(3.0)
@@ -215,11 +216,7 @@ def main():
         "gearboxes_passed": sum(c["passed"] for c in checks.values())}
     ok = ok and result["journal"]["passed"]
     result["passed"] = ok
-    print(json.dumps(result, indent=1))
-    if not ok:
-        with open(os.path.join(logdir, "node.log")) as f:
-            print("node log (tail):\n" + "".join(f.readlines()[-30:]), file=sys.stderr)
-    return 0 if ok else 1
+    return report(result, os.path.join(logdir, "node.log"))
 
 
 def measured_alarms(peer, ns):
@@ -281,15 +278,6 @@ def latency(plant, sub, since, nss):
         return None
     pick = lambda q: round(lat[min(len(lat) - 1, int(q * len(lat)))], 2)
     return {"p50": pick(0.5), "p99": pick(0.99), "n": len(lat)}
-
-
-def fail(result, logdir, why):
-    result["passed"] = False
-    result["error"] = why
-    print(json.dumps(result, indent=1))
-    with open(os.path.join(logdir, "node.log")) as f:
-        print("node log (tail):\n" + "".join(f.readlines()[-30:]), file=sys.stderr)
-    return 1
 
 
 if __name__ == "__main__":

@@ -20,7 +20,6 @@ one JSON object. Needs root, iproute2, nftables and the Cyclone venv of tests/in
     secure_handshake.py --bin target/release/gearbox_monitor --python CYCLONE_SEC_VENV/bin/python
 """
 import argparse
-import json
 import os
 import subprocess
 import sys
@@ -28,7 +27,7 @@ import tempfile
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from lab import Lab, Peer, wait_until  # noqa: E402
+from lab import Lab, Peer, report, stop_all, wait_until  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 PEER = os.path.join(HERE, "..", "interop", "cyclone_secure_peer.py")
@@ -66,7 +65,7 @@ def main():
         try:
             ready = lambda: "DDS Security on" in open(log_path).read()
             if not wait_until(ready, 120):
-                raise SystemExit(fail(result, log_path, "the node never said it was ready"))
+                raise SystemExit(report(result, log_path, "the node never said it was ready"))
             lab.mute("node")
             t_mute = time.monotonic()
             speeds = [600.0 + 10.0 * i for i in range(args.peers)]
@@ -93,28 +92,8 @@ def main():
             result["recovery_s"] = [round(e["t"] - t_heal, 2) if e else None for e in firsts]
             result["passed"] = all(firsts)
         finally:
-            for p in peers:
-                p.proc.terminate()
-            node.terminate()
-            try:
-                node.wait(10)
-            except subprocess.TimeoutExpired:
-                node.kill()
-            node_log.close()
-    print(json.dumps(result, indent=1))
-    if not result["passed"]:
-        with open(log_path) as f:
-            print("node log (tail):\n" + "".join(f.readlines()[-30:]), file=sys.stderr)
-    return 0 if result["passed"] else 1
-
-
-def fail(result, log_path, why):
-    result["passed"] = False
-    result["error"] = why
-    print(json.dumps(result, indent=1))
-    with open(log_path) as f:
-        print("node log (tail):\n" + "".join(f.readlines()[-30:]), file=sys.stderr)
-    return 1
+            stop_all(node, peers, node_log)
+    return report(result, log_path)
 
 
 if __name__ == "__main__":
