@@ -27,5 +27,6 @@ pub mod study;
 pub mod surrogate;
 pub mod telemetry;
 pub mod units;
+pub mod uplink;
 pub mod uq;
 pub mod validation;

@@ -30,6 +30,8 @@ pub mod response;
 pub mod run;
 pub mod simulate;
 pub mod surrogate_cache;
+#[cfg(feature = "zenoh")]
+pub mod uplink;
 pub mod uq;
 pub mod validate;
 pub mod validate_detection;
@@ -80,6 +82,9 @@ pub enum Command {
     ValidateDiagnosis(validate_diagnosis::ValidateDiagnosisArgs),
     /// The vector test and the diagnoses across channels on seeded raw-signal plants (JSON).
     ValidateVector(validate_vector::ValidateVectorArgs),
+    /// A site's predictions, alarms, alerts and diagnoses to a central site over Zenoh.
+    #[cfg(feature = "zenoh")]
+    Uplink(uplink::UplinkArgs),
     /// Uncertainty study (paper Figs. 10–16): PCE against Monte Carlo, CSV, SVG and a summary.
     Uq(uq::UqArgs),
     /// Timing figures as JSON (medians over repeats).
@@ -147,6 +152,8 @@ fn dispatch() -> anyhow::Result<()> {
         Command::Install(a) => install::run(&a),
         #[cfg(feature = "security")]
         Command::Keystore(a) => keystore::run(&a),
+        #[cfg(feature = "zenoh")]
+        Command::Uplink(a) => uplink::run(&a),
         Command::Uq(a) => uq::run(a),
         Command::ValidateCalibration(a) => validate::run(&a),
         Command::ValidateDetection(a) => validate_detection::run(&a),

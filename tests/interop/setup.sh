@@ -22,6 +22,9 @@ fi
 # CycloneDDS (its Python binding, which bundles libddsc): the second DDS of the network tests
 # (tests/net/peer.py).
 "$VENV/bin/pip" install --quiet cyclonedds==11.0.1
+# Zenoh's Python binding, the same version as the `zenoh` crate of `gearbox_monitor uplink`: the
+# router and the central site of tests/interop/sites.sh.
+"$VENV/bin/pip" install --quiet eclipse-zenoh==1.10.2
 # Cyclone DDS 0.10.2 with its DDS Security plugins (Debian's cyclonedds-dev / libddsc0debian, which
 # .ci/run installs): the secure interop peer of tests/it/node/security.rs
 # (tests/interop/cyclone_secure_peer.py). Its Python binding of the same version is built from the

@@ -45,6 +45,7 @@ const LAYERS: &[(&str, &[&str])] = &[
     ("plot", &["telemetry"]),
     ("report", &["plot"]),
     ("validation", &["telemetry"]),
+    ("uplink", &["host", "telemetry"]),
 ];
 
 /// The ROS host's modules (`src/host/`), bottom first, and the host modules each builds on
@@ -346,6 +347,14 @@ fn the_checker_sees_an_upward_use() {
     assert!(a["node"].contains("units") && a["node"].contains("uq"));
     assert!(a.iter().all(|(m, ok)| *m == "node"
         || !ok.contains("node")
-        || ["host", "telemetry", "plot", "report", "validation"].contains(m)));
+        || [
+            "host",
+            "telemetry",
+            "plot",
+            "report",
+            "validation",
+            "uplink"
+        ]
+        .contains(m)));
     assert!(a["uq"].is_empty() && !a["config"].contains("model"));
 }

@@ -7,9 +7,9 @@ on the bridge's ports (this kernel has no netem): a partition drops everything t
 port, a mute everything a host sends (one way), loss drops a random share of the frames. A delayed
 host's link runs through a userspace delay line in the switch's namespace (tests/net/delay.py).
 
-Used by tests/net/partition.py, static_peers.py and secure_handshake.py (CI) and benches/network.sh
-(the long version). Needs root, iproute2
-and nftables (`apt-get install nftables`).
+Used by tests/net/partition.py, static_peers.py and secure_handshake.py (CI), sites.py and
+benches/network.sh (the long version). Needs root, iproute2, nftables and, for a delayed host,
+ethtool (`apt-get install nftables ethtool`).
 """
 import json
 import os
@@ -119,6 +119,11 @@ class Lab:
                     stderr=subprocess.PIPE, text=True))
             else:
                 sh("ip", "-n", sw, "link", "set", port, "master", "br0", "up")
+            if self.delay:
+                # A packet socket (the delay line) sees a frame before veth's checksum offload
+                # fills its checksum in, and a TCP segment before it is cut to the MTU: with the
+                # offload off, the stack does both, and TCP crosses the delay line too.
+                sh("ethtool", "-K", "eth0", "tx", "off", ns=ns)
             sh("ip", "-n", ns, "addr", "add", f"{self.addr[h]}/24", "dev", "eth0")
             sh("ip", "-n", ns, "link", "set", "eth0", "multicast", "on", "up")
             sh("ip", "-n", ns, "route", "add", "224.0.0.0/4", "dev", "eth0")
