@@ -7,12 +7,15 @@ use serde_json::{json, Value};
 use super::drive::Record;
 use super::procfs::{r3, Usage};
 use super::run::Args;
-use super::stats::{node_stats, Lat, NodeStats, Tally};
+use super::stats::{node_stats, Lat, NodeStats, Outage, Tally};
 
-/// The kill and restart of one node.
+/// The kill and restart of one process: a node, or a container and its gearboxes.
 #[derive(Clone, Debug)]
 pub struct Kill {
-    pub node: usize,
+    /// The node's namespace, or `container_KK`.
+    pub process: String,
+    /// The gearboxes it carried.
+    pub nodes: Vec<usize>,
     pub t_kill: f64,
     pub t_restart: f64,
     /// CPU time of the new process when it first answered [s].
@@ -66,19 +69,18 @@ pub fn report(run: &Run) -> (Value, Vec<String>) {
             run.ns[i], a.warmup_timeout
         ));
     }
-    // The killed node's own view first: when it answered again bounds the kill window.
-    let killed = run.kill.as_ref().map(|k| k.node);
-    let kstats = run.kill.as_ref().map(|k| {
-        node_stats(
-            &run.records[k.node],
-            run.t_ms,
-            run.t_me,
-            Some(k.t_kill),
-            None,
-        )
+    // The killed gearboxes' own view first: when the last of them answered again bounds the
+    // kill window.
+    let killed: Vec<usize> = run.kill.as_ref().map_or(Vec::new(), |k| k.nodes.clone());
+    let kstats: Vec<NodeStats> = run.kill.as_ref().map_or(Vec::new(), |k| {
+        k.nodes
+            .iter()
+            .map(|&i| node_stats(&run.records[i], run.t_ms, run.t_me, Some(k.t_kill), None))
+            .collect()
     });
     let window = run.kill.as_ref().map(|k| {
-        let back = kstats.as_ref().and_then(|s| s.outage.as_ref()?.back_at);
+        let backs: Option<Vec<f64>> = kstats.iter().map(|s| s.outage.as_ref()?.back_at).collect();
+        let back = backs.map(|b| b.into_iter().fold(f64::NEG_INFINITY, f64::max));
         (
             k.t_kill,
             back.unwrap_or(run.t_me).min(run.t_me),
@@ -86,14 +88,10 @@ pub fn report(run: &Run) -> (Value, Vec<String>) {
         )
     });
     let stats: Vec<NodeStats> = (0..run.records.len())
-        .map(|i| match (&kstats, killed) {
-            (Some(_), Some(k)) if k == i => node_stats(
-                &run.records[i],
-                run.t_ms,
-                run.t_me,
-                run.kill.as_ref().map(|k| k.t_kill),
-                None,
-            ),
+        .map(|i| match run.kill.as_ref() {
+            Some(k) if killed.contains(&i) => {
+                node_stats(&run.records[i], run.t_ms, run.t_me, Some(k.t_kill), None)
+            }
             _ => node_stats(&run.records[i], run.t_ms, run.t_me, None, window),
         })
         .collect();
@@ -109,7 +107,7 @@ pub fn report(run: &Run) -> (Value, Vec<String>) {
     for (i, s) in stats.iter().enumerate() {
         let r = &run.records[i];
         let rate = run.rates[i];
-        let is_killed = killed == Some(i);
+        let is_killed = killed.contains(&i);
         fleet.add(&s.all);
         if rate == a.fast_rate && i < a.fast {
             fast.add(&s.all);
@@ -189,21 +187,34 @@ pub fn report(run: &Run) -> (Value, Vec<String>) {
         nodes.push(v);
     }
 
-    let kill = match (&run.kill, &kstats, window) {
-        (Some(k), Some(ks), Some(w)) => {
-            let o = ks.outage.clone().unwrap_or_default();
-            if o.outage_s.is_none() {
-                failures.push(format!(
-                    "{}: did not answer after the restart",
-                    run.ns[k.node]
-                ));
+    let kill = match (&run.kill, window) {
+        (Some(k), Some(w)) => {
+            let outages: Vec<Outage> = kstats
+                .iter()
+                .map(|s| s.outage.clone().unwrap_or_default())
+                .collect();
+            for (o, &i) in outages.iter().zip(&k.nodes) {
+                if o.outage_s.is_none() {
+                    failures.push(format!("{}: did not answer after the restart", run.ns[i]));
+                }
             }
-            if ks.all.drops > a.max_drops {
-                failures.push(format!(
-                    "{} (killed): {} samples unanswered outside its outage",
-                    run.ns[k.node], ks.all.drops
-                ));
+            for (s, &i) in kstats.iter().zip(&k.nodes) {
+                if s.all.drops > a.max_drops {
+                    failures.push(format!(
+                        "{} (killed): {} samples unanswered outside its outage",
+                        run.ns[i], s.all.drops
+                    ));
+                }
             }
+            // The process is back when its last gearbox is.
+            let outage: Option<f64> = outages
+                .iter()
+                .map(|o| o.outage_s)
+                .collect::<Option<Vec<f64>>>()
+                .map(|v| v.into_iter().fold(0.0, f64::max));
+            let back_at: Option<f64> = outage.map(|x| k.t_kill + x);
+            let lost: u64 = outages.iter().map(|o| o.lost).sum();
+            let drops: u64 = kstats.iter().map(|s| s.all.drops).sum();
             let (li, lo) = (Lat::of(inside.lat.clone()), Lat::of(outside.lat.clone()));
             // Loose on purpose (a shared machine): the median inside the window within 3× + 10 ms.
             if li.n > 0 && lo.n > 0 && li.p50 > 3.0 * lo.p50 + 10.0 {
@@ -212,14 +223,15 @@ pub fn report(run: &Run) -> (Value, Vec<String>) {
                     li.p50, lo.p50
                 ));
             }
-            let recovery = o.back_at.map(|b| b - k.t_restart);
+            let recovery = back_at.map(|b| b - k.t_restart);
             eprintln!(
-                "kill: {} SIGKILLed at {:.1} s, outage {} s (restart → first prediction {} s), {} samples lost",
-                run.ns[k.node],
+                "kill: {} ({} gearbox(es)) SIGKILLed at {:.1} s, outage {} s (restart → first prediction of every one {} s), {} samples lost",
+                k.process,
+                k.nodes.len(),
                 k.t_kill - run.t_ms,
-                o.outage_s.map_or("-".into(), |x| format!("{x:.2}")),
+                outage.map_or("-".into(), |x| format!("{x:.2}")),
                 recovery.map_or("-".into(), |x| format!("{x:.2}")),
-                o.lost
+                lost
             );
             eprintln!(
                 "other nodes in the kill window ({:.1} s): p50 {:.3} p99 {:.3} max {:.2} ms, drops {}/{}; outside: p50 {:.3} p99 {:.3} max {:.2} ms, drops {}/{}",
@@ -232,13 +244,14 @@ pub fn report(run: &Run) -> (Value, Vec<String>) {
                 w.1 - w.0, ld.p50, ld.p99, ld.max, w.2 - w.1, lb.p50, lb.p99, lb.max
             );
             json!({
-                "node": run.ns[k.node],
+                "node": k.process,
+                "gearboxes": k.nodes.len(),
                 "killed_at_s": r3(k.t_kill - run.t_ms),
                 "restarted_at_s": r3(k.t_restart - run.t_ms),
-                "outage_s": o.outage_s.map(r3),
+                "outage_s": outage.map(r3),
                 "recovery_s": recovery.map(r3),
-                "samples_lost_to_the_kill": o.lost,
-                "drops_outside_the_outage": ks.all.drops,
+                "samples_lost_to_the_kill": lost,
+                "drops_outside_the_outage": drops,
                 "startup_cpu_s": k.startup_cpu_s.map(r3),
                 "window_s": [r3(w.0 - run.t_ms), r3(w.2 - run.t_ms)],
                 "back_at_s": r3(w.1 - run.t_ms),
@@ -259,7 +272,7 @@ pub fn report(run: &Run) -> (Value, Vec<String>) {
 
     let cpu: Vec<f64> = run.usage.iter().map(|u| u[0].cpu_pct()).collect();
     let cpu_slow: Vec<f64> = (0..cpu.len())
-        .filter(|&i| i >= a.fast && killed != Some(i))
+        .filter(|&i| i >= a.fast && !killed.contains(&i))
         .map(|i| cpu[i])
         .collect();
     let cpu_fast: Vec<f64> = (0..cpu.len().min(a.fast)).map(|i| cpu[i]).collect();

@@ -33,7 +33,8 @@ pub struct Args {
     /// How many nodes (the first ones) run at the fast rate.
     #[arg(long, default_value_t = 1)]
     pub fast: usize,
-    /// The node (1-based) killed with SIGKILL and restarted; default the middle one; 0: none.
+    /// The process (1-based: a node, or with --containers a container) killed with SIGKILL and
+    /// restarted; default the middle one; 0: none.
     #[arg(long)]
     pub kill: Option<usize>,
     /// When to kill it, as a fraction of the measured duration.
@@ -72,7 +73,7 @@ pub struct Args {
     pub max_drops: u64,
     /// Containers instead of node processes: the gearboxes dealt in blocks to this many
     /// `run --fleet` processes (0: one process per gearbox). A node's CPU, RSS and threads are
-    /// then its container's divided by the gearboxes it carries; no kill.
+    /// then its container's divided by the gearboxes it carries; the kill kills a container.
     #[arg(long, default_value_t = 0)]
     pub containers: usize,
     /// The containers' surrogate cache (default: none, each container builds).
@@ -186,13 +187,6 @@ pub fn main() -> anyhow::Result<i32> {
     };
     anyhow::ensure!(bin.exists(), "no {} (build it first)", bin.display());
     std::fs::create_dir_all(&a.out)?;
-    let kill = match a.kill {
-        _ if a.containers > 0 => None,
-        Some(0) => None,
-        Some(k) => Some(k.clamp(1, a.nodes) - 1),
-        None if a.nodes > 1 => Some(a.nodes / 2),
-        None => None,
-    };
     let ns: Vec<String> = (1..=a.nodes).map(|i| format!("/gearbox_{i:02}")).collect();
     let rate = |i: usize| if i < a.fast { a.fast_rate } else { a.rate };
     let load_start = loadavg();
@@ -215,6 +209,14 @@ pub fn main() -> anyhow::Result<i32> {
             proc_of.extend(std::iter::repeat_n(k, block.len()));
         }
     }
+    // The process killed and restarted (a node, or with --containers a container), and the
+    // gearboxes it carries.
+    let kill = match a.kill {
+        Some(0) => None,
+        Some(k) => Some(k.clamp(1, children.len()) - 1),
+        None if children.len() > 1 => Some(children.len() / 2),
+        None => None,
+    };
     let carried: Vec<usize> = (0..children.len())
         .map(|k| proc_of.iter().filter(|&&p| p == k).count())
         .collect();
@@ -288,25 +290,42 @@ pub fn main() -> anyhow::Result<i32> {
             next_sample += 1.0;
         }
         if let Some(k) = kill.filter(|_| secs > 0.0) {
+            let its: Vec<usize> = (0..a.nodes).filter(|&i| proc_of[i] == k).collect();
             if k_info.is_none() && t >= t_ms + a.kill_at * secs {
                 usage[k].last_mut().unwrap().sample(t);
-                shared.answered[k].store(false, Ordering::SeqCst);
+                for &i in &its {
+                    shared.answered[i].store(false, Ordering::SeqCst);
+                }
                 let _ = children[k].kill(); // SIGKILL
                 let _ = children[k].wait();
                 let t_kill = start.elapsed().as_secs_f64();
-                let log = a.out.join(format!("{}.restart.log", &ns[k][1..]));
-                children[k] = spawn(&bin, &ns[k], a.domain, &log)?;
+                let (label, child) = if a.containers == 0 {
+                    let log = a.out.join(format!("{}.restart.log", &ns[k][1..]));
+                    (ns[k].clone(), spawn(&bin, &ns[k], a.domain, &log)?)
+                } else {
+                    let log = a.out.join(format!("container_{k:02}.restart.log"));
+                    let block: Vec<String> = its.iter().map(|&i| ns[i].clone()).collect();
+                    (
+                        format!("container_{k:02}"),
+                        spawn_container(&a, &bin, k, &block, &log)?,
+                    )
+                };
+                children[k] = child;
                 let t_restart = start.elapsed().as_secs_f64();
-                eprintln!("fleet: {} killed at {t_kill:.2} s, restarted", ns[k]);
+                eprintln!("fleet: {label} killed at {t_kill:.2} s, restarted");
                 k_info = Some(Kill {
-                    node: k,
+                    process: label,
+                    nodes: its.clone(),
                     t_kill,
                     t_restart,
                     startup_cpu_s: None,
                 });
             }
             if let Some(ki) = k_info.as_mut().filter(|ki| ki.startup_cpu_s.is_none()) {
-                if shared.answered[k].load(Ordering::SeqCst) {
+                if its
+                    .iter()
+                    .all(|&i| shared.answered[i].load(Ordering::SeqCst))
+                {
                     // Back: its CPU so far is the start-up (surrogate build, discovery).
                     let pid = children[k].id();
                     ki.startup_cpu_s = cpu_s(pid);
