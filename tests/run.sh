@@ -46,6 +46,9 @@ bash tests/interop/node.sh
 step "the node across a virtual network (namespaces, a bridge): partitions longer than a lease, loss, no multicast (static peers)"
 bash tests/interop/partition.sh
 
+step "the central site's Zenoh router: authentication and per-site access control (Python zenoh; the uplink itself: tests/interop/sites.sh)"
+unshare --net sh -c "ip link set lo up; exec ${GEARBOX_ROS_VENV:-$HOME/.cache/gearbox_monitor/ros-venv}/bin/python tests/net/zenoh_acl.py"
+
 step "a fleet of 5 node processes, one killed and restarted, inside a loopback-only network namespace"
 bash tests/interop/fleet.sh
 

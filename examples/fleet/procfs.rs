@@ -23,6 +23,18 @@ pub fn rss_mib(pid: u32) -> Option<f64> {
     Some(kb / 1024.0)
 }
 
+/// Packets and bytes sent on loopback so far (every DDS packet of the fleet, whose namespace has
+/// only `lo`): discovery and data alike.
+pub fn loopback() -> (u64, u64) {
+    let read = |f: &str| {
+        std::fs::read_to_string(format!("/sys/class/net/lo/statistics/{f}"))
+            .ok()
+            .and_then(|s| s.trim().parse().ok())
+            .unwrap_or(0)
+    };
+    (read("tx_packets"), read("tx_bytes"))
+}
+
 /// Threads of `pid`.
 pub fn threads(pid: u32) -> Option<f64> {
     let s = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;

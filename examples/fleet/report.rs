@@ -42,6 +42,8 @@ pub struct Run {
     pub processes: Vec<Vec<Usage>>,
     pub driver: Usage,
     pub load: (String, String),
+    /// Loopback (packets, bytes) at the start, when every node had answered, at the end.
+    pub lo: [(u64, u64); 3],
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -57,6 +59,26 @@ fn median(mut v: Vec<f64>) -> f64 {
 fn rss_bounded(u: &Usage) -> bool {
     let limit = 1.25 * u.rss_start + 16.0;
     u.rss_end.partial_cmp(&limit) != Some(std::cmp::Ordering::Greater)
+}
+
+/// The fleet's DDS traffic (all of it on loopback): until every node answered (discovery, with
+/// the first samples), and over the measured stretch.
+fn loopback_json(run: &Run, secs: f64) -> Value {
+    let [s, a, e] = run.lo;
+    let (pk, by) = (a.0 - s.0, a.1 - s.1);
+    let (pm, bm) = (e.0 - a.0, e.1 - a.1);
+    eprintln!(
+        "loopback: {pk} packets, {:.1} MiB until all answered ({:.1} s); {:.0} packets/s, {:.2} MiB/s while measured",
+        by as f64 / 1048576.0,
+        run.t_ms,
+        pm as f64 / secs,
+        bm as f64 / 1048576.0 / secs
+    );
+    json!({
+        "until_all_answered": { "packets": pk, "bytes": by, "s": r3(run.t_ms) },
+        "measured": { "packets": pm, "bytes": bm, "packets_per_s": r3(pm as f64 / secs),
+                      "bytes_per_s": r3(bm as f64 / secs) },
+    })
 }
 
 pub fn report(run: &Run) -> (Value, Vec<String>) {
@@ -339,6 +361,7 @@ pub fn report(run: &Run) -> (Value, Vec<String>) {
             "cpu_pct_total": r3(run.processes.iter().map(|u| u[0].cpu_pct()).filter(|x| x.is_finite()).sum::<f64>()),
         },
         "kill": kill,
+        "loopback": loopback_json(run, secs),
         "nodes": nodes,
         "checks": { "passed": failures.is_empty(), "failures": failures },
     });

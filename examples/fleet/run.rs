@@ -12,7 +12,7 @@ use anyhow::Context;
 use clap::Parser;
 
 use super::drive::{self, Shared, Target};
-use super::procfs::{cpu_s, Usage};
+use super::procfs::{cpu_s, loopback, Usage};
 use super::report::{self, Kill, Run};
 
 /// A fleet of gearbox_monitor nodes on one host: latency, drops, CPU, RSS, kill and restart.
@@ -191,6 +191,7 @@ pub fn main() -> anyhow::Result<i32> {
     let rate = |i: usize| if i < a.fast { a.fast_rate } else { a.rate };
     let load_start = loadavg();
 
+    let lo_start = loopback();
     let start = Instant::now();
     let mut children = Vec::new();
     // The process of each node, and how many nodes each process carries.
@@ -252,6 +253,7 @@ pub fn main() -> anyhow::Result<i32> {
         std::thread::sleep(Duration::from_millis(50));
     }
     let t_ms = start.elapsed().as_secs_f64();
+    let lo_answered = loopback();
     let never: Vec<usize> = (0..a.nodes)
         .filter(|&i| !shared.answered[i].load(Ordering::SeqCst))
         .collect();
@@ -340,6 +342,7 @@ pub fn main() -> anyhow::Result<i32> {
         u.last_mut().unwrap().sample(t_end);
     }
     driver.sample(t_end);
+    let lo_end = loopback();
     let load_end = loadavg();
 
     let mut records: Vec<Option<drive::Record>> = (0..a.nodes).map(|_| None).collect();
@@ -382,6 +385,7 @@ pub fn main() -> anyhow::Result<i32> {
         processes,
         driver,
         load: (load_start, load_end),
+        lo: [lo_start, lo_answered, lo_end],
     };
     let (doc, failures) = report::report(&run);
     let text = serde_json::to_string_pretty(&doc)?;
