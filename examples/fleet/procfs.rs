@@ -24,15 +24,24 @@ pub fn rss_mib(pid: u32) -> Option<f64> {
 }
 
 /// Packets and bytes sent on loopback so far (every DDS packet of the fleet, whose namespace has
-/// only `lo`): discovery and data alike.
+/// only `lo`): discovery and data alike. From /proc/self/net/dev, which is this network
+/// namespace's (sysfs shows the namespace it was mounted in).
 pub fn loopback() -> (u64, u64) {
-    let read = |f: &str| {
-        std::fs::read_to_string(format!("/sys/class/net/lo/statistics/{f}"))
-            .ok()
-            .and_then(|s| s.trim().parse().ok())
-            .unwrap_or(0)
-    };
-    (read("tx_packets"), read("tx_bytes"))
+    let dev = std::fs::read_to_string("/proc/self/net/dev").unwrap_or_default();
+    // `lo: rx_bytes rx_packets … (8 receive fields) tx_bytes tx_packets …`
+    let f: Vec<u64> = dev
+        .lines()
+        .find_map(|l| l.trim_start().strip_prefix("lo:"))
+        .map(|r| {
+            r.split_whitespace()
+                .filter_map(|x| x.parse().ok())
+                .collect()
+        })
+        .unwrap_or_default();
+    (
+        f.get(9).copied().unwrap_or(0),
+        f.get(8).copied().unwrap_or(0),
+    )
 }
 
 /// Threads of `pid`.

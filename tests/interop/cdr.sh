@@ -4,4 +4,5 @@
 set -eu
 cd "$(dirname "$0")/../.."
 export GEARBOX_CDR_CHECK="${GEARBOX_CDR_CHECK:-python3 tests/interop/cdr_check.py}"
-cargo test --release --no-default-features --test it msgs_cdr -- --ignored --nocapture
+# The default features: the test binary the test step built (without them, a second build of ~2 min).
+cargo test --release --test it msgs_cdr -- --ignored --nocapture

@@ -8,5 +8,5 @@ cd "$(dirname "$0")/../.."
 PYTHON="${PYTHON:-${GEARBOX_ROS_VENV:-$HOME/.cache/gearbox_monitor/ros-venv}/bin/python}"
 OUT="$(mktemp -d)"
 trap 'rm -rf "$OUT"' EXIT
-cargo run --release --no-default-features --example order_track -- "$OUT"
+cargo run --release --example order_track -- "$OUT"
 "$PYTHON" tests/interop/order_check.py "$OUT"
