@@ -34,10 +34,7 @@ pub fn run_fleet(
     cache: Option<&Path>,
     ros_args: &[String],
 ) -> anyhow::Result<()> {
-    let text = std::fs::read_to_string(fleet_path)
-        .with_context(|| format!("cannot read fleet file {}", fleet_path.display()))?;
-    let dir = fleet_path.parent().unwrap_or(Path::new("."));
-    let fleet = Fleet::parse(&text, dir).with_context(|| fleet_path.display().to_string())?;
+    let fleet = read_fleet(fleet_path)?;
     let ros = parse_ros_args(ros_args).context("--ros-args")?;
     let env: HashMap<String, String> = std::env::vars().collect();
     super::process::install_dds_log(&ros, &env);
@@ -132,6 +129,25 @@ fn raise_open_files() -> Option<(libc::rlim_t, libc::rlim_t)> {
 
 /// The open files a container asks for: room for ~1,800 gearboxes [-].
 const OPEN_FILES: libc::rlim_t = 262_144;
+
+/// The fleet file at `path` (its relative paths from its folder).
+pub(crate) fn read_fleet(path: &Path) -> anyhow::Result<Fleet> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("cannot read fleet file {}", path.display()))?;
+    let dir = path.parent().unwrap_or(Path::new("."));
+    Fleet::parse(&text, dir).with_context(|| path.display().to_string())
+}
+
+/// The fully qualified node name the container gives the gearbox of fleet entry `g`: its own
+/// name and namespace, else its configuration's (as `load_gearbox` resolves them). The uplink's.
+#[cfg(feature = "zenoh")]
+pub(crate) fn gearbox_fqn(g: &crate::config::fleet::FleetGearbox) -> anyhow::Result<String> {
+    let cfg = load_config(g.config.as_deref())?;
+    let mut ros = parse_ros_args(&[]).context("--ros-args")?;
+    ros.node_name = g.name.clone();
+    ros.namespace = g.namespace.clone();
+    Ok(NameResolver::new(&cfg.node.node_name, &cfg.node.namespace, &ros).fqn())
+}
 
 /// The loader of a container whose own arguments are `base`.
 fn loader(shelf: Arc<Shelf>, base: RosArgs, env: HashMap<String, String>) -> Loader {

@@ -4,13 +4,12 @@
 //! until SIGINT, SIGTERM or SIGHUP; then prints what it relayed as JSON on stdout.
 
 use std::collections::HashMap;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use anyhow::Context;
 
-use super::common::load_config;
+use super::fleet::{gearbox_fqn, read_fleet};
 use super::out::{say, tell};
-use crate::config::fleet::Fleet;
 use crate::ros_args::RosEnv;
 use crate::uplink::bridge::{run_local, Uplink};
 use crate::uplink::keys::split_fqn;
@@ -61,17 +60,8 @@ fn check_site(site: &str) -> anyhow::Result<()> {
 fn nodes_of(args: &UplinkArgs) -> anyhow::Result<Vec<String>> {
     let mut nodes = args.nodes.clone();
     if let Some(path) = &args.fleet {
-        let text = std::fs::read_to_string(path)
-            .with_context(|| format!("cannot read fleet file {}", path.display()))?;
-        let fleet = Fleet::parse(&text, path.parent().unwrap_or(Path::new(".")))
-            .with_context(|| path.display().to_string())?;
-        for g in &fleet.gearboxes {
-            let name = match &g.name {
-                Some(n) => n.clone(),
-                None => load_config(g.config.as_deref())?.node.node_name,
-            };
-            let ns = g.namespace.as_deref().unwrap_or("/").trim_end_matches('/');
-            nodes.push(format!("{ns}/{name}"));
+        for g in &read_fleet(path)?.gearboxes {
+            nodes.push(gearbox_fqn(g)?);
         }
     }
     if nodes.is_empty() {

@@ -31,7 +31,7 @@ use zenoh::Session;
 use zenoh_ext::{AdvancedPublisher, AdvancedPublisherBuilderExt, CacheConfig, MissDetectionConfig};
 
 use super::keys::{self, Forwarded, TokenIds, TopicInfo};
-use crate::host::{latched_qos, reliable_qos, types};
+use crate::host::{latched_qos, reliable_qos, stamp_now, types};
 use crate::interfaces::Interfaces;
 use crate::msgs::{AlarmState, Alert, Diagnosis, Prediction};
 use crate::telemetry::cdr;
@@ -242,13 +242,6 @@ fn subscribe(
     }
 }
 
-/// Now, for a sample that came without a source timestamp [ns since the Unix epoch].
-fn wall_clock_ns() -> i64 {
-    std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| d.as_nanos() as i64)
-}
-
 /// rmw_zenoh's attachment: sequence number, source timestamp [ns], GID, in zenoh-ext's
 /// serialization (two little-endian i64, then the 16 bytes after their length).
 pub fn attachment(seq: i64, source_ns: i64, gid: [u8; 16]) -> ZBytes {
@@ -278,9 +271,10 @@ async fn relay<M>(
             }
         };
         seq += 1;
+        // A sample without a source timestamp gets the time it is relayed.
         let source_ns = info
             .source_timestamp()
-            .map_or_else(wall_clock_ns, |t| t.to_nanos());
+            .map_or_else(|| stamp_now().as_nanos(), |t| t.to_nanos());
         let att = attachment(seq, source_ns, info.publisher_gid().to_bytes16());
         let ok = out.put(cdr::encode(&msg), att).await.is_ok();
         let mut c = counts.borrow_mut();

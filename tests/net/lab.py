@@ -11,6 +11,7 @@ Used by tests/net/partition.py, static_peers.py and secure_handshake.py (CI), si
 benches/network.sh (the long version). Needs root, iproute2, nftables and, for a delayed host,
 ethtool (`apt-get install nftables ethtool`).
 """
+import glob
 import json
 import os
 import signal
@@ -249,6 +250,23 @@ class Peer:
                 self.proc.wait(5)
             except Exception:
                 self.proc.kill()
+
+
+def msgs_env():
+    """PYTHONPATH / LD_LIBRARY_PATH for gearbox_monitor_msgs (tests/interop/build_msgs.sh), in
+    front of the caller's own, or None when they are not built."""
+    prefix = os.environ.get("GEARBOX_MSGS_PREFIX", os.path.expanduser("~/.cache/gearbox_monitor/msgs"))
+    site = glob.glob(os.path.join(prefix, "lib", "python3*", "site-packages"))
+    if not site:
+        return None
+    return {"PYTHONPATH": ":".join(site + [p for p in [os.environ.get("PYTHONPATH")] if p]),
+            "LD_LIBRARY_PATH": ":".join([os.path.join(prefix, "lib")] +
+                                        [p for p in [os.environ.get("LD_LIBRARY_PATH")] if p])}
+
+
+def rclpy_env():
+    """The environment of an rclpy peer on FastDDS that speaks gearbox_monitor_msgs."""
+    return {"RMW_IMPLEMENTATION": "rmw_fastrtps_cpp", **(msgs_env() or {})}
 
 
 def wait_until(pred, timeout, step=0.05):

@@ -30,7 +30,6 @@ Needs root, iproute2, nftables and the peers' Python (tests/interop/setup.sh).
     partition.py --bin target/release/gearbox_monitor --plant cyclone --sub rclpy --lease 3 --cut 10
 """
 import argparse
-import glob
 import json
 import os
 import sys
@@ -38,7 +37,7 @@ import tempfile
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from lab import Lab, Peer, report, stop_all, wait_until  # noqa: E402
+from lab import Lab, Peer, rclpy_env, report, stop_all, wait_until  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 
@@ -90,11 +89,7 @@ def main():
         env = {"RUST_LOG": os.environ.get("RUST_LOG", "error"), "ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET"}
         node_log = open(os.path.join(logdir, "node.log"), "w")
         node = lab.spawn("node", argv, env=env, stderr=node_log)
-        prefix = os.environ.get("GEARBOX_MSGS_PREFIX",
-                                os.path.expanduser("~/.cache/gearbox_monitor/msgs"))
-        site = glob.glob(os.path.join(prefix, "lib", "python3*", "site-packages"))
-        env.update({"RMW_IMPLEMENTATION": "rmw_fastrtps_cpp", "PYTHONPATH": ":".join(site),
-                    "LD_LIBRARY_PATH": os.path.join(prefix, "lib")})
+        env.update(rclpy_env())
         peer = [args.python, os.path.join(HERE, "peer.py"), "--namespaces", ",".join(nss)]
         lease = ["--lease", str(args.lease)]
         measured = ["--measured", str(args.measured)] if args.measured else []

@@ -33,7 +33,6 @@ Python (tests/interop/setup.sh: rclpy and eclipse-zenoh) and a gearbox_monitor b
     sites.py --bin target/release/gearbox_monitor --cut 15 --short 3 --delay 0.025
 """
 import argparse
-import glob
 import json
 import os
 import sys
@@ -41,7 +40,7 @@ import tempfile
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from lab import Lab, Peer, report, wait_until  # noqa: E402
+from lab import Lab, Peer, rclpy_env, report, wait_until  # noqa: E402
 from partition import STATES, journal_check, journal_state  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -90,12 +89,8 @@ def main():
 
         # The ROS side of each site: its DDS on loopback only; the peers' Python finds the
         # project's messages (tests/interop/build_msgs.sh).
-        prefix = os.environ.get("GEARBOX_MSGS_PREFIX", os.path.expanduser("~/.cache/gearbox_monitor/msgs"))
-        site_pkgs = glob.glob(os.path.join(prefix, "lib", "python3*", "site-packages"))
         env = {"RUST_LOG": os.environ.get("RUST_LOG", "error"),
-               "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
-               "RMW_IMPLEMENTATION": "rmw_fastrtps_cpp", "PYTHONPATH": ":".join(site_pkgs),
-               "LD_LIBRARY_PATH": os.path.join(prefix, "lib")}
+               "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST", **rclpy_env()}
         py = lambda script: [args.python, os.path.join(HERE, script)]
         router = Peer(lab, "router", py("zenoh_router.py") + [
             "--config", os.path.join(ROOT, "config", "zenoh", "router.json5"),

@@ -14,7 +14,6 @@ Needs root, iproute2, nftables and the rclpy venv of tests/interop/setup.sh.
     static_peers.py --bin target/release/gearbox_monitor --python ~/.cache/gearbox_monitor/ros-venv/bin/python
 """
 import argparse
-import glob
 import json
 import os
 import sys
@@ -22,7 +21,7 @@ import tempfile
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from lab import Lab, Peer, stop_all, wait_until  # noqa: E402
+from lab import Lab, Peer, rclpy_env, stop_all, wait_until  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 
@@ -33,10 +32,7 @@ def run(lab, args, logdir, name, node_env, peer_env, within):
     log = open(os.path.join(logdir, f"{name}.log"), "w")
     env = {"RUST_LOG": os.environ.get("RUST_LOG", "error"), "ROS_DOMAIN_ID": "17"}
     node = lab.spawn("node", [args.bin, "run"], env={**env, **node_env}, stderr=log)
-    prefix = os.environ.get("GEARBOX_MSGS_PREFIX", os.path.expanduser("~/.cache/gearbox_monitor/msgs"))
-    site = glob.glob(os.path.join(prefix, "lib", "python3*", "site-packages"))
-    penv = {**env, "RMW_IMPLEMENTATION": "rmw_fastrtps_cpp", "PYTHONPATH": ":".join(site),
-            "LD_LIBRARY_PATH": os.path.join(prefix, "lib")}
+    penv = {**env, **rclpy_env()}
     peer = [args.python, os.path.join(HERE, "peer.py"), "--dds", "rclpy"]
     t0 = time.monotonic()
     plant = Peer(lab, "plant", peer + ["--role", "plant"], {**penv, **peer_env})

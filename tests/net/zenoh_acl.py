@@ -36,7 +36,6 @@ With Python zenoh's AdvancedPublisher standing in for the Rust uplink. Prints on
 another configuration (e.g. a loosened copy, to see the checks fail).
 """
 import argparse
-import glob
 import json
 import os
 import socket
@@ -48,22 +47,11 @@ import time
 HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.abspath(os.path.join(HERE, "..", ".."))
 sys.path.insert(0, HERE)
-from lab import Peer, wait_until  # noqa: E402
+from lab import Peer, msgs_env, wait_until  # noqa: E402
 
 SETTLE = 1.5   # how long to wait for something that must not arrive [s]
 ARRIVE = 5.0   # how long something that must arrive may take [s]
 ALARM_HASH = "RIHS01_" + "0" * 64   # the type-hash chunk of the keys of the ACL checks (arbitrary)
-
-
-def msgs_env():
-    """PYTHONPATH / LD_LIBRARY_PATH for gearbox_monitor_msgs (tests/interop/build_msgs.sh), or None."""
-    prefix = os.environ.get("GEARBOX_MSGS_PREFIX", os.path.expanduser("~/.cache/gearbox_monitor/msgs"))
-    site = glob.glob(os.path.join(prefix, "lib", "python3*", "site-packages"))
-    if not site:
-        return None
-    return {"PYTHONPATH": ":".join(site + [p for p in [os.environ.get("PYTHONPATH")] if p]),
-            "LD_LIBRARY_PATH": ":".join([os.path.join(prefix, "lib")] +
-                                        [p for p in [os.environ.get("LD_LIBRARY_PATH")] if p])}
 
 
 # The message libraries must be on LD_LIBRARY_PATH before the process starts: re-exec once.
