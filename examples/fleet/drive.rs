@@ -156,6 +156,7 @@ pub fn run(
         }
     });
     drop(local); // ends the tasks, releasing their handles on the records
+    tell_unanswered(&ctx, &targets, &shared);
     drop(ios);
     let records = Rc::try_unwrap(records)
         .map_err(|_| anyhow::anyhow!("records still shared"))?
@@ -227,5 +228,39 @@ async fn receive(
             r.last_mean = p.mean;
         }
         shared.answered[index].store(true, Ordering::SeqCst);
+    }
+}
+
+/// For each target that never answered: whether this Context's discovery knows the node's
+/// `shaft_speed` reader and `prediction` writer (unknown: their announcements never arrived or
+/// were never processed; known: they were not matched).
+fn tell_unanswered(ctx: &ros2_client::Context, targets: &[Target], shared: &Shared) {
+    use ros2_client::dds::rustdds::RTPSEntity;
+    let silent: Vec<&Target> = targets
+        .iter()
+        .filter(|t| !shared.answered[t.index].load(Ordering::SeqCst))
+        .collect();
+    if silent.is_empty() {
+        return;
+    }
+    let dp = ctx.domain_participant();
+    let me = dp.guid().prefix;
+    let readers = dp.discovered_readers();
+    let writers = dp.discovered_writers();
+    for t in silent {
+        let speed = format!("rt{}/shaft_speed", t.ns);
+        let prediction = format!("rt{}/gearbox_monitor/prediction", t.ns);
+        let reader = readers.iter().any(|r| {
+            *r.subscription_topic_data.topic_name() == speed
+                && r.reader_proxy.remote_reader_guid.prefix != me
+        });
+        let writer = writers.iter().any(|w| {
+            *w.publication_topic_data.topic_name() == prediction
+                && w.writer_proxy.remote_writer_guid.prefix != me
+        });
+        eprintln!(
+            "fleet: {} never answered; this driver's discovery knows its shaft_speed reader: {reader}, its prediction writer: {writer}",
+            t.ns
+        );
     }
 }

@@ -11,6 +11,7 @@
 
 use std::collections::VecDeque;
 use std::f64::consts::PI;
+use std::sync::{Arc, OnceLock};
 
 /// How the time signal is interpolated at the times of the angle samples.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -33,8 +34,32 @@ const PHASES: usize = 512;
 pub(crate) struct Kernel {
     kind: Interpolation,
     half: usize,
-    /// Sinc only: (PHASES + 1) rows of 2·half weights.
-    table: Vec<f64>,
+    /// Sinc only: (PHASES + 1) rows of 2·half weights, one table for every kernel
+    /// ([`sinc_table`]).
+    table: Arc<[f64]>,
+}
+
+/// The sinc kernel's table (98 kB), computed once and shared: a container of hundreds of
+/// gearboxes tracks several channels each, and built one table per channel (5 % of a
+/// restarting container's CPU, a tenth of its memory per gearbox).
+fn sinc_table() -> Arc<[f64]> {
+    static TABLE: OnceLock<Arc<[f64]>> = OnceLock::new();
+    TABLE
+        .get_or_init(|| {
+            let taps = 2 * SINC_HALF;
+            let mut table = Vec::with_capacity((PHASES + 1) * taps);
+            for ph in 0..=PHASES {
+                let mu = ph as f64 / PHASES as f64;
+                // Sample i + k − (half − 1) sits at distance k − (half − 1) − mu from the point.
+                let row: Vec<f64> = (0..taps)
+                    .map(|k| kaiser_sinc(k as f64 - (SINC_HALF as f64 - 1.0) - mu))
+                    .collect();
+                let sum: f64 = row.iter().sum();
+                table.extend(row.iter().map(|w| w / sum));
+            }
+            table.into()
+        })
+        .clone()
 }
 
 /// The modified Bessel function I₀ by its power series (converges for every finite x).
@@ -71,31 +96,18 @@ impl Kernel {
             Interpolation::Linear => Kernel {
                 kind,
                 half: 1,
-                table: Vec::new(),
+                table: Arc::new([]),
             },
             Interpolation::Cubic => Kernel {
                 kind,
                 half: 2,
-                table: Vec::new(),
+                table: Arc::new([]),
             },
-            Interpolation::Sinc => {
-                let taps = 2 * SINC_HALF;
-                let mut table = Vec::with_capacity((PHASES + 1) * taps);
-                for ph in 0..=PHASES {
-                    let mu = ph as f64 / PHASES as f64;
-                    // Sample i + k − (half − 1) sits at distance k − (half − 1) − mu from the point.
-                    let row: Vec<f64> = (0..taps)
-                        .map(|k| kaiser_sinc(k as f64 - (SINC_HALF as f64 - 1.0) - mu))
-                        .collect();
-                    let sum: f64 = row.iter().sum();
-                    table.extend(row.iter().map(|w| w / sum));
-                }
-                Kernel {
-                    kind,
-                    half: SINC_HALF,
-                    table,
-                }
-            }
+            Interpolation::Sinc => Kernel {
+                kind,
+                half: SINC_HALF,
+                table: sinc_table(),
+            },
         }
     }
 

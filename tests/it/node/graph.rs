@@ -171,3 +171,96 @@ fn a_late_joiner_gets_only_samples_younger_than_the_writers_lifespan() {
     }
     assert_eq!(got, [2.0], "the late joiner's samples");
 }
+
+/// A burst of endpoints is announced on `ros_discovery_info` in a few samples, the last listing
+/// all of them. Each sample lists every node of the participant with all its endpoints; ros2-client
+/// published one per endpoint created, so a container creating 125 nodes of ~30 endpoints sent
+/// ~3,700 samples of up to ~100 kB to every peer (vendor/ros2-client/PATCHES.md, patch 6).
+#[test]
+#[ignore = "starts DDS: run tests/interop/node.sh (inside unshare --net)"]
+fn a_burst_of_endpoints_is_announced_in_a_few_ros_discovery_info_samples() {
+    use ros2_client::builtin_topics::ros_discovery;
+    use ros2_client::dds::rustdds::{
+        no_key::DataReader, policy, CDRDeserializerAdapter, Duration as DdsDuration,
+        QosPolicyBuilder, RTPSEntity, TopicKind,
+    };
+    use ros2_client::entities_info::ParticipantEntitiesInfo;
+    let domain = 91;
+    let (l_ctx, _l) = peer_node(domain, "graph_listener");
+    let dp = l_ctx.domain_participant();
+    let topic = dp
+        .create_topic(
+            ros_discovery::TOPIC_NAME.to_string(),
+            ros_discovery::TYPE_NAME.to_string(),
+            &ros_discovery::QOS_SUB,
+            TopicKind::NoKey,
+        )
+        .unwrap();
+    // Every sample the writer sends, none replaced by a newer one.
+    let keep_all = QosPolicyBuilder::new()
+        .reliable(DdsDuration::ZERO)
+        .history(policy::History::KeepAll)
+        .build();
+    let sub = dp.create_subscriber(&keep_all).unwrap();
+    let mut reader: DataReader<ParticipantEntitiesInfo, CDRDeserializerAdapter<_>> = sub
+        .create_datareader_no_key(&topic, Some(keep_all.clone()))
+        .unwrap();
+    let (a_ctx, mut a) = peer_node(domain, "graph_burst");
+    let a_gid = ros2_client::Gid::from(a_ctx.domain_participant().guid());
+    // The burst's writers listed in a sample of `a`'s participant, and how many samples came.
+    let mut take = |samples: &mut usize| -> usize {
+        let mut listed = 0;
+        while let Ok(Some(s)) = reader.take_next_sample() {
+            let info = s.into_value();
+            if info.gid() != a_gid {
+                continue;
+            }
+            *samples += 1;
+            listed = info
+                .nodes()
+                .iter()
+                .find(|n| n.name() == "graph_burst")
+                .map_or(0, |n| n.writer_gids().len());
+        }
+        listed
+    };
+    let mut before = 0;
+    let t0 = Instant::now();
+    let mut base = 0;
+    while base == 0 && t0.elapsed() < T {
+        base = take(&mut before);
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    assert!(base > 0, "the listener heard the node's first announcement");
+    const BURST: usize = 40;
+    let qos = host::reliable_qos(1);
+    let pubs: Vec<Publisher<Float64>> = (0..BURST)
+        .map(|i| {
+            let t = a
+                .create_topic(
+                    &Name::parse(&format!("/burst_{i}")).unwrap(),
+                    types::float64(),
+                    &qos,
+                )
+                .unwrap();
+            a.create_publisher(&t, Some(qos.clone())).unwrap()
+        })
+        .collect();
+    let mut samples = 0;
+    let mut listed = 0;
+    let t1 = Instant::now();
+    while listed < base + BURST && t1.elapsed() < T {
+        let l = take(&mut samples);
+        listed = listed.max(l);
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    // Whatever else is still on its way.
+    std::thread::sleep(Duration::from_millis(300));
+    take(&mut samples);
+    assert_eq!(listed, base + BURST, "the last sample lists every writer");
+    assert!(
+        samples <= BURST / 4,
+        "{BURST} writers were announced in {samples} samples"
+    );
+    drop(pubs);
+}
