@@ -156,7 +156,7 @@ pub fn run(
         }
     });
     drop(local); // ends the tasks, releasing their handles on the records
-    tell_unanswered(&ctx, &targets, &shared);
+    tell_unanswered(&ctx, &targets, &ios, &shared);
     drop(ios);
     let records = Rc::try_unwrap(records)
         .map_err(|_| anyhow::anyhow!("records still shared"))?
@@ -234,11 +234,12 @@ async fn receive(
 /// For each target that never answered: whether this Context's discovery knows the node's
 /// `shaft_speed` reader and `prediction` writer (unknown: their announcements never arrived or
 /// were never processed; known: they were not matched).
-fn tell_unanswered(ctx: &ros2_client::Context, targets: &[Target], shared: &Shared) {
+fn tell_unanswered(ctx: &ros2_client::Context, targets: &[Target], ios: &[Io], shared: &Shared) {
     use ros2_client::dds::rustdds::RTPSEntity;
-    let silent: Vec<&Target> = targets
+    let silent: Vec<(&Target, &Io)> = targets
         .iter()
-        .filter(|t| !shared.answered[t.index].load(Ordering::SeqCst))
+        .zip(ios)
+        .filter(|(t, _)| !shared.answered[t.index].load(Ordering::SeqCst))
         .collect();
     if silent.is_empty() {
         return;
@@ -247,7 +248,7 @@ fn tell_unanswered(ctx: &ros2_client::Context, targets: &[Target], shared: &Shar
     let me = dp.guid().prefix;
     let readers = dp.discovered_readers();
     let writers = dp.discovered_writers();
-    for t in silent {
+    for (t, io) in silent {
         let speed = format!("rt{}/shaft_speed", t.ns);
         let prediction = format!("rt{}/gearbox_monitor/prediction", t.ns);
         let reader = readers.iter().any(|r| {
@@ -258,8 +259,10 @@ fn tell_unanswered(ctx: &ros2_client::Context, targets: &[Target], shared: &Shar
             *w.publication_topic_data.topic_name() == prediction
                 && w.writer_proxy.remote_writer_guid.prefix != me
         });
+        // Matched: the driver's event loop took what its discovery found.
+        let matched = io.speed.matched_readers().iter().any(|g| g.prefix != me);
         eprintln!(
-            "fleet: {} never answered; this driver's discovery knows its shaft_speed reader: {reader}, its prediction writer: {writer}",
+            "fleet: {} never answered; this driver's discovery knows its shaft_speed reader: {reader}, its prediction writer: {writer}; its speed writer is matched with a reader: {matched}",
             t.ns
         );
     }
