@@ -39,6 +39,9 @@ pub struct Target {
 pub struct Shared {
     /// Per node: a prediction has been received.
     pub answered: Vec<AtomicBool>,
+    /// Per node: when the newest speed it answered was sent [µs since `start`] (a prediction in
+    /// flight from a killed process answers a speed sent before its restart).
+    pub answered_sent_us: Vec<AtomicU64>,
     /// When to stop publishing [µs since `start`]; `u64::MAX` until the main thread knows.
     pub stop_at: AtomicU64,
     /// Time after `stop_at` to wait for late predictions [µs].
@@ -228,12 +231,14 @@ async fn receive(
             r.last_mean = p.mean;
         }
         shared.answered[index].store(true, Ordering::SeqCst);
+        shared.answered_sent_us[index].fetch_max((r.send[seq] * 1e6) as u64, Ordering::SeqCst);
     }
 }
 
 /// For each target that never answered: whether this Context's discovery knows the node's
 /// `shaft_speed` reader and `prediction` writer (unknown: their announcements never arrived or
-/// were never processed; known: they were not matched).
+/// were never processed; known: they were not matched), and whether this driver's speed writer
+/// and prediction reader are matched with them (both matched: the other side is silent).
 fn tell_unanswered(ctx: &ros2_client::Context, targets: &[Target], ios: &[Io], shared: &Shared) {
     use ros2_client::dds::rustdds::RTPSEntity;
     let silent: Vec<(&Target, &Io)> = targets
@@ -261,8 +266,13 @@ fn tell_unanswered(ctx: &ros2_client::Context, targets: &[Target], ios: &[Io], s
         });
         // Matched: the driver's event loop took what its discovery found.
         let matched = io.speed.matched_readers().iter().any(|g| g.prefix != me);
+        let heard = io
+            .prediction
+            .matched_writers()
+            .iter()
+            .any(|g| g.prefix != me);
         eprintln!(
-            "fleet: {} never answered; this driver's discovery knows its shaft_speed reader: {reader}, its prediction writer: {writer}; its speed writer is matched with a reader: {matched}",
+            "fleet: {} never answered; this driver's discovery knows its shaft_speed reader: {reader}, its prediction writer: {writer}; its speed writer is matched with a reader: {matched}; its prediction reader with a writer: {heard}",
             t.ns
         );
     }

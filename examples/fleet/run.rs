@@ -223,6 +223,7 @@ pub fn main() -> anyhow::Result<i32> {
         .collect();
     let shared = Arc::new(Shared {
         answered: (0..a.nodes).map(|_| AtomicBool::new(false)).collect(),
+        answered_sent_us: (0..a.nodes).map(|_| AtomicU64::new(0)).collect(),
         stop_at: AtomicU64::new(u64::MAX),
         drain_us: (a.drain * 1e6) as u64,
         start,
@@ -324,9 +325,12 @@ pub fn main() -> anyhow::Result<i32> {
                 });
             }
             if let Some(ki) = k_info.as_mut().filter(|ki| ki.startup_cpu_s.is_none()) {
+                // Answers to speeds sent after the restart: the killed process's last predictions
+                // may still arrive after it.
+                let since_restart = (ki.t_restart * 1e6) as u64;
                 if its
                     .iter()
-                    .all(|&i| shared.answered[i].load(Ordering::SeqCst))
+                    .all(|&i| shared.answered_sent_us[i].load(Ordering::SeqCst) >= since_restart)
                 {
                     // Back: its CPU so far is the start-up (surrogate build, discovery).
                     let pid = children[k].id();
