@@ -15,6 +15,11 @@ pub fn cpu_s(pid: u32) -> Option<f64> {
     Some(ticks / hz)
 }
 
+/// Open file descriptors of `pid` (entries of /proc/PID/fd).
+pub fn fds(pid: u32) -> Option<f64> {
+    Some(std::fs::read_dir(format!("/proc/{pid}/fd")).ok()?.count() as f64)
+}
+
 /// VmRSS of `pid` [MiB].
 pub fn rss_mib(pid: u32) -> Option<f64> {
     let s = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;
@@ -67,6 +72,8 @@ pub struct Usage {
     pub rss_max: f64,
     /// Threads at the last reading.
     pub threads: f64,
+    /// Open file descriptors at the last reading.
+    pub fds: f64,
 }
 
 impl Usage {
@@ -84,6 +91,7 @@ impl Usage {
             rss_end: rss,
             rss_max: rss,
             threads: threads(pid).unwrap_or(f64::NAN),
+            fds: fds(pid).unwrap_or(f64::NAN),
         }
     }
 
@@ -98,6 +106,7 @@ impl Usage {
             rss_end: self.rss_end * k,
             rss_max: self.rss_max * k,
             threads: self.threads * k,
+            fds: self.fds * k,
             ..self.clone()
         }
     }
@@ -110,6 +119,7 @@ impl Usage {
             self.rss_end = r;
             self.rss_max = self.rss_max.max(r);
             self.threads = threads(self.pid).unwrap_or(self.threads);
+            self.fds = fds(self.pid).unwrap_or(self.fds);
         }
     }
 
@@ -130,6 +140,7 @@ impl Usage {
             "cpu_pct_of_one_core": r3(self.cpu_pct()),
             "rss_mib": { "start": r3(self.rss_start), "end": r3(self.rss_end), "max": r3(self.rss_max) },
             "threads": r3(self.threads),
+            "fds": r3(self.fds),
         })
     }
 }

@@ -310,6 +310,15 @@ pub fn report(run: &Run) -> (Value, Vec<String>) {
         "fleet: {} nodes, {secs:.0} s: {} samples, {} drops; latency p50 {:.3} p90 {:.3} p99 {:.3} p99.9 {:.3} max {:.2} ms",
         run.records.len(), fleet.sent, fleet.drops, lf.p50, lf.p90, lf.p99, lf.p999, lf.max
     );
+    let fds: f64 = run
+        .processes
+        .iter()
+        .map(|u| u.last().map_or(0.0, |u| u.fds))
+        .sum();
+    eprintln!(
+        "fds: {fds:.0} open in the node processes ({:.1} per node)",
+        fds / run.records.len().max(1) as f64
+    );
     eprintln!(
         "cpu: nodes {:.1} % of one core in all (median {:.1} % at {} Hz, {:.1} % at {} Hz), driver {:.1} %; rss: median {:.1} MiB, max {:.1} MiB, driver {:.1} MiB; load {} → {}",
         cpu.iter().filter(|x| x.is_finite()).sum::<f64>(),
@@ -357,6 +366,7 @@ pub fn report(run: &Run) -> (Value, Vec<String>) {
             "driver": run.driver.json(),
             "processes": run.processes.iter().map(|u| u[0].json()).collect::<Vec<_>>(),
             "threads_total": r3(run.processes.iter().map(|u| u.last().map_or(0.0, |u| u.threads)).sum::<f64>()),
+            "fds_total": r3(run.processes.iter().map(|u| u.last().map_or(0.0, |u| u.fds)).sum::<f64>()),
             "rss_mib_total": r3(run.processes.iter().map(|u| u.last().map_or(0.0, |u| u.rss_end)).sum::<f64>()),
             "cpu_pct_total": r3(run.processes.iter().map(|u| u[0].cpu_pct()).filter(|x| x.is_finite()).sum::<f64>()),
         },
