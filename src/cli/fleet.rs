@@ -95,10 +95,12 @@ pub fn run_fleet(
     Ok(())
 }
 
-/// Raises this process's limit of open files: a gearbox's node holds about 140 file
-/// descriptors (RustDDS gives each of its ~45 readers and writers channels of their own), so that
-/// a limit of 20,000 stops a container at ~140 gearboxes. The soft limit goes to the hard one, and
-/// both to [`OPEN_FILES`] where the process may raise the hard limit (root, CAP_SYS_RESOURCE).
+/// Raises this process's limit of open files. A gearbox's node held about 140 file descriptors
+/// before RustDDS's patch 28 (a socketpair for each of its ~45 readers and status channels), so
+/// that a limit of 20,000 stopped a container at ~140 gearboxes; a container of 100 now holds 21,
+/// and the raise stays as a margin for readers that are polled. The soft limit goes to the hard
+/// one, and both to [`OPEN_FILES`] where the process may raise the hard limit (root,
+/// CAP_SYS_RESOURCE).
 /// Returns (from, to) if it changed.
 fn raise_open_files() -> Option<(libc::rlim_t, libc::rlim_t)> {
     let mut r = libc::rlimit {
