@@ -117,7 +117,10 @@ pub fn context_with_types(
     env: &RosEnv,
     security: &Resolved,
 ) -> Result<(Context, TypesInUse), NodeError> {
-    let mut b = DomainParticipantBuilder::new(env.domain_id);
+    // No DCPSTopic samples: peers match on the endpoint announcements, which name the topic, and
+    // a container's DCPSTopic was half of its SEDP samples (docs/fleet.md, "The restart, looked
+    // at again"; RustDDS patch 33).
+    let mut b = DomainParticipantBuilder::new(env.domain_id).announce_topics(false);
     // ROS_STATIC_PEERS: announced to by unicast unless discovery is OFF; on LOCALHOST the
     // participant then also shows the address it reaches each peer from (else the peer would
     // answer to its own loopback).
