@@ -79,6 +79,10 @@ pub struct Args {
     /// The containers' surrogate cache (default: none, each container builds).
     #[arg(long)]
     pub surrogate_cache: Option<PathBuf>,
+    /// The containers' `start_nice` (default: the fleet file's default; 0 leaves their
+    /// priority alone while they start).
+    #[arg(long)]
+    pub start_nice: Option<i32>,
 }
 
 /// Starts a container of the gearboxes `ns` (its fleet file written beside its log).
@@ -94,6 +98,9 @@ fn spawn_container(
     if let Some(c) = &a.surrogate_cache {
         let c = std::path::absolute(c)?;
         text.push_str(&format!("surrogate_cache: {}\n", c.display()));
+    }
+    if let Some(n) = a.start_nice {
+        text.push_str(&format!("start_nice: {n}\n"));
     }
     text.push_str("gearboxes:\n");
     for n in ns {

@@ -35,6 +35,9 @@ pub fn run_fleet(
     ros_args: &[String],
 ) -> anyhow::Result<()> {
     let fleet = read_fleet(fleet_path)?;
+    // First, while this is the only thread: every thread started from here on inherits it.
+    let start_priority = super::priority::lower(fleet.start_nice);
+    let restore = super::priority::Restore::new(&start_priority);
     let ros = parse_ros_args(ros_args).context("--ros-args")?;
     let env: HashMap<String, String> = std::env::vars().collect();
     super::process::install_dds_log(&ros, &env);
@@ -70,6 +73,10 @@ pub fn run_fleet(
         workers: fleet.workers,
         gearboxes,
         parallel_loads: PARALLEL_LOADS,
+        on_ready: Some(Box::new({
+            let restore = restore.clone();
+            move || restore.now("every gearbox serves")
+        })),
     };
     tell!(
         "gearbox_monitor: container {} loading {} gearboxes ({} worker threads)",
@@ -77,6 +84,7 @@ pub fn run_fleet(
         c.gearboxes.len(),
         c.workers
     );
+    tell!("gearbox_monitor: {}", start_priority.describe());
     if let Some((from, to)) = raise_open_files() {
         tell!("gearbox_monitor: open files: soft limit raised from {from} to {to}");
     }
@@ -87,6 +95,10 @@ pub fn run_fleet(
         .build()
         .context("starting the tokio runtime")?;
     let mut stop = Box::pin(rt.block_on(async { super::process::stop_signal() })?);
+    rt.spawn(async move {
+        tokio::time::sleep(super::priority::AT_MOST).await;
+        restore.now("its start took too long");
+    });
     rt.block_on(run_container(c, loader, async {
         let sig = (&mut stop).await;
         tell!("gearbox_monitor: {sig}: stopping the container");

@@ -21,6 +21,8 @@ pub mod keystore;
 pub mod out;
 pub mod plant;
 #[cfg(feature = "ros")]
+pub mod priority;
+#[cfg(feature = "ros")]
 pub mod process;
 pub mod raw;
 pub mod recording;

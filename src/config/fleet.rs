@@ -5,6 +5,7 @@
 //! namespace: /                  # and namespace (optional)
 //! surrogate_cache: cache/       # surrogates kept by fingerprint (optional; relative to this file)
 //! workers: 2                    # threads of the shared worker pool (optional)
+//! start_nice: 19                 # nice while it starts, 0 = unchanged (optional; docs/fleet.md)
 //! gearboxes:
 //!   - {name: gearbox_monitor, namespace: /line1/gb01, config: gb01.yaml, params: {alarm.margin: 0.12}}
 //!   - {namespace: /line1/gb02}  # the built-in configuration, its node name
@@ -37,6 +38,9 @@ pub struct Fleet {
     pub surrogate_cache: Option<PathBuf>,
     /// [-]
     pub workers: usize,
+    /// The nice value the container starts at, until every gearbox serves; 0 leaves the
+    /// priority alone (`src/cli/priority.rs`) [-].
+    pub start_nice: i32,
     pub gearboxes: Vec<FleetGearbox>,
 }
 
@@ -44,6 +48,9 @@ pub struct Fleet {
 pub const DEFAULT_NAME: &str = "ComponentManager";
 /// Worker threads when the file gives none [-].
 pub const DEFAULT_WORKERS: usize = 2;
+/// The start-up nice when the file gives none [-]: a restart among running containers then
+/// takes the cores they leave (docs/fleet.md, "A restart at low priority").
+pub const DEFAULT_START_NICE: i32 = 19;
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -52,6 +59,7 @@ struct Raw {
     namespace: Option<String>,
     surrogate_cache: Option<PathBuf>,
     workers: Option<usize>,
+    start_nice: Option<i64>,
     gearboxes: Vec<RawGearbox>,
 }
 
@@ -78,6 +86,8 @@ pub enum FleetError {
     },
     #[error("fleet file: workers = {0}: needs 1 to 64")]
     Workers(usize),
+    #[error("fleet file: start_nice = {0}: needs 0 (unchanged) to 19")]
+    StartNice(i64),
 }
 
 impl Fleet {
@@ -89,6 +99,10 @@ impl Fleet {
         let workers = raw.workers.unwrap_or(DEFAULT_WORKERS);
         if !(1..=64).contains(&workers) {
             return Err(FleetError::Workers(workers));
+        }
+        let start_nice = raw.start_nice.unwrap_or(DEFAULT_START_NICE.into());
+        if !(0..=19).contains(&start_nice) {
+            return Err(FleetError::StartNice(start_nice));
         }
         let at = |p: PathBuf| if p.is_absolute() { p } else { dir.join(p) };
         let gearboxes = raw
@@ -122,6 +136,7 @@ impl Fleet {
             namespace: raw.namespace.unwrap_or_else(|| "/".into()),
             surrogate_cache: raw.surrogate_cache.map(at),
             workers,
+            start_nice: start_nice as i32,
             gearboxes,
         })
     }
@@ -140,6 +155,7 @@ mod tests {
         .unwrap();
         assert_eq!(f.name, DEFAULT_NAME);
         assert_eq!(f.workers, DEFAULT_WORKERS);
+        assert_eq!(f.start_nice, DEFAULT_START_NICE);
         assert_eq!(f.surrogate_cache, Some(PathBuf::from("/plant/cache")));
         assert_eq!(f.gearboxes.len(), 2);
         let g = &f.gearboxes[0];
@@ -170,5 +186,19 @@ mod tests {
         assert!(e.to_string().contains("namspace"), "{e}");
         let e = Fleet::parse("workers: 0\ngearboxes: []\n", Path::new(".")).unwrap_err();
         assert_eq!(e, FleetError::Workers(0));
+        for bad in [-1, 20] {
+            let e = Fleet::parse(
+                &format!("start_nice: {bad}\ngearboxes: []\n"),
+                Path::new("."),
+            )
+            .unwrap_err();
+            assert_eq!(e, FleetError::StartNice(bad));
+            assert!(
+                e.to_string().contains(&format!("start_nice = {bad}")),
+                "{e}"
+            );
+        }
+        let f = Fleet::parse("start_nice: 0\ngearboxes: []\n", Path::new(".")).unwrap();
+        assert_eq!(f.start_nice, 0);
     }
 }

@@ -145,6 +145,8 @@ pub struct ContainerLaunch {
     pub gearboxes: Vec<GearboxSpec>,
     /// How many of them are loaded at once [-].
     pub parallel_loads: usize,
+    /// Called once, when every gearbox loaded at start-up serves (the `ready` line).
+    pub on_ready: Option<Box<dyn FnOnce()>>,
 }
 
 /// A gearbox in the container.
@@ -339,6 +341,9 @@ async fn run_local(
             n => format!("; not loaded: {} and {} more", failed[..8].join(", "), n - 8),
         }
     ));
+    if let Some(on_ready) = c.on_ready {
+        on_ready();
+    }
     loop {
         tokio::select! {
             _ = &mut shutdown => break,

@@ -74,6 +74,48 @@ fn container(fleet: &Path, domain: u16) -> (Running, String) {
     (Running(Some(child)), seen)
 }
 
+/// A container starts at nice 19 (the fleet file's default `start_nice`) and, once it is
+/// ready, every thread but the worker pool's is back where it began (docs/fleet.md, "A restart
+/// at low priority"); where it may not raise a priority back, it leaves it alone and says so.
+fn started_low_and_came_back(running: &Running, log: &str) {
+    let Some(from) = log
+        .split("start-up priority: nice 19 (from ")
+        .nth(1)
+        .and_then(|r| r.split(')').next())
+        .and_then(|n| n.parse::<i32>().ok())
+    else {
+        assert!(log.contains("start-up priority: unchanged ("), "{log}");
+        return;
+    };
+    let pid = running.0.as_ref().expect("running").id();
+    let not_back = || -> Vec<(String, i32)> {
+        std::fs::read_dir(format!("/proc/{pid}/task"))
+            .unwrap()
+            .filter_map(|t| {
+                let t = t.ok()?.path();
+                let comm = std::fs::read_to_string(t.join("comm")).ok()?;
+                let stat = std::fs::read_to_string(t.join("stat")).ok()?;
+                let nice = stat[stat.rfind(')')? + 1..]
+                    .split_whitespace()
+                    .nth(16)?
+                    .parse()
+                    .ok()?;
+                Some((comm.trim_end().to_string(), nice))
+            })
+            .filter(|(comm, nice)| comm != "worker" && *nice != from)
+            .collect()
+    };
+    let t0 = Instant::now();
+    while !not_back().is_empty() {
+        assert!(
+            t0.elapsed() < Duration::from_secs(5),
+            "threads not back at nice {from} after ready: {:?}",
+            not_back()
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
 fn stop(mut running: Running) {
     let child = running.0.as_mut().expect("running");
     // SAFETY: kill(2) on our own child's pid.
@@ -227,6 +269,7 @@ fn a_container_serves_its_fleet_loads_lists_and_unloads_and_refuses_what_it_cann
     std::fs::write(dir.join("bad.yaml"), "model: 3\n").unwrap();
     let (child, log) = container(&fleet, domain);
     assert!(log.contains("ready: 2 of 3 gearboxes serving"), "{log}");
+    started_low_and_came_back(&child, &log);
     assert!(log.contains("not loaded: /line1/gb03"), "{log}");
     assert!(log.contains("bad.yaml"), "{log}");
     // One build for both (the second shares it), written to the cache.
