@@ -75,13 +75,11 @@ pub fn restore(from: i32, to: i32) -> Result<usize, String> {
         let mut raised = 0;
         for _pass in 0..3 {
             let mut found = 0;
-            for tid in threads()? {
-                let comm = std::fs::read_to_string(format!("/proc/self/task/{tid}/comm"))
-                    .unwrap_or_default();
-                if comm.trim_end() == "worker" || nice_of(tid) != Ok(to) {
+            for t in threads_of("self")? {
+                if t.name == "worker" || t.nice != to {
                     continue;
                 }
-                set_nice(tid, from)?;
+                set_nice(t.tid, from)?;
                 found += 1;
             }
             raised += found;
@@ -140,10 +138,16 @@ fn current_tid() -> libc::pid_t {
     unsafe { libc::syscall(libc::SYS_gettid) as libc::pid_t }
 }
 
-/// The nice value of thread `tid` of this process, from its `stat` (field 19).
+/// The nice value of thread `tid` of this process.
 #[cfg(target_os = "linux")]
 fn nice_of(tid: libc::pid_t) -> Result<i32, String> {
-    let path = format!("/proc/self/task/{tid}/stat");
+    nice_in(&format!("/proc/self/task/{tid}"))
+}
+
+/// The nice value in the `stat` of the task folder `task` (field 19).
+#[cfg(target_os = "linux")]
+fn nice_in(task: &str) -> Result<i32, String> {
+    let path = format!("{task}/stat");
     let stat = std::fs::read_to_string(&path).map_err(|e| format!("{path}: {e}"))?;
     // The command name (field 2) is in parentheses and may hold spaces: count after its end.
     let after = stat.rfind(')').map(|i| &stat[i + 1..]).unwrap_or("");
@@ -203,12 +207,33 @@ fn may_raise_to(nice: i32) -> Result<(), String> {
     }
 }
 
-/// The thread ids of this process.
+/// A thread, as `/proc` shows it.
 #[cfg(target_os = "linux")]
-fn threads() -> Result<Vec<libc::pid_t>, String> {
-    let dir = std::fs::read_dir("/proc/self/task").map_err(|e| format!("/proc/self/task: {e}"))?;
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Thread {
+    pub tid: libc::pid_t,
+    pub name: String,
+    /// [-]
+    pub nice: i32,
+}
+
+/// The threads of process `pid` (`"self"` for this one) that are still there when read.
+#[cfg(target_os = "linux")]
+pub fn threads_of(pid: &str) -> Result<Vec<Thread>, String> {
+    let tasks = format!("/proc/{pid}/task");
+    let dir = std::fs::read_dir(&tasks).map_err(|e| format!("{tasks}: {e}"))?;
     Ok(dir
-        .filter_map(|e| e.ok()?.file_name().to_str()?.parse().ok())
+        .filter_map(|e| {
+            let tid: libc::pid_t = e.ok()?.file_name().to_str()?.parse().ok()?;
+            let task = format!("{tasks}/{tid}");
+            let name = std::fs::read_to_string(format!("{task}/comm")).ok()?;
+            let nice = nice_in(&task).ok()?;
+            Some(Thread {
+                tid,
+                name: name.trim_end().to_string(),
+                nice,
+            })
+        })
         .collect())
 }
 

@@ -5,7 +5,7 @@
 //! namespace: /                  # and namespace (optional)
 //! surrogate_cache: cache/       # surrogates kept by fingerprint (optional; relative to this file)
 //! workers: 2                    # threads of the shared worker pool (optional)
-//! start_nice: 19                 # nice while it starts, 0 = unchanged (optional; docs/fleet.md)
+//! start_nice: 19                # nice while it starts, 0 = unchanged (optional; docs/fleet.md)
 //! gearboxes:
 //!   - {name: gearbox_monitor, namespace: /line1/gb01, config: gb01.yaml, params: {alarm.margin: 0.12}}
 //!   - {namespace: /line1/gb02}  # the built-in configuration, its node name

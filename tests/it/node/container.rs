@@ -89,20 +89,11 @@ fn started_low_and_came_back(running: &Running, log: &str) {
     };
     let pid = running.0.as_ref().expect("running").id();
     let not_back = || -> Vec<(String, i32)> {
-        std::fs::read_dir(format!("/proc/{pid}/task"))
+        gearbox_monitor::cli::priority::threads_of(&pid.to_string())
             .unwrap()
-            .filter_map(|t| {
-                let t = t.ok()?.path();
-                let comm = std::fs::read_to_string(t.join("comm")).ok()?;
-                let stat = std::fs::read_to_string(t.join("stat")).ok()?;
-                let nice = stat[stat.rfind(')')? + 1..]
-                    .split_whitespace()
-                    .nth(16)?
-                    .parse()
-                    .ok()?;
-                Some((comm.trim_end().to_string(), nice))
-            })
-            .filter(|(comm, nice)| comm != "worker" && *nice != from)
+            .into_iter()
+            .filter(|t| t.name != "worker" && t.nice != from)
+            .map(|t| (t.name, t.nice))
             .collect()
     };
     let t0 = Instant::now();
